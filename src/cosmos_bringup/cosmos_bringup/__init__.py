@@ -1,0 +1,1 @@
+"""Bring-up of the COSMOS controller on the simulated PUMA 560."""

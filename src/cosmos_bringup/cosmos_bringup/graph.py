@@ -1,0 +1,242 @@
+"""Start and stop the five-node COSMOS graph, each node its own process.
+
+launch is not available from the PyPI wheels, so this does what a launch file would: start
+every node with `ros2 run`, wait until each is up and publishing, and stop them all (SIGINT,
+then SIGTERM, then SIGKILL per process group) on exit, Ctrl-C or failure. Used by the
+`bringup` executable, the experiments and the whole-graph tests.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from typing import Dict, List, Optional, Sequence
+
+NODES = (
+    # (package, executable, topic that shows it is publishing)
+    ('puma_sim', 'puma_sim', '/joint_states'),
+    ('cosmos_nodes', 'force_sensor', '/force_sensor/wrench'),
+    ('cosmos_nodes', 'dynamics', '/dynamics/coefficients'),
+    ('cosmos_nodes', 'position_servo', '/position_servo/torque'),
+    ('cosmos_nodes', 'orientation_servo', '/orientation_servo/torque'),
+)
+
+
+def share_dir() -> str:
+    from ament_index_python.packages import get_package_share_directory
+    return get_package_share_directory('cosmos_bringup')
+
+
+def default_params_file() -> str:
+    return os.path.join(share_dir(), 'config', 'cosmos.yaml')
+
+
+@dataclass
+class GraphProcess:
+    name: str
+    popen: subprocess.Popen
+    log_path: str
+
+    def log_tail(self, lines: int = 30) -> str:
+        try:
+            with open(self.log_path, errors='replace') as f:
+                return ''.join(f.readlines()[-lines:])
+        except OSError:
+            return ''
+
+
+@dataclass
+class CosmosGraph:
+    """The graph as separate processes. Use as a context manager; it always stops them.
+
+    params_files: YAML files passed with --params-file, in order (later ones override).
+    overrides: {node_name: {param: value}}, written to a last params file.
+    order: node executables in start order (a test may shuffle it).
+    """
+
+    params_files: Sequence[str] = ()
+    overrides: Dict[str, Dict[str, object]] = field(default_factory=dict)
+    order: Optional[Sequence[str]] = None
+    log_dir: Optional[str] = None
+    env: Optional[Dict[str, str]] = None
+    processes: List[GraphProcess] = field(default_factory=list)
+
+    def __post_init__(self):
+        if not self.params_files:
+            self.params_files = [default_params_file()]
+        if self.log_dir is None:
+            self.log_dir = tempfile.mkdtemp(prefix='cosmos_graph_')
+        os.makedirs(self.log_dir, exist_ok=True)
+
+    # ------------------------------------------------------------------ start
+    def command(self, package: str, executable: str) -> List[str]:
+        ros2 = shutil.which('ros2')
+        if ros2 is None:
+            raise RuntimeError("no 'ros2' on PATH: source install/setup.bash first")
+        cmd = [ros2, 'run', package, executable, '--ros-args']
+        for path in self.params_files:
+            cmd += ['--params-file', path]
+        if self.overrides:
+            # A YAML file after the others: node-specific entries of a params file win over
+            # `-p name:=value` (seen with these wheels), so overrides go in a file too.
+            cmd += ['--params-file', self._overrides_file()]
+        return cmd
+
+    def _overrides_file(self) -> str:
+        import yaml
+        path = os.path.join(self.log_dir, 'overrides.yaml')
+        data = {node: {'ros__parameters': dict(values)}
+                for node, values in self.overrides.items()}
+        with open(path, 'w') as f:
+            yaml.safe_dump(data, f)
+        return path
+
+    def start(self) -> 'CosmosGraph':
+        order = list(self.order) if self.order else [n[1] for n in NODES]
+        by_exe = {n[1]: n for n in NODES}
+        for exe in order:
+            package, executable, _ = by_exe[exe]
+            log_path = os.path.join(self.log_dir, f'{executable}.log')
+            log = open(log_path, 'w')
+            env = dict(os.environ if self.env is None else self.env)
+            env.setdefault('PYTHONUNBUFFERED', '1')
+            popen = subprocess.Popen(self.command(package, executable), stdout=log,
+                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                     start_new_session=True, env=env)
+            log.close()
+            self.processes.append(GraphProcess(executable, popen, log_path))
+        return self
+
+    def check_alive(self) -> None:
+        for proc in self.processes:
+            code = proc.popen.poll()
+            if code is not None:
+                raise RuntimeError(f'{proc.name} exited with status {code}:\n{proc.log_tail()}')
+
+    def wait_until_publishing(self, node, timeout: float = 60.0, executor=None) -> None:
+        """Block until every node's topic has delivered a message to `node` (an rclpy Node).
+
+        executor: the executor `node` is spun by, if it has one (else rclpy's global one).
+        """
+        import rclpy
+
+        from cosmos_bringup.topics import TOPIC_TYPES, control_qos
+        seen = set()
+        subs = []
+        for _, exe, topic in NODES:
+            if exe not in [p.name for p in self.processes]:
+                continue
+            subs.append(node.create_subscription(
+                TOPIC_TYPES[topic], topic, lambda _m, t=topic: seen.add(t), control_qos()))
+        wanted = {t for _, exe, t in NODES if exe in [p.name for p in self.processes]}
+        deadline = time.monotonic() + timeout
+        try:
+            while not wanted <= seen:
+                self.check_alive()
+                if time.monotonic() > deadline:
+                    raise TimeoutError(f'not publishing after {timeout} s: '
+                                       f'{sorted(wanted - seen)}')
+                if executor is None:
+                    rclpy.spin_once(node, timeout_sec=0.05)
+                else:
+                    executor.spin_once(timeout_sec=0.05)
+        finally:
+            for sub in subs:
+                node.destroy_subscription(sub)
+
+    # ------------------------------------------------------------------ stop
+    def stop(self, grace: float = 5.0) -> None:
+        """SIGINT every process group, then SIGTERM, then SIGKILL; wait for each."""
+        for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
+            alive = [p for p in self.processes if p.popen.poll() is None]
+            if not alive:
+                break
+            for proc in alive:
+                try:
+                    os.killpg(proc.popen.pid, sig)
+                except ProcessLookupError:
+                    pass
+            deadline = time.monotonic() + wait
+            for proc in alive:
+                try:
+                    proc.popen.wait(timeout=max(0.0, deadline - time.monotonic()))
+                except subprocess.TimeoutExpired:
+                    pass
+        # Children of a process group that outlived their leader.
+        for proc in self.processes:
+            try:
+                os.killpg(proc.popen.pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+
+    def kill(self, executable: str) -> None:
+        for proc in self.processes:
+            if proc.name == executable and proc.popen.poll() is None:
+                os.killpg(proc.popen.pid, signal.SIGKILL)
+                proc.popen.wait(timeout=5)
+
+    def __enter__(self) -> 'CosmosGraph':
+        try:
+            return self.start()
+        except BaseException:
+            self.stop()
+            raise
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
+def main(argv=None) -> int:
+    """bringup: start the graph, wait until it publishes, run until Ctrl-C, stop everything."""
+    import argparse
+
+    import rclpy
+    parser = argparse.ArgumentParser(
+        prog='bringup', description='Start the five COSMOS nodes as separate processes, wait '
+        'until each publishes, and stop them all on Ctrl-C or when one fails.')
+    parser.add_argument('--params-file', action='append', default=[],
+                        help='YAML parameters (default: share/cosmos_bringup/config/cosmos.yaml)'
+                        '; may be repeated, later files override earlier ones')
+    parser.add_argument('--log-dir', default=None, help='where each node writes its log')
+    parser.add_argument('--timeout', type=float, default=60.0,
+                        help='seconds to wait for every node to publish (default 60)')
+    args = parser.parse_args(argv)
+    for path in args.params_file:
+        if not os.path.isfile(path):
+            parser.error(f'--params-file {path!r}: no such file')
+    if args.timeout <= 0:
+        parser.error(f'--timeout {args.timeout}: must be > 0')
+
+    graph = CosmosGraph(params_files=args.params_file or (), log_dir=args.log_dir)
+    rclpy.init()
+    node = rclpy.create_node('cosmos_bringup')
+    status = 0
+    try:
+        graph.start()
+        print(f'bringup: started {len(graph.processes)} nodes; logs in {graph.log_dir}',
+              flush=True)
+        graph.wait_until_publishing(node, timeout=args.timeout)
+        print('bringup: every node is up and publishing; Ctrl-C stops them all', flush=True)
+        while True:
+            graph.check_alive()
+            time.sleep(0.2)
+    except KeyboardInterrupt:
+        print('bringup: stopping', flush=True)
+    except (RuntimeError, TimeoutError) as err:
+        print(f'bringup: {err}', file=sys.stderr, flush=True)
+        status = 1
+    finally:
+        graph.stop()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return status
+
+
+if __name__ == '__main__':
+    sys.exit(main())

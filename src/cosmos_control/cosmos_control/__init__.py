@@ -1,0 +1,76 @@
+"""
+COSMOS control library: Khatib & Burdick's unified motion and force control.
+
+Pure numpy + Pinocchio (no ROS). Modules follow the paper:
+
+- ``task_specification``: Sigma, Omega, Omega_tilde (eq. 1-4).
+- ``operational_space``: J0, Lambda0, B_tilde, C_tilde, g, mu, p (eq. 5-14).
+- ``control_laws``: F_m* (eq. 9), F_a*, F_s*, the torques of eq. 14, 17, 18 and the split
+  into the COSMOS position and orientation servos.
+- ``gain_design``: m_zf, k_zf and the force-loop gains (eq. 19-21).
+- ``sensing``: force-sensor filtering, force rate, tare and wrench frame changes.
+- ``transition``: the phases of impact transition control (eq. 18), ImpactTransition.
+"""
+
+from .control_laws import (
+    active_force_command,
+    block_gains,
+    block_torque,
+    commanded_torque,
+    damping_command,
+    free_motion_torque,
+    impact_transition_torque,
+    Mode,
+    motion_command,
+    saturate,
+    servo_contribution,
+    unified_torque,
+)
+from .gain_design import (
+    closed_loop_parameters,
+    effective_mass,
+    force_loop_gains,
+    force_step_response,
+    k_zf,
+    m_zf,
+    omega_n_for_rise_time,
+    rise_time_10_90,
+)
+from .operational_space import (
+    b_tilde,
+    b_tilde_from_coefficients,
+    Coefficients,
+    CONTACT_FRAME,
+    DEFAULT_SIGMA_MIN,
+    E_xr_quaternion,
+    jacobian_for_representation,
+    load_model,
+    load_puma_model,
+    mu_and_p,
+    OperationalSpaceModel,
+    orientation_error,
+    PUMA_LOAD_CELL_JOINTS,
+    qd_products,
+)
+from .sensing import BiasEstimator, ForceRateEstimator, LowPassFilter, wrench_to_base
+from .task_specification import (
+    force_frame_from_normal,
+    rotation_from_quaternion,
+    sigma_from_flags,
+    TaskSpecification,
+    validate_rotation,
+)
+from .transition import ImpactTransition
+
+__all__ = [
+    'active_force_command', 'b_tilde', 'b_tilde_from_coefficients', 'BiasEstimator',
+    'block_gains', 'block_torque', 'closed_loop_parameters', 'ImpactTransition',
+    'Coefficients', 'commanded_torque', 'CONTACT_FRAME', 'damping_command', 'DEFAULT_SIGMA_MIN',
+    'E_xr_quaternion', 'effective_mass', 'force_frame_from_normal', 'force_loop_gains',
+    'force_step_response', 'ForceRateEstimator', 'free_motion_torque', 'impact_transition_torque',
+    'jacobian_for_representation', 'k_zf', 'load_model', 'load_puma_model', 'LowPassFilter',
+    'm_zf', 'Mode', 'motion_command', 'mu_and_p', 'omega_n_for_rise_time', 'OperationalSpaceModel',
+    'orientation_error', 'PUMA_LOAD_CELL_JOINTS', 'qd_products', 'rise_time_10_90',
+    'rotation_from_quaternion', 'saturate', 'servo_contribution', 'sigma_from_flags',
+    'TaskSpecification', 'unified_torque', 'validate_rotation', 'wrench_to_base',
+]

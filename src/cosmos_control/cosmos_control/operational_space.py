@@ -1,0 +1,438 @@
+"""
+End-effector dynamic model in operational space (Khatib & Burdick, sections 3 and 4).
+
+Frames and units
+----------------
+- R0: the model's world frame, URDF ``base_link`` (mounting surface, z up).
+- The operational point is the origin of a URDF frame, ``finger_contact`` for the PUMA.
+- Twists and the basic Jacobian J0 (eq. 12) are [v; omega]: v the linear velocity of the
+  operational point in R0 (m/s), omega the angular velocity in R0 (rad/s); this is
+  Pinocchio's ``LOCAL_WORLD_ALIGNED`` convention. Accelerations [a; alpha] are the
+  classical (not spatial) accelerations of that point, in R0.
+- Lambda0 (6 x 6): kg in the translation block, kg m in the coupling blocks, kg m^2 in
+  the rotation block. B_tilde, C_tilde: N m s^2 (joint torque per rad^2/s^2). g: N m.
+
+What the coefficients are
+-------------------------
+Eq. 14 drives the arm with
+
+    Gamma = J0^T Lambda0 F* + b_tilde(q, qd) + g(q)
+
+where b_tilde is the joint-space image of the END-EFFECTOR Coriolis/centrifugal vector
+mu (eq. 10, 11): b_tilde = J0^T mu = b(q, qd) - J0^T Lambda0 Jdot0 qd, b being the joint
+Coriolis/centrifugal torques (Pinocchio ``nonLinearEffects - gravity``). With the joint
+equation M qdd + b + g = Gamma this gives xddot = J0 qdd + Jdot0 qd = F* exactly. b_tilde
+is NOT b: the difference J0^T Lambda0 Jdot0 qd is what makes xddot = F* rather than
+J0 qdd = F*.
+
+b_tilde is a quadratic form in qd, so eq. 11 holds with
+``b_tilde = B_tilde [qd qd] + C_tilde [qd^2]``; [qd qd] = (qd1 qd2, qd1 qd3, ..., qd1 qdn,
+qd2 qd3, ..., qd_{n-1} qd_n) and [qd^2] = (qd1^2, ..., qdn^2). The columns follow from
+polarisation: C_tilde[:, i] = b_tilde(e_i), B_tilde[:, (i, j)] = b_tilde(e_i + e_j) -
+C_tilde[:, i] - C_tilde[:, j]. ``method='probe'`` evaluates exactly that (b from RNEA at
+zero acceleration, Jdot0 v from second-order kinematics at zero acceleration: the
+classical acceleration of the point); the default ``method='bilinear'`` gets the same
+numbers from the n linear maps C(q, e_i) (Coriolis matrix) and Jdot0(q, e_i), about
+twice as fast. The tests check both against each other and against finite differences.
+
+Singularities
+-------------
+Lambda0_inv = J0 M^-1 J0^T is symmetric positive semi-definite; at a singular
+configuration (PUMA: wrist q5 = 0, elbow stretched, wrist centre in the plane of the
+joint-1 axis normal to the shoulder offset) it loses rank and its inverse does not exist.
+We eigendecompose it, Lambda0_inv = V diag(l) V^T, and use
+
+    Lambda0 = V diag(1 / max(l_i, sigma_min)) V^T.
+
+Away from singularities (all l_i >= sigma_min) this IS the exact inverse; everywhere it
+is continuous in q, symmetric positive definite and bounded: its largest eigenvalue is at
+most 1 / sigma_min. Default sigma_min = 1e-3 (units 1/kg, 1/(kg m), 1/(kg m^2) mixed, as
+in Lambda0_inv itself), so no effective mass or inertia exceeds 1000 kg (kg m^2). On the
+PUMA 560 with the finger, the smallest eigenvalue stays above 7e-3 when |q5| >= 0.4 rad,
+q3 is at least 0.4 rad from the elbow singularity and the wrist centre is at least
+0.15 m out of the singular shoulder plane, so the clamp only acts near singularities.
+Near and at a singularity the decoupling xddot = F* no longer holds along the clamped
+directions (it cannot), but torques stay finite: along an eigenvector with l -> 0,
+J0^T u -> 0 as sqrt(l).
+"""
+
+import dataclasses
+import functools
+from pathlib import Path
+from typing import Optional, Sequence, Tuple, Union
+
+import numpy as np
+import pinocchio as pin
+
+#: The three prismatic joints of the finger force sensor, locked at 0 in the controller.
+PUMA_LOAD_CELL_JOINTS = ('finger_load_cell_x', 'finger_load_cell_y', 'finger_load_cell_z')
+#: Operational point of the PUMA model (URDF frame).
+CONTACT_FRAME = 'finger_contact'
+#: Default eigenvalue floor of Lambda0_inv; Lambda0's eigenvalues stay <= 1 / sigma_min.
+DEFAULT_SIGMA_MIN = 1e-3
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+def load_model(urdf_path: Union[str, Path], locked_joints: Sequence[str] = (),
+               reference_configuration: Optional[np.ndarray] = None) -> pin.Model:
+    """
+    Build a Pinocchio model from a URDF, locking the named joints.
+
+    :param urdf_path: path of the URDF file (fixed base; its root link is R0).
+    :param locked_joints: joint names to remove (pin.buildReducedModel); they are frozen at
+        ``reference_configuration`` (default: pin.neutral, i.e. 0 for revolute/prismatic).
+    :raises ValueError: if a locked joint does not exist (naming it).
+    """
+    full = pin.buildModelFromUrdf(str(urdf_path))
+    ids = []
+    for name in locked_joints:
+        if not full.existJointName(name):
+            raise ValueError(f'locked_joints: no joint named {name!r} in {urdf_path}')
+        ids.append(full.getJointId(name))
+    if not ids:
+        return full
+    q_ref = pin.neutral(full) if reference_configuration is None else np.asarray(
+        reference_configuration, dtype=float)
+    return pin.buildReducedModel(full, ids, q_ref)
+
+
+def load_puma_model(urdf_path: Union[str, Path]) -> pin.Model:
+    """Return the 6-dof controller model of the PUMA 560: load-cell joints locked at 0."""
+    return load_model(urdf_path, PUMA_LOAD_CELL_JOINTS)
+
+
+@functools.lru_cache(maxsize=None)
+def _pair_indices(n: int) -> Tuple[np.ndarray, np.ndarray]:
+    """Return index arrays (i, j), i < j, in the order of eq. 11's [qd qd]."""
+    i, j = np.triu_indices(n, 1)  # row-major: (0,1), (0,2), ..., (0,n-1), (1,2), ...
+    i.setflags(write=False)
+    j.setflags(write=False)
+    return i, j
+
+
+def qd_products(qd: np.ndarray) -> np.ndarray:
+    """
+    Return [qd qd] of eq. 11: (qd1 qd2, qd1 qd3, ..., qd1 qdn, qd2 qd3, ..., qd_{n-1} qdn).
+
+    Length n(n-1)/2, units rad^2/s^2.
+    """
+    qd = np.asarray(qd, dtype=float)
+    i, j = _pair_indices(qd.shape[0])
+    return qd[i] * qd[j]
+
+
+@dataclasses.dataclass(eq=False)
+class Coefficients:
+    """
+    Configuration-dependent dynamic coefficients at one q (eq. 10-14).
+
+    - ``q`` (nq,): rad, the configuration.
+    - ``J0`` (6, n): basic Jacobian of eq. 12 at the operational point, [v; omega] in R0.
+    - ``Lambda0`` (6, 6): operational-space kinetic energy matrix for J0 (eq. 14),
+      singularity-clamped (module docstring).
+    - ``Lambda0_inv`` (6, 6): J0 M^-1 J0^T, unclamped.
+    - ``B_tilde`` (n, n(n-1)/2), ``C_tilde`` (n, n): eq. 11 (N m s^2).
+    - ``g`` (n,): gravity joint torques (N m).
+    - ``M``, ``M_inv`` (n, n): joint-space mass matrix and its inverse.
+    - ``position`` (3,): operational point in R0 (m). ``rotation`` (3, 3): orientation of
+      the operational frame in R0 (columns: its axes in R0).
+    - ``singularity_measure``: smallest eigenvalue of Lambda0_inv (mixed units; 0 at a
+      singularity, where rounding can make it a tiny negative number, ~-1e-13).
+    - ``clamped``: True when it is below ``sigma_min`` (Lambda0 is then not the exact
+      inverse).
+    """
+
+    q: np.ndarray
+    J0: np.ndarray
+    Lambda0: np.ndarray
+    Lambda0_inv: np.ndarray
+    B_tilde: np.ndarray
+    C_tilde: np.ndarray
+    g: np.ndarray
+    M: np.ndarray
+    M_inv: np.ndarray
+    position: np.ndarray
+    rotation: np.ndarray
+    singularity_measure: float
+    clamped: bool
+
+
+class OperationalSpaceModel:
+    """
+    Compute the COSMOS high-level coefficients (Lambda0, B_tilde, C_tilde, g, J0) of an arm.
+
+    The model is constant; the object owns its Pinocchio ``Data`` scratch, so one instance
+    must not be used from two threads at once. The arm must be fixed-base and
+    non-redundant for the operational-space interpretation (n = 6 here); other n work
+    numerically (Lambda0 is then the redundant-arm kinetic energy matrix).
+    """
+
+    def __init__(self, model: pin.Model, frame: str = CONTACT_FRAME,
+                 sigma_min: float = DEFAULT_SIGMA_MIN, method: str = 'bilinear') -> None:
+        """
+        Prepare scratch data.
+
+        :param model: Pinocchio model (e.g. from ``load_puma_model``), gravity in
+            ``model.gravity`` (R0, m/s^2).
+        :param frame: URDF frame whose origin is the operational point.
+        :param sigma_min: eigenvalue floor of Lambda0_inv (> 0); bound 1/sigma_min on
+            Lambda0's eigenvalues.
+        :param method: how B_tilde, C_tilde are extracted: 'bilinear' (default, Coriolis
+            matrix and Jacobian time variation at the n unit velocities) or 'probe'
+            (polarisation with n(n+1)/2 RNEA and second-order kinematics calls). Same
+            result to rounding; 'probe' is kept as an independent cross-check.
+        """
+        if method not in ('bilinear', 'probe'):
+            raise ValueError(f"method: expected 'bilinear' or 'probe', got {method!r}")
+        self.method = method
+        if not model.existFrame(frame):
+            raise ValueError(f'frame: no frame named {frame!r} in model {model.name!r}')
+        if not (np.isfinite(sigma_min) and sigma_min > 0.0):
+            raise ValueError(f'sigma_min: must be finite and > 0, got {sigma_min!r}')
+        self.model = model
+        self.data = model.createData()
+        self.frame = frame
+        self.frame_id = model.getFrameId(frame)
+        self.sigma_min = float(sigma_min)
+        self.n = model.nv
+        # A zero-gravity copy: RNEA on it at zero acceleration is exactly b(q, v).
+        self._model_no_gravity = model.copy()
+        self._model_no_gravity.gravity = pin.Motion.Zero()
+        self._data_no_gravity = self._model_no_gravity.createData()
+        n = self.n
+        self._zero = np.zeros(n)
+        i, j = _pair_indices(n)
+        eye = np.eye(n)
+        # Probe velocities of the polarisation: e_0..e_{n-1}, then e_i + e_j (i < j).
+        self._probes = ([eye[k].copy() for k in range(n)]
+                        + [eye[a] + eye[b] for a, b in zip(i, j)])
+        self._pair_i, self._pair_j = i, j
+        self._lower = np.tril_indices(n, -1)
+        # bilinear extraction: [qd^2 | qd qd] columns are flat[:, first] (+ flat[:, second])
+        diagonal = np.arange(n)
+        self._first_columns = np.concatenate((diagonal * n + diagonal, i * n + j))
+        self._second_columns = j * n + i
+
+    @property
+    def Lambda0_bound(self) -> float:
+        """Upper bound on Lambda0's eigenvalues, 1 / sigma_min."""
+        return 1.0 / self.sigma_min
+
+    def _check_q(self, q: np.ndarray) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.model.nq,) or not np.all(np.isfinite(q)):
+            raise ValueError(
+                f'q: expected {self.model.nq} finite joint positions, got {np.asarray(q)!r}')
+        return q
+
+    def clamp_inverse(self, Lambda0_inv: np.ndarray) -> Tuple[np.ndarray, float, bool]:
+        """
+        Return (Lambda0, smallest eigenvalue, clamped) from Lambda0_inv (module docstring).
+
+        Lambda0 = V diag(1 / max(l, sigma_min)) V^T; exact inverse when nothing is clamped.
+        """
+        sym = 0.5 * (Lambda0_inv + Lambda0_inv.T)
+        eigenvalues, V = np.linalg.eigh(sym)
+        smallest = float(eigenvalues[0])
+        Lambda0 = (V / np.maximum(eigenvalues, self.sigma_min)) @ V.T
+        Lambda0 = 0.5 * (Lambda0 + Lambda0.T)  # exact symmetry for consumers
+        return Lambda0, smallest, smallest < self.sigma_min
+
+    def compute(self, q: np.ndarray) -> Coefficients:
+        """Compute all coefficients at configuration q (rad); about 0.1 ms for 6 joints."""
+        q = self._check_q(q)
+        model, data, fid = self.model, self.data, self.frame_id
+        pin.computeAllTerms(model, data, q, self._zero)  # M, J (all joints), nle(v=0)=g
+        M = data.M.copy()
+        M[self._lower] = M.T[self._lower]  # CRBA's contract is the upper triangle only
+        g = data.nle.copy()
+        placement = pin.updateFramePlacement(model, data, fid)
+        J0 = pin.getFrameJacobian(model, data, fid, _LWA)
+        M_inv = np.linalg.inv(M)
+        Lambda0_inv = J0 @ M_inv @ J0.T
+        Lambda0, smallest, clamped = self.clamp_inverse(Lambda0_inv)
+
+        b_quad, jdot_quad = (self._quadratic_forms_bilinear(q) if self.method == 'bilinear'
+                             else self._quadratic_forms_probe(q))
+        # eq. 11 columns: [C_tilde | B_tilde] = b-part - J0^T Lambda0 (Jdot0 v)-part
+        b_tilde_columns = b_quad - J0.T @ (Lambda0 @ jdot_quad)
+        C_tilde = b_tilde_columns[:, :self.n].copy()
+        B_tilde = b_tilde_columns[:, self.n:].copy()
+        return Coefficients(
+            q=q.copy(), J0=J0, Lambda0=Lambda0, Lambda0_inv=Lambda0_inv, B_tilde=B_tilde,
+            C_tilde=C_tilde, g=g, M=M, M_inv=M_inv, position=placement.translation.copy(),
+            rotation=placement.rotation.copy(), singularity_measure=smallest,
+            clamped=clamped)
+
+    def _quadratic_forms_probe(self, q: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """
+        Return the [qd^2 | qd qd] coefficient columns of b(q, .) and Jdot0(q, .) (.).
+
+        Polarisation with n(n+1)/2 probe velocities: b(v) by RNEA at zero acceleration on
+        the zero-gravity model, Jdot0 v as the classical acceleration of the frame from
+        second-order kinematics at zero acceleration. Column i (i < n) is the value at
+        e_i; column n + k (pair (i, j)) is f(e_i + e_j) - f(e_i) - f(e_j).
+        """
+        m0, d0, zero, fid = self._model_no_gravity, self._data_no_gravity, self._zero, \
+            self.frame_id
+        rnea, fk = pin.rnea, pin.forwardKinematics
+        classical = pin.getFrameClassicalAcceleration
+        b_list, jdot_v_list = [], []
+        for v in self._probes:  # lists, then one array: cheaper than column assignments
+            b_list.append(rnea(m0, d0, q, v, zero))
+            fk(m0, d0, q, v, zero)
+            jdot_v_list.append(classical(m0, d0, fid, _LWA).vector)
+        out = []
+        for values in (np.array(b_list).T, np.array(jdot_v_list).T):
+            squares = values[:, :self.n]
+            pairs = values[:, self.n:] - squares[:, self._pair_i] - squares[:, self._pair_j]
+            out.append(np.hstack((squares, pairs)))
+        return out[0], out[1]
+
+    def _quadratic_forms_bilinear(self, q: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """
+        Return the same columns as ``_quadratic_forms_probe`` from n linear maps.
+
+        b(v) = C(q, v) v with Pinocchio's Coriolis matrix C linear in v, and
+        Jdot0(q, v) v with the frame Jacobian time variation linear in v, so with
+        C_i = C(q, e_i), D_i = Jdot0(q, e_i): the qd_i^2 column is C_i[:, i] and the
+        qd_i qd_j column (i < j) is C_i[:, j] + C_j[:, i] (the same for D). n calls of each
+        instead of n(n+1)/2 probes: about twice as fast, equal to rounding.
+        """
+        m0, d0, fid = self._model_no_gravity, self._data_no_gravity, self.frame_id
+        coriolis, jdot = [], []
+        for e in self._probes[:self.n]:
+            coriolis.append(pin.computeCoriolisMatrix(m0, d0, q, e).copy())
+            pin.computeJointJacobiansTimeVariation(m0, d0, q, e)
+            jdot.append(pin.getFrameJacobianTimeVariation(m0, d0, fid, _LWA))
+        out = []
+        for maps in (coriolis, jdot):
+            # row r, column k * n + c of ``flat`` is maps[k][r, c]
+            flat = np.hstack(maps)
+            columns = flat[:, self._first_columns]
+            columns[:, self.n:] += flat[:, self._second_columns]
+            out.append(columns)
+        return out[0], out[1]
+
+    def contact_pose(self, q: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """
+        Return (position (3,) m, rotation (3, 3)) of the operational frame in R0.
+
+        Forward kinematics only (about 2 us): for servo-rate pose feedback between two
+        ``compute`` calls.
+        """
+        q = self._check_q(q)
+        pin.forwardKinematics(self.model, self.data, q)
+        placement = pin.updateFramePlacement(self.model, self.data, self.frame_id)
+        return placement.translation.copy(), placement.rotation.copy()
+
+    def coriolis_centrifugal(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Return the JOINT Coriolis/centrifugal torques b(q, qd) = nle - g (N m)."""
+        q = self._check_q(q)
+        return pin.rnea(self._model_no_gravity, self._data_no_gravity, q,
+                        np.asarray(qd, dtype=float), self._zero).copy()
+
+    def jdot_qd(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Return Jdot0 qd: the classical acceleration [a; alpha] (R0) at qdd = 0."""
+        q = self._check_q(q)
+        m0, d0 = self._model_no_gravity, self._data_no_gravity
+        pin.forwardKinematics(m0, d0, q, np.asarray(qd, dtype=float), self._zero)
+        return pin.getFrameClassicalAcceleration(m0, d0, self.frame_id, _LWA).vector.copy()
+
+    def b_tilde_direct(self, q: np.ndarray, qd: np.ndarray,
+                       coeffs: Optional[Coefficients] = None) -> np.ndarray:
+        """
+        Return b_tilde = b - J0^T Lambda0 Jdot0 qd (N m) without the eq. 11 expansion.
+
+        ``coeffs`` (from ``compute(q)``) supplies J0 and Lambda0; computed if omitted.
+        """
+        if coeffs is None:
+            coeffs = self.compute(q)
+        return (self.coriolis_centrifugal(q, qd)
+                - coeffs.J0.T @ (coeffs.Lambda0 @ self.jdot_qd(q, qd)))
+
+
+def b_tilde_from_coefficients(B_tilde: np.ndarray, C_tilde: np.ndarray,
+                              qd: np.ndarray) -> np.ndarray:
+    """
+    Evaluate eq. 11, B_tilde [qd qd] + C_tilde [qd^2] (N m), from the two matrices.
+
+    For servos that receive B_tilde, C_tilde at the dynamics rate and the current qd
+    (rad/s) at the servo rate.
+    """
+    qd = np.asarray(qd, dtype=float)
+    return B_tilde @ qd_products(qd) + C_tilde @ (qd * qd)
+
+
+def b_tilde(coeffs: Coefficients, qd: np.ndarray) -> np.ndarray:
+    """
+    Evaluate eq. 11: B_tilde [qd qd] + C_tilde [qd^2] (N m, joint space).
+
+    This is the joint-space image J0^T mu of the end-effector Coriolis/centrifugal forces,
+    equal to b(q, qd) - J0^T Lambda0 Jdot0 qd; not the joint Coriolis vector b itself.
+    """
+    return b_tilde_from_coefficients(coeffs.B_tilde, coeffs.C_tilde, qd)
+
+
+def mu_and_p(coeffs: Coefficients, qd: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """
+    Return the operational-space mu (eq. 5, Coriolis/centrifugal) and p (gravity), in R0.
+
+    mu = J0^{-T} b_tilde and p = J0^{-T} g (N and N m, at the operational point, [f; m]).
+    They are computed with the dynamically consistent inverse J0bar^T = Lambda0 J0 M^-1,
+    which equals J0^{-T} when J0 is invertible and Lambda0 is not clamped. At a singularity
+    J0^{-T} does not exist; the clamped Lambda0 keeps mu and p finite, but then J0^T p is
+    no longer g (gravity has a part J0^T cannot produce from an end-effector force). That
+    is why the torque laws (eq. 14, 17) use g and b_tilde in joint space, never J0^T p.
+    """
+    J0_bar_T = coeffs.Lambda0 @ coeffs.J0 @ coeffs.M_inv
+    return J0_bar_T @ b_tilde(coeffs, qd), J0_bar_T @ coeffs.g
+
+
+def orientation_error(R: np.ndarray, R_d: np.ndarray) -> np.ndarray:
+    """
+    Return the instantaneous rotation vector delta_phi (3,, rad, in R0) of section 4.
+
+    R = exp([delta_phi]) R_d, i.e. delta_phi = log3(R R_d^T): the rotation, in R0, that
+    takes the desired orientation R_d to the actual orientation R (both orientations of the
+    operational frame in R0). |delta_phi| <= pi.
+    """
+    return pin.log3(np.asarray(R, dtype=float) @ np.asarray(R_d, dtype=float).T)
+
+
+def E_xr_quaternion(quat_xyzw: np.ndarray) -> np.ndarray:
+    """
+    Return E_xr (4, 3) of eq. 13 for Euler parameters (unit quaternion, ROS order x, y, z, w).
+
+    Maps the angular velocity omega (rad/s, in R0) to the quaternion rate:
+    d(quat)/dt = E_xr omega, from d(quat)/dt = 1/2 (0, omega) * quat (Hamilton product,
+    quat = orientation of the operational frame in R0). With quat = (v, w):
+    d(v)/dt = 1/2 (w I - [v]x) omega and d(w)/dt = -1/2 v^T omega.
+    """
+    x, y, z, w = np.asarray(quat_xyzw, dtype=float)
+    return 0.5 * np.array([
+        [w, z, -y],
+        [-z, w, x],
+        [y, -x, w],
+        [-x, -y, -z],
+    ])
+
+
+def jacobian_for_representation(J0: np.ndarray, E: np.ndarray) -> np.ndarray:
+    """
+    Return J = E_xr J0 (eq. 13) for a chosen orientation representation.
+
+    :param J0: basic Jacobian (6, n), [v; omega] in R0.
+    :param E: either the full (m, 6) matrix E_xr, or only its orientation block (k, 3)
+        (e.g. ``E_xr_quaternion``), in which case E_xr = blockdiag(I_3, E): positions are
+        Cartesian coordinates of the operational point, whose rate is v.
+    :returns: (m, n), or (3 + k, n) for the block form.
+    """
+    J0 = np.asarray(J0, dtype=float)
+    E = np.asarray(E, dtype=float)
+    if E.ndim == 2 and E.shape[1] == 6:
+        return E @ J0
+    if E.ndim == 2 and E.shape[1] == 3:
+        return np.vstack((J0[:3], E @ J0[3:]))
+    raise ValueError(f'E: expected shape (m, 6) or (k, 3), got {E.shape}')

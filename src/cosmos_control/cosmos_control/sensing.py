@@ -1,0 +1,239 @@
+"""
+Signal processing for the force-sensor processor: filtering, force rate, tare, frames.
+
+All filters are discrete, run at a fixed sample period ``dt`` (s) and work on scalars or
+arrays of any fixed shape (a (3,) force, a (6,) wrench). The first sample initialises the
+state to the steady state for that input (no start-up transient) unless ``reset`` was
+given a value.
+
+Sign convention of wrenches (project-wide, see cosmos_interfaces/TaskSpec): a wrench
+[f; m] is the force and moment the finger tip APPLIES TO THE ENVIRONMENT; ``wrench_to_base``
+is linear, so it keeps whichever convention its input uses.
+"""
+
+import math
+from typing import Optional, Union
+
+import numpy as np
+
+Signal = Union[float, np.ndarray]
+
+
+def _check_rate(cutoff_hz: float, dt: float) -> None:
+    if not (np.isfinite(dt) and dt > 0.0):
+        raise ValueError(f'dt: must be finite and > 0 s, got {dt!r}')
+    nyquist = 0.5 / dt
+    if not (np.isfinite(cutoff_hz) and 0.0 < cutoff_hz < nyquist):
+        raise ValueError(
+            f'cutoff_hz: must be in (0, {nyquist:g}) Hz (Nyquist for dt = {dt:g} s), '
+            f'got {cutoff_hz!r}')
+
+
+def _check_size(size: Optional[int]) -> Optional[int]:
+    if size is not None and (int(size) != size or size < 1):
+        raise ValueError(f'size: must be a positive integer or None, got {size!r}')
+    return None if size is None else int(size)
+
+
+def _sample(x: Signal, size: Optional[int]) -> np.ndarray:
+    x = np.array(x, dtype=float)
+    if size is not None and x.shape != (size,):
+        raise ValueError(f'sample: expected shape ({size},), got {x.shape}')
+    return x
+
+
+class LowPassFilter:
+    """
+    First- or second-order (Butterworth) discrete low-pass filter.
+
+    Designed by the bilinear transform with frequency pre-warping, so the gain is exactly
+    1 at DC and exactly 1/sqrt(2) (-3 dB) at ``cutoff_hz``.
+    """
+
+    def __init__(self, cutoff_hz: float, dt: float, order: int = 2,
+                 size: Optional[int] = None) -> None:
+        """
+        Design the filter: cut-off (Hz), sample period (s), order 1 or 2.
+
+        ``size``: if given, every sample must be a vector of that length (checked).
+        """
+        _check_rate(cutoff_hz, dt)
+        self.size = _check_size(size)
+        if order not in (1, 2):
+            raise ValueError(f'order: must be 1 or 2, got {order!r}')
+        self.cutoff_hz = float(cutoff_hz)
+        self.dt = float(dt)
+        self.order = order
+        K = math.tan(math.pi * cutoff_hz * dt)  # pre-warped analogue cut-off, x dt/2
+        if order == 1:
+            self.b = np.array([K, K]) / (1.0 + K)
+            self.a = np.array([1.0, (K - 1.0) / (K + 1.0)])
+        else:
+            norm = 1.0 / (1.0 + math.sqrt(2.0) * K + K * K)
+            b0 = K * K * norm
+            self.b = np.array([b0, 2.0 * b0, b0])
+            self.a = np.array([1.0, 2.0 * (K * K - 1.0) * norm,
+                               (1.0 - math.sqrt(2.0) * K + K * K) * norm])
+        self._x: Optional[list] = None
+        self._y: Optional[list] = None
+
+    def reset(self, value: Optional[Signal] = None) -> None:
+        """Forget the state; with ``value``, start at the steady state for that input."""
+        if value is None:
+            self._x = self._y = None
+        else:
+            v = np.array(value, dtype=float)
+            self._x = [v.copy() for _ in range(self.order)]
+            self._y = [v.copy() for _ in range(self.order)]
+
+    @property
+    def output(self) -> Optional[np.ndarray]:
+        """Return the last filtered value, or None before the first sample."""
+        return None if self._y is None else self._y[0].copy()
+
+    def update(self, x: Signal) -> np.ndarray:
+        """Filter one sample; return the filtered value (same shape as x)."""
+        x = _sample(x, self.size)
+        if self._x is None:
+            self.reset(x)
+        y = self.b[0] * x
+        for k in range(self.order):
+            y = y + self.b[k + 1] * self._x[k] - self.a[k + 1] * self._y[k]
+        self._x = [x] + self._x[:-1]
+        self._y = [y] + self._y[:-1]
+        return y.copy()
+
+    __call__ = update
+
+
+class ForceRateEstimator:
+    """
+    Filtered derivative of a force signal (N/s), for the force-rate feedback of eq. 18-21.
+
+    H(s) = s w_c / (s + w_c), discretised by the bilinear transform with pre-warping: the
+    derivative for frequencies well below ``cutoff_hz``, rolled off above it (sensor
+    noise). A ramp of slope r gives r in steady state exactly.
+    """
+
+    def __init__(self, cutoff_hz: float, dt: float, size: Optional[int] = None) -> None:
+        """Design the estimator: cut-off (Hz), sample period (s), optional vector size."""
+        _check_rate(cutoff_hz, dt)
+        self.size = _check_size(size)
+        self.cutoff_hz = float(cutoff_hz)
+        self.dt = float(dt)
+        K = math.tan(math.pi * cutoff_hz * dt)
+        c = 2.0 / dt
+        w_a = K * c  # pre-warped analogue cut-off (rad/s)
+        self._gain = w_a * c / (c + w_a)
+        self._a1 = (w_a - c) / (c + w_a)
+        self._x_prev: Optional[np.ndarray] = None
+        self._y_prev: Optional[np.ndarray] = None
+
+    def reset(self) -> None:
+        """Forget the state (the next sample gives a zero rate)."""
+        self._x_prev = self._y_prev = None
+
+    def update(self, x: Signal) -> np.ndarray:
+        """Add one force sample; return the estimated rate (N/s, same shape)."""
+        x = _sample(x, self.size)
+        if self._x_prev is None:
+            self._x_prev = x.copy()
+            self._y_prev = np.zeros_like(x)
+        y = self._gain * (x - self._x_prev) - self._a1 * self._y_prev
+        self._x_prev, self._y_prev = x, y
+        return y.copy()
+
+    __call__ = update
+
+
+class BiasEstimator:
+    """
+    Tare: average ``n_samples`` unloaded readings (the bias), then subtract it.
+
+    Averaging starts at construction (unless ``start=False``) and again on each ``start()``
+    (alias ``tare()``). ``update(reading)`` feeds the average while one is being taken and
+    always returns reading - bias, with the last completed bias (no bias yet: the reading
+    unchanged), so it can sit in a sensor pipeline like a filter. ``remove`` only
+    subtracts, and refuses before any bias is known.
+    """
+
+    def __init__(self, n_samples: int, start: bool = True) -> None:
+        """Set the number of samples to average (>= 1); optionally start averaging now."""
+        if int(n_samples) != n_samples or n_samples < 1:
+            raise ValueError(f'n_samples: must be an integer >= 1, got {n_samples!r}')
+        self.n_samples = int(n_samples)
+        self._bias: Optional[np.ndarray] = None
+        self._sum: Optional[np.ndarray] = None
+        self._count = 0
+        self._collecting = False
+        if start:
+            self.start()
+
+    def start(self) -> None:
+        """Average the next ``n_samples`` readings as the new bias (old one used until then)."""
+        self._sum = None
+        self._count = 0
+        self._collecting = True
+
+    tare = start
+
+    @property
+    def collecting(self) -> bool:
+        """Tell whether an average is being taken."""
+        return self._collecting
+
+    @property
+    def ready(self) -> bool:
+        """Tell whether a bias is known."""
+        return self._bias is not None
+
+    @property
+    def bias(self) -> Optional[np.ndarray]:
+        """Return the estimated bias, or None until ready."""
+        return None if self._bias is None else self._bias.copy()
+
+    def update(self, reading: Signal) -> np.ndarray:
+        """Feed the average if one is being taken; return reading - bias."""
+        reading = np.array(reading, dtype=float)
+        if self._collecting:
+            self._sum = reading.copy() if self._sum is None else self._sum + reading
+            self._count += 1
+            if self._count >= self.n_samples:
+                self._bias = self._sum / self._count
+                self._collecting = False
+        return reading if self._bias is None else reading - self._bias
+
+    def remove(self, reading: Signal) -> np.ndarray:
+        """Return reading - bias. Raises RuntimeError before the bias is known."""
+        if self._bias is None:
+            raise RuntimeError(
+                f'bias: not known yet ({self._count} of {self.n_samples} samples)')
+        return np.array(reading, dtype=float) - self._bias
+
+    __call__ = remove
+
+
+def wrench_to_base(R_0s: np.ndarray, p_sensor_0: np.ndarray, p_point_0: np.ndarray,
+                   wrench_sensor: np.ndarray) -> np.ndarray:
+    """
+    Express a wrench measured in a sensor frame in R0, with its moment about a given point.
+
+    :param R_0s: orientation of the sensor frame in R0 (3, 3; columns: sensor axes in R0).
+    :param p_sensor_0: sensor frame origin in R0 (m), the point the measured moment is
+        taken about.
+    :param p_point_0: point in R0 (m) to take the moment about (e.g. the contact point).
+    :param wrench_sensor: [f_s; m_s] (6,) in sensor coordinates (N, N m).
+    :returns: [f_0; m_0] (6,) in R0 with f_0 = R_0s f_s and
+        m_0 = R_0s m_s + (p_sensor_0 - p_point_0) x f_0, i.e. the moment of the same force
+        system about p_point_0. The sign convention (wrench applied to the environment, or
+        by it) is whatever the input uses.
+    """
+    R = np.asarray(R_0s, dtype=float)
+    w = np.asarray(wrench_sensor, dtype=float)
+    if R.shape != (3, 3) or w.shape != (6,):
+        raise ValueError(f'R_0s / wrench_sensor: expected (3, 3) and (6,), got {R.shape} and '
+                         f'{w.shape}')
+    f_0 = R @ w[:3]
+    lever = np.asarray(p_sensor_0, dtype=float) - np.asarray(p_point_0, dtype=float)
+    m_0 = R @ w[3:] + np.cross(lever, f_0)
+    return np.concatenate((f_0, m_0))

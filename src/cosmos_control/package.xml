@@ -1,0 +1,18 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>cosmos_control</name>
+  <version>0.1.0</version>
+  <description>Pure control library of COSMOS (Khatib and Burdick): generalized task specification matrices, operational-space dynamic coefficients, the unified motion/force control laws, force-loop gain design and force-sensor signal processing. Depends on numpy and Pinocchio only (no ROS at import).</description>
+  <maintainer email="maintainers@cosmos-control.org">COSMOS ROS 2 maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>pinocchio</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

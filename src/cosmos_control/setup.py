@@ -1,0 +1,23 @@
+from setuptools import find_packages, setup
+
+package_name = 'cosmos_control'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='COSMOS ROS 2 maintainers',
+    maintainer_email='maintainers@cosmos-control.org',
+    description='COSMOS operational-space motion/force control library (numpy + Pinocchio).',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [],
+    },
+)

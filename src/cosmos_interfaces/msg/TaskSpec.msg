@@ -1,0 +1,35 @@
+# Task specification of Khatib & Burdick, section 2 (eq. 1-4), as published by users.
+# Frames: every vector and orientation is in the base frame R0 (base_link: mounting surface,
+# z up). Units: SI (m, rad, N, N m, s).
+#
+# Sign of forces: wrench_d is the wrench the finger tip APPLIES TO THE ENVIRONMENT
+# (pressing down on a table with the finger is f_d = (0, 0, -10) N: a push along -z0).
+
+uint8 MODE_FREE_MOTION=0        # pure motion control, Omega = I (eq. 9, 14)
+uint8 MODE_IMPACT_TRANSITION=1  # eq. 18: pure dissipation along the force directions
+uint8 MODE_CONTACT=2            # eq. 17 with eq. 22 active force control
+
+std_msgs/Header header          # stamp: when the specification was issued
+uint8 mode
+
+# Force frame R_f: its orientation in R0 (columns of R(force_frame) are x_f, y_f, z_f in R0).
+# S_f of eq. 3 is R(force_frame)^T. sigma_f[i] = 1: free motion along axis i of R_f;
+# 0: force control along it (eq. 1, 2).
+geometry_msgs/Quaternion force_frame
+uint8[3] sigma_f
+
+# Moment frame R_r and flags sigma_r, the same for rotations and moments.
+geometry_msgs/Quaternion moment_frame
+uint8[3] sigma_r
+
+# Desired finger-tip (contact frame) motion in R0: x_d, xdot_d, xddot_d of eq. 9.
+geometry_msgs/Pose pose_d
+geometry_msgs/Twist twist_d
+geometry_msgs/Accel accel_d
+
+# Desired contact wrench F_d of eq. 22 in R0 (only its part along Omega_tilde acts).
+geometry_msgs/Wrench wrench_d
+
+# Optional gains; when use_gains is false the servos keep their configured gains.
+bool use_gains
+Gains gains

@@ -1,0 +1,320 @@
+"""Plumbing shared by the COSMOS nodes: QoS, sim-time ticks, parameters, diagnostics.
+
+Nothing here computes control; the mathematics lives in the pure ``cosmos_control`` library.
+
+Time: every control message is stamped with the simulated time of the joint state it belongs
+to, t_k = k * T_servo (T_servo = 1 / servo_rate_hz). The integer k is the control tick. In
+lockstep mode a node answers tick k only with inputs stamped t_k (or, for the dynamic
+coefficients, with the tick at which the high-level processor last ran), so a run is the
+same on a slow or a loaded machine.
+"""
+
+from __future__ import annotations
+
+import math
+import traceback
+from dataclasses import dataclass
+from typing import Any, Callable, Dict, Iterable, Optional
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+# QoS (written down in README, 'Topics and QoS'):
+# Control topics (joint states, raw sensor readings, wrench, coefficients, torque
+# contributions): BEST_EFFORT, KEEP_LAST 1, VOLATILE. Depth 1 because only the newest sample
+# is ever useful to a servo. Best effort because a RELIABLE writer blocks inside publish()
+# when a reader stops taking samples (seen here with Fast DDS: a test-side subscriber that
+# was not being spun froze the simulator and the dynamics node inside publish()), and a
+# control loop must never wait on an observer. Lockstep
+# stays exact without reliability: the simulator re-sends a tick nobody answered within
+# resend_period_s and every node answers a re-sent tick again, so a lost sample delays a
+# tick by that period and changes nothing in the result.
+CONTROL_QOS = QoSProfile(
+    reliability=ReliabilityPolicy.BEST_EFFORT,
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    durability=DurabilityPolicy.VOLATILE,
+)
+# Task specifications: RELIABLE, TRANSIENT_LOCAL, depth 1 — a script may publish once and
+# exit, and a node started later still receives the specification in force.
+TASK_QOS = QoSProfile(
+    reliability=ReliabilityPolicy.RELIABLE,
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+STATUS_QOS = QoSProfile(
+    reliability=ReliabilityPolicy.RELIABLE,
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+)
+
+JOINT_NAMES = ('joint1', 'joint2', 'joint3', 'joint4', 'joint5', 'joint6')
+
+
+def stamp_to_ns(stamp) -> int:
+    """builtin_interfaces/Time to integer nanoseconds."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def ns_to_stamp(ns: int, stamp) -> None:
+    """Fill a builtin_interfaces/Time in place from integer nanoseconds."""
+    stamp.sec = int(ns // 1_000_000_000)
+    stamp.nanosec = int(ns % 1_000_000_000)
+
+
+def tick_of(stamp, period_ns: int) -> int:
+    """Control tick k of a stamp t_k = k * period."""
+    return int(round(stamp_to_ns(stamp) / period_ns))
+
+
+# ----------------------------------------------------------------------------- parameters
+
+class ParameterError(ValueError):
+    """A parameter value outside its limits; the message names parameter, value and limit."""
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """A declared parameter: name, default, description and a check.
+
+    ``check(value)`` returns None when the value is acceptable, otherwise a text stating the
+    limit (e.g. 'must be > 0'), which becomes part of the error message.
+    """
+
+    name: str
+    default: Any
+    description: str
+    check: Optional[Callable[[Any], Optional[str]]] = None
+    read_only: bool = False
+
+
+def positive(value) -> Optional[str]:
+    ok = isinstance(value, (int, float)) and math.isfinite(value) and value > 0
+    return None if ok else 'must be a finite number > 0'
+
+
+def non_negative(value) -> Optional[str]:
+    ok = isinstance(value, (int, float)) and math.isfinite(value) and value >= 0
+    return None if ok else 'must be a finite number >= 0'
+
+
+def in_range(lo: float, hi: float) -> Callable[[Any], Optional[str]]:
+    def check(value) -> Optional[str]:
+        ok = isinstance(value, (int, float)) and math.isfinite(value) and lo <= value <= hi
+        return None if ok else f'must be in [{lo}, {hi}]'
+    return check
+
+
+def one_of(*choices) -> Callable[[Any], Optional[str]]:
+    def check(value) -> Optional[str]:
+        return None if value in choices else f'must be one of {list(choices)}'
+    return check
+
+
+def finite_list(length: int) -> Callable[[Any], Optional[str]]:
+    def check(value) -> Optional[str]:
+        try:
+            values = [float(v) for v in value]
+        except (TypeError, ValueError):
+            return f'must be a list of {length} numbers'
+        if len(values) != length or not all(math.isfinite(v) for v in values):
+            return f'must be a list of {length} finite numbers'
+        return None
+    return check
+
+
+def check_value(spec: ParamSpec, value) -> None:
+    """Raise ParameterError naming the parameter, the value and the limit."""
+    if spec.check is None:
+        return
+    problem = spec.check(value)
+    if problem is not None:
+        raise ParameterError(f"parameter '{spec.name}' = {value!r}: {problem}")
+
+
+def declare_parameters(node: Node, specs: Iterable[ParamSpec],
+                       on_change: Optional[Callable[[Dict[str, Any]], None]] = None,
+                       cross_check: Optional[Callable[[Dict[str, Any]], None]] = None
+                       ) -> Dict[str, Any]:
+    """Declare, read and validate parameters; validate every later change too.
+
+    Returns the current values. Raises ParameterError at start-up for a bad value.
+    A later change that fails its check (or ``cross_check`` on the merged values) is refused
+    with the reason, and the running values stay as they were. An accepted change is passed
+    to ``on_change`` (a dict of the changed names).
+    """
+    specs = list(specs)
+    by_name = {s.name: s for s in specs}
+    values: Dict[str, Any] = {}
+    for spec in specs:
+        descriptor = ParameterDescriptor(description=spec.description, read_only=spec.read_only)
+        values[spec.name] = node.declare_parameter(spec.name, spec.default, descriptor).value
+    for spec in specs:
+        check_value(spec, values[spec.name])
+    if cross_check is not None:
+        cross_check(values)
+
+    def _on_set(params) -> SetParametersResult:
+        changed = {}
+        try:
+            for param in params:
+                spec = by_name.get(param.name)
+                if spec is None:
+                    continue
+                check_value(spec, param.value)
+                changed[param.name] = param.value
+            if cross_check is not None:
+                cross_check({**values, **changed})
+        except ParameterError as err:
+            node.get_logger().error(str(err))
+            return SetParametersResult(successful=False, reason=str(err))
+        values.update(changed)
+        if changed and on_change is not None:
+            on_change(changed)
+        return SetParametersResult(successful=True)
+
+    node.add_on_set_parameters_callback(_on_set)
+    return values
+
+
+# ----------------------------------------------------------------------------- diagnostics
+
+class Status:
+    """Publishes this node's status on /diagnostics (diagnostic_msgs/DiagnosticArray)."""
+
+    OK = DiagnosticStatus.OK
+    WARN = DiagnosticStatus.WARN
+    ERROR = DiagnosticStatus.ERROR
+
+    def __init__(self, node: Node):
+        self._node = node
+        self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', STATUS_QOS)
+        self.level = self.OK
+        self.message = 'starting'
+
+    def report(self, level, message: str, **values) -> None:
+        self.level, self.message = level, message
+        status = DiagnosticStatus(level=level, name=self._node.get_name(), message=message,
+                                  hardware_id='puma560')
+        status.values = [KeyValue(key=str(k), value=str(v)) for k, v in values.items()]
+        array = DiagnosticArray()
+        array.header.stamp = self._node.get_clock().now().to_msg()
+        array.status = [status]
+        self._pub.publish(array)
+
+
+def guarded(node: Node, status: Status, callback: Callable) -> Callable:
+    """Wrap a callback: an exception is logged with its cause and reported, not raised.
+
+    The process stays up; what the node then does (stop commanding) is the node's decision,
+    through its ``on_callback_error`` method when it has one.
+    """
+    def wrapper(*args):
+        try:
+            return callback(*args)
+        except Exception as err:  # noqa: BLE001 - a control node must not die on one sample
+            node.get_logger().error(
+                f'{callback.__name__} failed: {err!r}\n{traceback.format_exc()}')
+            status.report(Status.ERROR, f'{callback.__name__} failed: {err!r}')
+            handler = getattr(node, 'on_callback_error', None)
+            if handler is not None:
+                handler(err)
+            return None
+    wrapper.__name__ = getattr(callback, '__name__', 'callback')
+    return wrapper
+
+
+def shared_rate_specs() -> list:
+    """The rates every node must agree on (config/cosmos.yaml, section '/**')."""
+    return [
+        ParamSpec('servo_rate_hz', 200.0,
+                  'Control tick rate: servo rate and simulator control period (COSMOS: 200 Hz).',
+                  in_range(1.0, 10000.0)),
+        ParamSpec('dynamics_rate_hz', 100.0,
+                  'Rate of the high-level dynamic coefficients (COSMOS: 100 Hz); '
+                  'servo_rate_hz / dynamics_rate_hz must be a whole number.',
+                  in_range(0.1, 10000.0)),
+        ParamSpec('lockstep', True,
+                  'true: the simulator advances a tick only when every contribution for it '
+                  'has arrived; false: real time, wall-clock paced.',
+                  one_of(True, False)),
+    ]
+
+
+def check_rates(values: Dict[str, Any]) -> None:
+    """servo_rate_hz must be a whole multiple of dynamics_rate_hz."""
+    ratio = values['servo_rate_hz'] / values['dynamics_rate_hz']
+    if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-9:
+        raise ParameterError(
+            f"parameter 'dynamics_rate_hz' = {values['dynamics_rate_hz']!r}: servo_rate_hz "
+            f"({values['servo_rate_hz']}) / dynamics_rate_hz must be a whole number >= 1")
+
+
+def decimation(values: Dict[str, Any]) -> int:
+    """Control ticks per high-level (dynamics) update."""
+    return int(round(values['servo_rate_hz'] / values['dynamics_rate_hz']))
+
+
+def period_ns(values: Dict[str, Any]) -> int:
+    """Control period in integer nanoseconds."""
+    return int(round(1e9 / values['servo_rate_hz']))
+
+
+def default_urdf_path() -> str:
+    """urdf/puma560.urdf as installed by cosmos_bringup (share/cosmos_bringup/urdf)."""
+    from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+    try:
+        return get_package_share_directory('cosmos_bringup') + '/urdf/puma560.urdf'
+    except PackageNotFoundError:
+        return ''
+
+
+def model_specs() -> list:
+    """Parameters naming the robot model and the operational point."""
+    return [
+        ParamSpec('urdf_path', default_urdf_path(),
+                  'Robot description (URDF file); default: share/cosmos_bringup/urdf/'
+                  'puma560.urdf.', _existing_file, read_only=True),
+        ParamSpec('contact_frame', 'finger_contact',
+                  'Operational point: URDF frame at the finger-tip contact point.',
+                  _non_empty, read_only=True),
+    ]
+
+
+def _existing_file(value) -> Optional[str]:
+    import os
+    return None if isinstance(value, str) and os.path.isfile(value) else 'must name an existing file'
+
+
+def _non_empty(value) -> Optional[str]:
+    return None if isinstance(value, str) and value else 'must be a non-empty string'
+
+
+def run_node(factory: Callable[[], Node], args=None) -> None:
+    """ros2/demos main(): init, spin, clean shutdown on Ctrl-C or external shutdown.
+
+    A ParameterError at construction is printed as one clear line and exits with status 2.
+    """
+    import sys
+
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = factory()
+        rclpy.spin(node)
+    except ParameterError as err:
+        print(f'error: {err}', file=sys.stderr)
+        rclpy.try_shutdown()
+        sys.exit(2)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()

@@ -1,0 +1,184 @@
+"""Messages <-> numpy for the COSMOS nodes (the library itself never sees a message).
+
+Frames: R0 = base_link. Quaternions on the wire are ROS order (x, y, z, w).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+import pinocchio as pin
+from cosmos_control import TaskSpecification, rotation_from_quaternion
+from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
+
+MODES = {
+    TaskSpec.MODE_FREE_MOTION: 'free_motion',
+    TaskSpec.MODE_IMPACT_TRANSITION: 'impact_transition',
+    TaskSpec.MODE_CONTACT: 'contact',
+}
+GAIN_FIELDS = ('kp_position', 'kv_position', 'kp_orientation', 'kv_orientation',
+               'k_f', 'k_vf', 'k_m', 'k_vm')
+
+
+def quaternion_xyzw(msg) -> np.ndarray:
+    return np.array([msg.x, msg.y, msg.z, msg.w], dtype=float)
+
+
+def vector3(msg) -> np.ndarray:
+    return np.array([msg.x, msg.y, msg.z], dtype=float)
+
+
+def rotation_to_quaternion_msg(R: np.ndarray, msg) -> None:
+    x, y, z, w = pin.Quaternion(np.asarray(R, dtype=float)).coeffs()
+    msg.x, msg.y, msg.z, msg.w = float(x), float(y), float(z), float(w)
+
+
+def wrench_to_array(msg) -> np.ndarray:
+    """geometry_msgs/Wrench -> (6,) [force; torque]."""
+    return np.concatenate([vector3(msg.force), vector3(msg.torque)])
+
+
+def array_to_wrench(values, msg) -> None:
+    msg.force.x, msg.force.y, msg.force.z = (float(v) for v in values[:3])
+    msg.torque.x, msg.torque.y, msg.torque.z = (float(v) for v in values[3:6])
+
+
+def _finite(field: str, values) -> np.ndarray:
+    array = np.asarray(values, dtype=float)
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f'{field} = {array.tolist()}: every value must be finite')
+    return array
+
+
+@dataclass(frozen=True)
+class DecodedTask:
+    """A validated task specification in library terms (section 2 and 5, 'program decoding').
+
+    All quantities in R0, SI units.
+    """
+
+    mode: str
+    spec: TaskSpecification          # Omega, Omega_tilde (eq. 3, 4)
+    position_d: np.ndarray           # (3,) m
+    rotation_d: np.ndarray           # (3, 3)
+    twist_d: np.ndarray              # (6,) [v; omega], m/s, rad/s
+    accel_d: np.ndarray              # (6,) m/s^2, rad/s^2
+    wrench_d: np.ndarray             # (6,) N, N m, applied by the finger on the environment
+    gains: Optional[dict]            # None: the servo's configured gains
+
+
+def decode_task(msg: TaskSpec) -> DecodedTask:
+    """Check a TaskSpec as a whole and decode it; ValueError names the field and value.
+
+    Nothing of a rejected message takes effect: the caller keeps its previous task.
+    """
+    if msg.mode not in MODES:
+        raise ValueError(f'task_spec.mode = {msg.mode}: must be one of '
+                         f'{sorted(MODES)} ({", ".join(MODES.values())})')
+    R_f = rotation_from_quaternion(quaternion_xyzw(msg.force_frame), field='task_spec.force_frame')
+    R_r = rotation_from_quaternion(quaternion_xyzw(msg.moment_frame),
+                                   field='task_spec.moment_frame')
+    spec = TaskSpecification.from_flags(R_f=R_f, sigma_f=list(msg.sigma_f),
+                                        R_r=R_r, sigma_r=list(msg.sigma_r))
+    position_d = _finite('task_spec.pose_d.position', vector3(msg.pose_d.position))
+    rotation_d = rotation_from_quaternion(quaternion_xyzw(msg.pose_d.orientation),
+                                          field='task_spec.pose_d.orientation')
+    twist_d = _finite('task_spec.twist_d', np.concatenate(
+        [vector3(msg.twist_d.linear), vector3(msg.twist_d.angular)]))
+    accel_d = _finite('task_spec.accel_d', np.concatenate(
+        [vector3(msg.accel_d.linear), vector3(msg.accel_d.angular)]))
+    wrench_d = _finite('task_spec.wrench_d', wrench_to_array(msg.wrench_d))
+    gains = None
+    if msg.use_gains:
+        gains = {}
+        for name in GAIN_FIELDS:
+            value = float(getattr(msg.gains, name))
+            if not math.isfinite(value) or value <= 0.0:
+                raise ValueError(f'task_spec.gains.{name} = {value}: must be a finite number > 0')
+            gains[name] = value
+    return DecodedTask(MODES[msg.mode], spec, position_d, rotation_d, twist_d, accel_d,
+                       wrench_d, gains)
+
+
+def hold_task_msg(position, rotation) -> TaskSpec:
+    """Free motion holding a pose: the task in force before any user specification."""
+    msg = TaskSpec()
+    msg.mode = TaskSpec.MODE_FREE_MOTION
+    msg.force_frame.w = 1.0
+    msg.moment_frame.w = 1.0
+    msg.sigma_f = [1, 1, 1]
+    msg.sigma_r = [1, 1, 1]
+    msg.pose_d.position.x, msg.pose_d.position.y, msg.pose_d.position.z = (
+        float(v) for v in position)
+    rotation_to_quaternion_msg(rotation, msg.pose_d.orientation)
+    return msg
+
+
+def coefficients_to_msg(coeffs, task_msg: TaskSpec, Omega, Omega_tilde, revision: int,
+                        stamp) -> DynamicCoefficients:
+    msg = DynamicCoefficients()
+    msg.header.stamp = stamp
+    msg.header.frame_id = 'base_link'
+    n = int(coeffs.q.shape[0])
+    msg.n = n
+    msg.q = coeffs.q.tolist()
+    msg.j0 = coeffs.J0.ravel().tolist()
+    msg.lambda0 = coeffs.Lambda0.ravel().tolist()
+    msg.b_tilde = coeffs.B_tilde.ravel().tolist()
+    msg.c_tilde = coeffs.C_tilde.ravel().tolist()
+    msg.g = coeffs.g.tolist()
+    p = msg.tip_pose.position
+    p.x, p.y, p.z = (float(v) for v in coeffs.position)
+    rotation_to_quaternion_msg(coeffs.rotation, msg.tip_pose.orientation)
+    msg.omega = np.asarray(Omega).ravel().tolist()
+    msg.omega_tilde = np.asarray(Omega_tilde).ravel().tolist()
+    msg.task = task_msg
+    msg.task_revision = int(revision)
+    return msg
+
+
+@dataclass
+class CoefficientArrays:
+    """DynamicCoefficients unpacked into numpy arrays (eq. 10, 11, 14)."""
+
+    q: np.ndarray
+    J0: np.ndarray
+    Lambda0: np.ndarray
+    B_tilde: np.ndarray
+    C_tilde: np.ndarray
+    g: np.ndarray
+    Omega: np.ndarray
+    Omega_tilde: np.ndarray
+
+
+def coefficients_from_msg(msg: DynamicCoefficients, n_expected: int) -> CoefficientArrays:
+    """Unpack and check sizes and finiteness; ValueError names the field."""
+    n = int(msg.n)
+    if n != n_expected:
+        raise ValueError(f'coefficients.n = {n}: expected {n_expected} joints')
+    pairs = n * (n - 1) // 2
+    shapes = {'q': (n,), 'j0': (6, n), 'lambda0': (6, 6), 'b_tilde': (n, pairs),
+              'c_tilde': (n, n), 'g': (n,), 'omega': (6, 6), 'omega_tilde': (6, 6)}
+    arrays = {}
+    for field, shape in shapes.items():
+        flat = np.asarray(getattr(msg, field), dtype=float)
+        size = int(np.prod(shape))
+        if flat.size != size:
+            raise ValueError(f'coefficients.{field} has {flat.size} values: expected {size}')
+        arrays[field] = _finite(f'coefficients.{field}', flat).reshape(shape)
+    return CoefficientArrays(arrays['q'], arrays['j0'], arrays['lambda0'], arrays['b_tilde'],
+                             arrays['c_tilde'], arrays['g'], arrays['omega'],
+                             arrays['omega_tilde'])
+
+
+def joint_vector(msg, field: str, names, values) -> np.ndarray:
+    """Check a JointState's names/order and one array field; return it as numpy."""
+    if list(msg.name) != list(names):
+        raise ValueError(f'joint_states.name = {list(msg.name)}: expected {list(names)}')
+    array = np.asarray(values, dtype=float)
+    if array.shape != (len(names),):
+        raise ValueError(f'joint_states.{field} has {array.size} values: expected {len(names)}')
+    return _finite(f'joint_states.{field}', array)

@@ -1,0 +1,164 @@
+"""force_sensor: COSMOS sensor processing (low-level system, section 5).
+
+Raw readings -> the wrench F_s the finger tip applies to the environment, in R0 at the
+contact point: bias removal (the ~/tare service), low-pass filtering (cut-off
+cutoff_hz), frame transformation with the current configuration, and a force-rate estimate.
+
+Sources (parameter 'source'):
+  finger: /finger_sensor/raw, three load-cell forces r (N) in the `finger` frame, r = k_s *
+          deflection, the force the environment exerts on the tip. Applied force = -r;
+          the finger sensor measures no moments.
+  wrist:  /wrist_sensor/raw, the six-axis force wrist in the `wrist_ft_sensor` frame, as the
+          simulator documents it; the moment is shifted to the contact point.
+
+Subscribes: /finger_sensor/raw, /wrist_sensor/raw (geometry_msgs/WrenchStamped),
+            /joint_states (sensor_msgs/JointState).
+Publishes:  /force_sensor/wrench, /force_sensor/wrench_rate (geometry_msgs/WrenchStamped,
+            frame base_link, N and N m; rate in N/s and N m/s), /diagnostics.
+Services:   ~/tare (std_srvs/Trigger): average the next tare_samples readings as the bias.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from cosmos_control import OperationalSpaceModel, load_model
+from cosmos_control.sensing import BiasEstimator, ForceRateEstimator, LowPassFilter, wrench_to_base
+from geometry_msgs.msg import WrenchStamped
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+
+from cosmos_nodes.common import (CONTROL_QOS, JOINT_NAMES, ParamSpec, Status, check_rates,
+                                 declare_parameters, guarded, in_range, model_specs, one_of,
+                                 period_ns, positive, run_node, shared_rate_specs, tick_of)
+from cosmos_nodes.conversions import array_to_wrench, joint_vector, wrench_to_array
+
+LOCKED_JOINTS = ('finger_load_cell_x', 'finger_load_cell_y', 'finger_load_cell_z')
+SENSOR_FRAMES = {'finger': 'finger', 'wrist': 'wrist_ft_sensor'}
+
+
+class ForceSensorNode(Node):
+    """Raw sensor readings to the applied wrench in R0."""
+
+    def __init__(self):
+        super().__init__('force_sensor')
+        self.status = Status(self)
+        specs = shared_rate_specs() + model_specs() + [
+            ParamSpec('source', 'finger', "Which sensor feeds the controller: 'finger' (three "
+                      "load cells, forces only) or 'wrist' (six-axis force wrist).",
+                      one_of('finger', 'wrist')),
+            ParamSpec('cutoff_hz', 60.0, 'Low-pass cut-off of the wrench, Hz (below Nyquist of '
+                      'servo_rate_hz).', positive),
+            ParamSpec('rate_cutoff_hz', 30.0, 'Cut-off of the force-rate estimate, Hz.',
+                      positive),
+            ParamSpec('tare_samples', 20, 'Readings averaged by the ~/tare service.',
+                      in_range(1, 100000)),
+        ]
+        self.params = declare_parameters(self, specs, on_change=self._on_params,
+                                         cross_check=self._cross_check)
+        model = load_model(self.params['urdf_path'], locked_joints=LOCKED_JOINTS)
+        self.contact = OperationalSpaceModel(model, frame=self.params['contact_frame'])
+        self.frames = {k: OperationalSpaceModel(model, frame=v) for k, v in SENSOR_FRAMES.items()}
+        self.bias = BiasEstimator(self.params['tare_samples'])
+        self._on_params({})
+
+        self.raw = {'finger': None, 'wrist': None}
+        self.joint_msg = None
+        self.last_tick = None
+        self.last_out = None
+        self.pub = self.create_publisher(WrenchStamped, '/force_sensor/wrench', CONTROL_QOS)
+        self.pub_rate = self.create_publisher(WrenchStamped, '/force_sensor/wrench_rate',
+                                              CONTROL_QOS)
+        g = lambda cb: guarded(self, self.status, cb)  # noqa: E731
+        self.create_subscription(WrenchStamped, '/finger_sensor/raw', g(self.on_finger),
+                                 CONTROL_QOS)
+        self.create_subscription(WrenchStamped, '/wrist_sensor/raw', g(self.on_wrist),
+                                 CONTROL_QOS)
+        self.create_subscription(JointState, '/joint_states', g(self.on_joint_state),
+                                 CONTROL_QOS)
+        self.create_service(Trigger, '~/tare', self.on_tare)
+        self.status.report(Status.OK, f'source {self.params["source"]}')
+
+    def _cross_check(self, values) -> None:
+        check_rates(values)
+        nyquist = values['servo_rate_hz'] / 2.0
+        for name in ('cutoff_hz', 'rate_cutoff_hz'):
+            if values[name] >= nyquist:
+                from cosmos_nodes.common import ParameterError
+                raise ParameterError(f"parameter '{name}' = {values[name]!r}: must be below "
+                                     f'servo_rate_hz / 2 = {nyquist}')
+
+    def _on_params(self, changed) -> None:
+        self.period_ns = period_ns(self.params)
+        dt = self.period_ns * 1e-9
+        self.filter = LowPassFilter(self.params['cutoff_hz'], dt, size=6)
+        self.rate = ForceRateEstimator(self.params['rate_cutoff_hz'], dt, size=6)
+        if 'source' in changed or 'tare_samples' in changed:
+            self.bias = BiasEstimator(self.params['tare_samples'])
+
+    def on_tare(self, request, response):
+        self.bias.start()
+        response.success = True
+        response.message = (f'averaging the next {self.params["tare_samples"]} '
+                            f'{self.params["source"]} readings as the bias')
+        self.get_logger().info(response.message)
+        return response
+
+    def on_finger(self, msg: WrenchStamped) -> None:
+        self.raw['finger'] = msg
+        self.try_publish()
+
+    def on_wrist(self, msg: WrenchStamped) -> None:
+        self.raw['wrist'] = msg
+        self.try_publish()
+
+    def on_joint_state(self, msg: JointState) -> None:
+        self.joint_msg = msg
+        self.try_publish(resend=True)
+
+    def try_publish(self, resend: bool = False) -> None:
+        """Publish F_s for the pending tick; resend: answer a repeated joint state again."""
+        source = self.params['source']
+        raw = self.raw[source]
+        if raw is None or self.joint_msg is None:
+            return
+        tick = tick_of(self.joint_msg.header.stamp, self.period_ns)
+        if tick == self.last_tick:
+            if resend and self.last_out is not None and self.params['lockstep']:
+                for pub, out in zip((self.pub, self.pub_rate), self.last_out):
+                    pub.publish(out)    # a re-sent tick: the same answer again
+            return
+        if self.params['lockstep'] and tick_of(raw.header.stamp, self.period_ns) != tick:
+            return
+        reading = wrench_to_array(raw.wrench)
+        if not np.all(np.isfinite(reading)):
+            raise ValueError(f'{source}_sensor/raw = {reading.tolist()}: not finite')
+        reading = self.bias.update(reading)
+        q = joint_vector(self.joint_msg, 'position', JOINT_NAMES, self.joint_msg.position)
+        p_sensor, R_sensor = self.frames[source].contact_pose(q)
+        p_contact, _ = self.contact.contact_pose(q)
+        if source == 'finger':
+            applied_sensor = np.concatenate([-reading[:3], np.zeros(3)])
+        else:
+            applied_sensor = reading
+        F_s = wrench_to_base(R_sensor, p_sensor, p_contact, applied_sensor)
+        F_s = self.filter.update(F_s)
+        Fdot = self.rate.update(F_s)
+        self.last_tick = tick
+        outs = []
+        for pub, values in ((self.pub, F_s), (self.pub_rate, Fdot)):
+            out = WrenchStamped()
+            out.header.stamp = self.joint_msg.header.stamp
+            out.header.frame_id = 'base_link'
+            array_to_wrench(values, out.wrench)
+            pub.publish(out)
+            outs.append(out)
+        self.last_out = outs
+
+
+def main(args=None):
+    run_node(ForceSensorNode, args)
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,211 @@
+"""position_servo and orientation_servo: the COSMOS low-level processors (section 5, Fig. 3).
+
+Each computes its part of the unified command of eq. 17 at servo_rate_hz (COSMOS: 200 Hz):
+
+    Gamma = J0^T [Lambda0 (Omega F_m* + Omega_tilde F_s*) + Omega_tilde F_a*] + b_tilde + g
+
+The translation rows (position servo: motion along Omega's position block, force along
+Omega_tilde's) and the rotation rows (orientation servo: rotations and moments) superpose
+because Omega and Omega_tilde are block diagonal; the simulator sums the two contributions.
+The position servo also adds b_tilde + g: b_tilde is evaluated here, at servo rate, from the
+latest B_tilde, C_tilde and the CURRENT qd (eq. 11), g from the latest coefficients. The
+contact-frame pose is computed at servo rate from the current q (cheap forward kinematics);
+the twist is J0 qd with the latest J0 and the current qd.
+
+Mode impact_transition applies eq. 18 (pure dissipation along the force directions); when
+transition_duration_s > 0 the servo changes to eq. 17 / eq. 22 itself once contact has been
+sensed for that long (both servos see the same wrench stream, so they change on the same tick).
+
+Subscribes: /joint_states, /dynamics/coefficients, /force_sensor/wrench,
+            /force_sensor/wrench_rate.
+Publishes:  /<node>/torque (sensor_msgs/JointState, effort = joint torque contribution, N m,
+            stamped with the tick it answers), /diagnostics.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from cosmos_control import ImpactTransition, OperationalSpaceModel, load_model
+from cosmos_control import control_laws as laws
+from cosmos_interfaces.msg import DynamicCoefficients
+from geometry_msgs.msg import WrenchStamped
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from cosmos_nodes.common import (CONTROL_QOS, JOINT_NAMES, ParamSpec, Status, check_rates,
+                                 decimation, declare_parameters, guarded, model_specs,
+                                 non_negative, period_ns, positive, run_node,
+                                 shared_rate_specs, tick_of)
+from cosmos_nodes.conversions import (coefficients_from_msg, decode_task, joint_vector,
+                                      wrench_to_array)
+
+BLOCKS = {
+    # block: (node name, gain parameters (kp, kv, k_force, k_velocity_damping, k_rate))
+    'translation': ('position_servo', ('kp_position', 'kv_position', 'k_f', 'k_vf', 'k_fdot')),
+    'rotation': ('orientation_servo',
+                 ('kp_orientation', 'kv_orientation', 'k_m', 'k_vm', 'k_mdot')),
+}
+LOCKED_JOINTS = ('finger_load_cell_x', 'finger_load_cell_y', 'finger_load_cell_z')
+
+
+def gain_specs(block: str) -> list:
+    if block == 'translation':
+        return [
+            ParamSpec('kp_position', 400.0, 'k_p of eq. 9 for translation, 1/s^2.', positive),
+            ParamSpec('kv_position', 40.0, 'k_v of eq. 9 for translation, 1/s.', positive),
+            ParamSpec('k_f', 1.0, 'Force error gain K_f of eq. 22 (dimensionless).',
+                      non_negative),
+            ParamSpec('k_vf', 60.0, 'Velocity damping K_vf along force directions '
+                      '(eq. 16, 18, 22), 1/s.', non_negative),
+            ParamSpec('k_fdot', 0.0, 'Force-rate feedback gain (after eq. 18), s.',
+                      non_negative),
+        ]
+    return [
+        ParamSpec('kp_orientation', 400.0, 'k_p of eq. 9 for rotation, 1/s^2.', positive),
+        ParamSpec('kv_orientation', 40.0, 'k_v of eq. 9 for rotation, 1/s.', positive),
+        ParamSpec('k_m', 1.0, 'Moment error gain (rotation block of eq. 22).', non_negative),
+        ParamSpec('k_vm', 40.0, 'Angular velocity damping along moment directions, 1/s.',
+                  non_negative),
+        ParamSpec('k_mdot', 0.0, 'Moment-rate feedback gain, s.', non_negative),
+    ]
+
+
+class ServoNode(Node):
+    """One low-level processor: the translation or the rotation rows of eq. 17."""
+
+    def __init__(self, block: str):
+        name, self.gain_names = BLOCKS[block]
+        super().__init__(name)
+        self.block = block
+        self.status = Status(self)
+        specs = shared_rate_specs() + model_specs() + gain_specs(block) + [
+            ParamSpec('transition_duration_s', 0.05,
+                      'Impact transition (eq. 18) lasts this long after contact is sensed, '
+                      'then eq. 17 takes over; 0 keeps eq. 18 until the task changes.',
+                      non_negative),
+            ParamSpec('contact_threshold_n', 1.0,
+                      'Sensed force along the force directions that counts as contact, N.',
+                      positive),
+            ParamSpec('add_dynamics_compensation', block == 'translation',
+                      'Add b_tilde + g (eq. 11, 14) to this contribution (exactly one servo).',
+                      None, True),
+        ]
+        self.params = declare_parameters(self, specs, on_change=self._on_params,
+                                         cross_check=check_rates)
+        model = load_model(self.params['urdf_path'], locked_joints=LOCKED_JOINTS)
+        self.kinematics = OperationalSpaceModel(model, frame=self.params['contact_frame'])
+        self.n = model.nv
+        self._on_params({})
+        self.transition = ImpactTransition(self.params['transition_duration_s'],
+                                           self.params['contact_threshold_n'])
+
+        self.joint_msg = None
+        self.coeff_msg = None
+        self.coeffs = None
+        self.wrench_msg = None
+        self.wrench_rate = np.zeros(6)
+        self.last_answered = None     # (tick, torque msg)
+        self.task_revision = None
+
+        self.pub = self.create_publisher(JointState, f'/{name}/torque', CONTROL_QOS)
+        g = lambda cb: guarded(self, self.status, cb)  # noqa: E731
+        self.create_subscription(JointState, '/joint_states', g(self.on_joint_state),
+                                 CONTROL_QOS)
+        self.create_subscription(DynamicCoefficients, '/dynamics/coefficients',
+                                 g(self.on_coefficients), CONTROL_QOS)
+        self.create_subscription(WrenchStamped, '/force_sensor/wrench', g(self.on_wrench),
+                                 CONTROL_QOS)
+        self.create_subscription(WrenchStamped, '/force_sensor/wrench_rate',
+                                 g(self.on_wrench_rate), CONTROL_QOS)
+        self.status.report(Status.OK, 'waiting for coefficients')
+
+    def _on_params(self, changed) -> None:
+        self.decimation = decimation(self.params)
+        self.period_ns = period_ns(self.params)
+        if hasattr(self, 'transition'):
+            self.transition.duration = self.params['transition_duration_s']
+            self.transition.threshold = self.params['contact_threshold_n']
+
+    # ------------------------------------------------------------------ inputs
+    def on_joint_state(self, msg: JointState) -> None:
+        self.joint_msg = msg
+        self.try_answer(resend=True)
+
+    def on_coefficients(self, msg: DynamicCoefficients) -> None:
+        self.coeffs = coefficients_from_msg(msg, self.n)
+        self.coeff_msg = msg
+        self.try_answer()
+
+    def on_wrench(self, msg: WrenchStamped) -> None:
+        self.wrench_msg = msg
+        self.try_answer()
+
+    def on_wrench_rate(self, msg: WrenchStamped) -> None:
+        self.wrench_rate = wrench_to_array(msg.wrench)
+
+    # ------------------------------------------------------------------ servo
+    def try_answer(self, resend: bool = False) -> None:
+        """Answer the pending joint state when its inputs are there (lockstep: exact ticks).
+
+        resend: the call comes from a joint state; one that repeats the tick already answered
+        is a re-send by the simulator, answered with the same torque.
+        """
+        if self.joint_msg is None or self.coeff_msg is None or self.wrench_msg is None:
+            return
+        tick = tick_of(self.joint_msg.header.stamp, self.period_ns)
+        if self.last_answered is not None and self.last_answered[0] == tick:
+            if resend and self.params['lockstep']:
+                self.pub.publish(self.last_answered[1])  # a re-sent tick: same answer
+            return
+        if self.params['lockstep']:
+            coeff_tick = tick_of(self.coeff_msg.header.stamp, self.period_ns)
+            wrench_tick = tick_of(self.wrench_msg.header.stamp, self.period_ns)
+            if coeff_tick != tick - tick % self.decimation or wrench_tick != tick:
+                return
+        out = self.compute(tick)
+        self.last_answered = (tick, out)
+        self.pub.publish(out)
+
+    def compute(self, tick: int) -> JointState:
+        js = self.joint_msg
+        q = joint_vector(js, 'position', JOINT_NAMES, js.position)
+        qd = joint_vector(js, 'velocity', JOINT_NAMES, js.velocity)
+        c = self.coeffs
+        task = self.coeff_msg.task
+        if self.coeff_msg.task_revision != self.task_revision:
+            self.task_revision = self.coeff_msg.task_revision
+            self.transition.reset()
+            self.task = decode_task(task)
+        t = self.task
+        gains = t.gains or {}
+        kp, kv, k_force, k_damp, k_rate = (gains.get(n, self.params[n]) for n in self.gain_names)
+        position, rotation = self.kinematics.contact_pose(q)
+        twist = c.J0 @ qd
+        F_s = wrench_to_array(self.wrench_msg.wrench)
+        mode = t.mode
+        if mode == 'impact_transition':
+            mode = self.transition.update(F_s, c.Omega_tilde, self.period_ns * 1e-9)
+        tau = laws.servo_contribution(
+            block=self.block, mode=mode, J0=c.J0, Lambda0=c.Lambda0, Omega=c.Omega,
+            Omega_tilde=c.Omega_tilde, position=position, rotation=rotation, twist=twist,
+            position_d=t.position_d, rotation_d=t.rotation_d, twist_d=t.twist_d,
+            accel_d=t.accel_d, F_d=t.wrench_d, F_s=F_s, Fdot_s=self.wrench_rate,
+            kp=kp, kv=kv, k_force=k_force, k_damping=k_damp, k_rate=k_rate)
+        if self.params['add_dynamics_compensation']:
+            tau = tau + laws.b_tilde_from_coefficients(c.B_tilde, c.C_tilde, qd) + c.g
+        out = JointState()
+        out.header.stamp = js.header.stamp
+        out.header.frame_id = self.get_name()
+        out.name = list(JOINT_NAMES)
+        out.effort = tau.tolist()
+        if self.status.message != mode:
+            self.status.report(Status.OK, mode, tick=tick, task_revision=self.task_revision)
+        return out
+
+
+def main_position(args=None):
+    run_node(lambda: ServoNode('translation'), args)
+
+
+def main_orientation(args=None):
+    run_node(lambda: ServoNode('rotation'), args)

@@ -1,0 +1,26 @@
+from setuptools import find_packages, setup
+
+package_name = 'puma_sim'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='COSMOS maintainers',
+    maintainer_email='maintainers@cosmos-control.org',
+    description='Torque-controlled PUMA 560 in PyBullet with finger force sensor, force '
+                'wrist, joint friction and a contact environment.',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            'puma_sim = puma_sim.puma_sim_node:main',
+        ],
+    },
+)
