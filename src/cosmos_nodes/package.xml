@@ -16,6 +16,8 @@
   <exec_depend>cosmos_interfaces</exec_depend>
   <exec_depend>cosmos_control</exec_depend>
 
+  <test_depend>ament_flake8</test_depend>
+  <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -213,6 +213,10 @@ def main(argv=None) -> int:
     if args.timeout <= 0:
         parser.error(f'--timeout {args.timeout}: must be > 0')
 
+    # Ctrl-C (SIGINT) and SIGTERM both stop the graph; SIGINT is re-armed because a shell
+    # starts background jobs with it ignored.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     graph = CosmosGraph(params_files=args.params_file or (), log_dir=args.log_dir)
     rclpy.init()
     node = rclpy.create_node('cosmos_bringup')

@@ -64,6 +64,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help='sigma_f flags in the force frame (1 = free motion); default 1 1 0')
     force.add_argument('--mode', choices=['contact', 'impact_transition'], default='contact',
                        help='contact (eq. 17, 22) or impact_transition (eq. 18) first')
+    force.add_argument('--approach-speed', type=float, default=0.05,
+                       help='impact_transition: speed towards the surface along the force '
+                       'direction before contact, m/s (default 0.05)')
     force.add_argument('--position', nargs=3, type=float, default=None,
                        metavar=('X', 'Y', 'Z'),
                        help='desired position for the free directions (default: current)')
@@ -118,6 +121,9 @@ def make_spec(args, coeffs) -> 'object':
         if args.position is not None:
             (spec.pose_d.position.x, spec.pose_d.position.y,
              spec.pose_d.position.z) = args.position
+        v = args.approach_speed * f / np.linalg.norm(f) if args.mode == 'impact_transition' \
+            else np.zeros(3)
+        spec.twist_d.linear.x, spec.twist_d.linear.y, spec.twist_d.linear.z = (float(c) for c in v)
     else:
         spec.mode = MODE_NAMES[args.mode]
     return spec
@@ -134,6 +140,10 @@ def main(argv: Optional[List[str]] = None) -> int:
             parser.error(f'--free {args.free}: flags must be 0 or 1')
         if not np.all(np.isfinite(args.direction)) or np.linalg.norm(args.direction) < 1e-9:
             parser.error(f'--direction {args.direction}: must be a finite non-zero vector')
+        if not (math.isfinite(args.newtons) and 0.0 <= args.newtons <= 100.0):
+            parser.error(f'--newtons {args.newtons}: must be between 0 and 100 N')
+        if not (math.isfinite(args.approach_speed) and 0.0 < args.approach_speed <= 0.5):
+            parser.error(f'--approach-speed {args.approach_speed}: must be in (0, 0.5] m/s')
 
     import rclpy
     from cosmos_interfaces.msg import TaskSpec

@@ -27,9 +27,9 @@ from typing import Optional, Union
 
 import numpy as np
 
-from .operational_space import Coefficients, orientation_error
 # re-exported: a servo evaluates eq. 11 itself at servo rate (laws.b_tilde_from_coefficients)
 from .operational_space import b_tilde_from_coefficients  # noqa: F401
+from .operational_space import Coefficients, orientation_error
 
 Gain = Union[float, np.ndarray]
 

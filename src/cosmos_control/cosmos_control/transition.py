@@ -1,4 +1,5 @@
-"""Impact transition control as a sequence of phases (paper, section 4, eq. 18).
+"""
+Impact transition control as a sequence of phases (paper, section 4, eq. 18).
 
 The paper's strategy for the change from free to constrained motion is "a pure dissipation
 of the energy at the impact": for a duration "in the order of tens of milliseconds" the

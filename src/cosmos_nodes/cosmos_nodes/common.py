@@ -1,4 +1,5 @@
-"""Plumbing shared by the COSMOS nodes: QoS, sim-time ticks, parameters, diagnostics.
+"""
+Plumbing shared by the COSMOS nodes: QoS, sim-time ticks, parameters, diagnostics.
 
 Nothing here computes control; the mathematics lives in the pure ``cosmos_control`` library.
 
@@ -11,9 +12,9 @@ same on a slow or a loaded machine.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import math
 import traceback
-from dataclasses import dataclass
 from typing import Any, Callable, Dict, Iterable, Optional
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -78,7 +79,8 @@ class ParameterError(ValueError):
 
 @dataclass(frozen=True)
 class ParamSpec:
-    """A declared parameter: name, default, description and a check.
+    """
+    A declared parameter: name, default, description and a check.
 
     ``check(value)`` returns None when the value is acceptable, otherwise a text stating the
     limit (e.g. 'must be > 0'), which becomes part of the error message.
@@ -139,7 +141,8 @@ def declare_parameters(node: Node, specs: Iterable[ParamSpec],
                        on_change: Optional[Callable[[Dict[str, Any]], None]] = None,
                        cross_check: Optional[Callable[[Dict[str, Any]], None]] = None
                        ) -> Dict[str, Any]:
-    """Declare, read and validate parameters; validate every later change too.
+    """
+    Declare, read and validate parameters; validate every later change too.
 
     Returns the current values. Raises ParameterError at start-up for a bad value.
     A later change that fails its check (or ``cross_check`` on the merged values) is refused
@@ -207,7 +210,8 @@ class Status:
 
 
 def guarded(node: Node, status: Status, callback: Callable) -> Callable:
-    """Wrap a callback: an exception is logged with its cause and reported, not raised.
+    """
+    Wrap a callback: an exception is logged with its cause and reported, not raised.
 
     The process stays up; what the node then does (stop commanding) is the node's decision,
     through its ``on_callback_error`` method when it has one.
@@ -228,7 +232,7 @@ def guarded(node: Node, status: Status, callback: Callable) -> Callable:
 
 
 def shared_rate_specs() -> list:
-    """The rates every node must agree on (config/cosmos.yaml, section '/**')."""
+    """Return the rates every node must agree on (config/cosmos.yaml, section '/**')."""
     return [
         ParamSpec('servo_rate_hz', 200.0,
                   'Control tick rate: servo rate and simulator control period (COSMOS: 200 Hz).',
@@ -286,7 +290,9 @@ def model_specs() -> list:
 
 def _existing_file(value) -> Optional[str]:
     import os
-    return None if isinstance(value, str) and os.path.isfile(value) else 'must name an existing file'
+    if isinstance(value, str) and os.path.isfile(value):
+        return None
+    return 'must name an existing file'
 
 
 def _non_empty(value) -> Optional[str]:
@@ -294,7 +300,8 @@ def _non_empty(value) -> Optional[str]:
 
 
 def run_node(factory: Callable[[], Node], args=None) -> None:
-    """ros2/demos main(): init, spin, clean shutdown on Ctrl-C or external shutdown.
+    """
+    ros2/demos main(): init, spin, clean shutdown on Ctrl-C or external shutdown.
 
     A ParameterError at construction is printed as one clear line and exits with status 2.
     """

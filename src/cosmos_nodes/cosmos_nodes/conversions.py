@@ -1,18 +1,19 @@
-"""Messages <-> numpy for the COSMOS nodes (the library itself never sees a message).
+"""
+Messages <-> numpy for the COSMOS nodes (the library itself never sees a message).
 
 Frames: R0 = base_link. Quaternions on the wire are ROS order (x, y, z, w).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 from typing import Optional
 
+from cosmos_control import rotation_from_quaternion, TaskSpecification
+from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 import numpy as np
 import pinocchio as pin
-from cosmos_control import TaskSpecification, rotation_from_quaternion
-from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 
 MODES = {
     TaskSpec.MODE_FREE_MOTION: 'free_motion',
@@ -55,7 +56,8 @@ def _finite(field: str, values) -> np.ndarray:
 
 @dataclass(frozen=True)
 class DecodedTask:
-    """A validated task specification in library terms (section 2 and 5, 'program decoding').
+    """
+    A validated task specification in library terms (section 2 and 5, 'program decoding').
 
     All quantities in R0, SI units.
     """
@@ -71,7 +73,8 @@ class DecodedTask:
 
 
 def decode_task(msg: TaskSpec) -> DecodedTask:
-    """Check a TaskSpec as a whole and decode it; ValueError names the field and value.
+    """
+    Check a TaskSpec as a whole and decode it; ValueError names the field and value.
 
     Nothing of a rejected message takes effect: the caller keeps its previous task.
     """

@@ -1,4 +1,5 @@
-"""dynamics: the COSMOS high-level processor (paper section 5, Fig. 3).
+"""
+dynamics: the COSMOS high-level processor (paper section 5, Fig. 3).
 
 At dynamics_rate_hz (COSMOS: 100 Hz; every servo_rate_hz / dynamics_rate_hz control ticks)
 it computes the configuration-dependent coefficients J0, Lambda0, B_tilde, C_tilde, g and the
@@ -11,17 +12,16 @@ Publishes:  /dynamics/coefficients (cosmos_interfaces/DynamicCoefficients), /dia
 
 from __future__ import annotations
 
-import numpy as np
-from cosmos_control import OperationalSpaceModel, load_model
+from cosmos_control import load_model, OperationalSpaceModel
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
-from rclpy.node import Node
-from sensor_msgs.msg import JointState
-
-from cosmos_nodes.common import (CONTROL_QOS, JOINT_NAMES, TASK_QOS, ParamSpec, Status,
-                                 check_rates, decimation, declare_parameters, guarded,
-                                 model_specs, shared_rate_specs, tick_of, period_ns)
+from cosmos_nodes.common import (check_rates, CONTROL_QOS, decimation, declare_parameters,
+                                 guarded, JOINT_NAMES, model_specs, ParamSpec, period_ns,
+                                 shared_rate_specs, Status, TASK_QOS, tick_of)
 from cosmos_nodes.conversions import (coefficients_to_msg, decode_task, hold_task_msg,
                                       joint_vector)
+import numpy as np
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
 
 LOCKED_JOINTS = ('finger_load_cell_x', 'finger_load_cell_y', 'finger_load_cell_z')
 

@@ -1,4 +1,5 @@
-"""force_sensor: COSMOS sensor processing (low-level system, section 5).
+"""
+force_sensor: COSMOS sensor processing (low-level system, section 5).
 
 Raw readings -> the wrench F_s the finger tip applies to the environment, in R0 at the
 contact point: bias removal (the ~/tare service), low-pass filtering (cut-off
@@ -20,18 +21,18 @@ Services:   ~/tare (std_srvs/Trigger): average the next tare_samples readings as
 
 from __future__ import annotations
 
-import numpy as np
-from cosmos_control import OperationalSpaceModel, load_model
+from cosmos_control import load_model, OperationalSpaceModel
 from cosmos_control.sensing import BiasEstimator, ForceRateEstimator, LowPassFilter, wrench_to_base
+from cosmos_nodes.common import (check_rates, CONTROL_QOS, declare_parameters, guarded,
+                                 in_range, JOINT_NAMES, model_specs, one_of, ParamSpec,
+                                 period_ns, positive, run_node, shared_rate_specs, Status,
+                                 tick_of)
+from cosmos_nodes.conversions import array_to_wrench, joint_vector, wrench_to_array
 from geometry_msgs.msg import WrenchStamped
+import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
-
-from cosmos_nodes.common import (CONTROL_QOS, JOINT_NAMES, ParamSpec, Status, check_rates,
-                                 declare_parameters, guarded, in_range, model_specs, one_of,
-                                 period_ns, positive, run_node, shared_rate_specs, tick_of)
-from cosmos_nodes.conversions import array_to_wrench, joint_vector, wrench_to_array
 
 LOCKED_JOINTS = ('finger_load_cell_x', 'finger_load_cell_y', 'finger_load_cell_z')
 SENSOR_FRAMES = {'finger': 'finger', 'wrist': 'wrist_ft_sensor'}

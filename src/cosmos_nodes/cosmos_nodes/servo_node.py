@@ -1,4 +1,5 @@
-"""position_servo and orientation_servo: the COSMOS low-level processors (section 5, Fig. 3).
+"""
+position_servo and orientation_servo: the COSMOS low-level processors (section 5, Fig. 3).
 
 Each computes its part of the unified command of eq. 17 at servo_rate_hz (COSMOS: 200 Hz):
 
@@ -24,20 +25,19 @@ Publishes:  /<node>/torque (sensor_msgs/JointState, effort = joint torque contri
 
 from __future__ import annotations
 
-import numpy as np
-from cosmos_control import ImpactTransition, OperationalSpaceModel, load_model
 from cosmos_control import control_laws as laws
+from cosmos_control import ImpactTransition, load_model, OperationalSpaceModel
 from cosmos_interfaces.msg import DynamicCoefficients
-from geometry_msgs.msg import WrenchStamped
-from rclpy.node import Node
-from sensor_msgs.msg import JointState
-
-from cosmos_nodes.common import (CONTROL_QOS, JOINT_NAMES, ParamSpec, Status, check_rates,
-                                 decimation, declare_parameters, guarded, model_specs,
-                                 non_negative, period_ns, positive, run_node,
-                                 shared_rate_specs, tick_of)
+from cosmos_nodes.common import (check_rates, CONTROL_QOS, decimation, declare_parameters,
+                                 guarded, JOINT_NAMES, model_specs, non_negative, ParamSpec,
+                                 period_ns, positive, run_node, shared_rate_specs, Status,
+                                 tick_of)
 from cosmos_nodes.conversions import (coefficients_from_msg, decode_task, joint_vector,
                                       wrench_to_array)
+from geometry_msgs.msg import WrenchStamped
+import numpy as np
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
 
 BLOCKS = {
     # block: (node name, gain parameters (kp, kv, k_force, k_velocity_damping, k_rate))
@@ -145,7 +145,8 @@ class ServoNode(Node):
 
     # ------------------------------------------------------------------ servo
     def try_answer(self, resend: bool = False) -> None:
-        """Answer the pending joint state when its inputs are there (lockstep: exact ticks).
+        """
+        Answer the pending joint state when its inputs are there (lockstep: exact ticks).
 
         resend: the call comes from a joint state; one that repeats the tick already answered
         is a re-send by the simulator, answered with the same torque.

@@ -1,4 +1,5 @@
-"""puma_sim: the PUMA 560 in PyBullet as a ROS 2 node (the plant of Fig. 3).
+"""
+puma_sim: the PUMA 560 in PyBullet as a ROS 2 node (the plant of Fig. 3).
 
 Torque-controlled; the arm torque applied over a control tick is the SUM of the latest
 contributions on the topics in 'contributions' (position and orientation servo: their sum is
@@ -31,18 +32,17 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
+from cosmos_nodes.common import (_existing_file, check_rates, CONTROL_QOS, declare_parameters,
+                                 default_urdf_path, finite_list, guarded, JOINT_NAMES,
+                                 non_negative, ns_to_stamp, one_of, ParamSpec, period_ns,
+                                 positive, run_node, shared_rate_specs, stamp_to_ns, Status)
+from cosmos_nodes.conversions import array_to_wrench, vector3
 from geometry_msgs.msg import WrenchStamped
+import numpy as np
+from puma_sim.simulation import default_environment, PumaSimulation, SimulationConfig
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-
-from cosmos_nodes.common import (CONTROL_QOS, JOINT_NAMES, ParamSpec, Status, check_rates,
-                                 declare_parameters, finite_list, guarded, ns_to_stamp,
-                                 non_negative, one_of, period_ns, positive, run_node, shared_rate_specs,
-                                 stamp_to_ns, default_urdf_path, _existing_file)
-from cosmos_nodes.conversions import array_to_wrench, vector3
-from puma_sim.simulation import default_environment, PumaSimulation, SimulationConfig
 
 ENV_OBJECTS = ('table', 'incline', 'cylinder')
 CONTACT_KEYS = ('stiffness', 'damping', 'friction')
@@ -119,7 +119,7 @@ class PumaSimNode(Node):
 
         self.tick = 0
         self.sources = list(self.params['contributions'])
-        self.latest = {s: None for s in self.sources}     # topic -> (tick, effort array)
+        self.latest = dict.fromkeys(self.sources)     # topic -> (tick, effort array)
         self.applied = np.zeros(6)
         self.last_progress = time.monotonic()
         self.last_sent = 0.0
@@ -143,7 +143,8 @@ class PumaSimNode(Node):
             self.create_timer(0.01, guarded(self, self.status, self.watchdog))
             self.publish_state()
         else:
-            self.create_timer(self.period_ns * 1e-9, guarded(self, self.status, self.realtime_tick))
+            self.create_timer(self.period_ns * 1e-9,
+                              guarded(self, self.status, self.realtime_tick))
         self.status.report(Status.OK, 'running', mode='lockstep' if self.params['lockstep']
                            else 'real time')
 

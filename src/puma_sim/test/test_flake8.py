@@ -19,8 +19,7 @@ import pytest
 @pytest.mark.linter
 def test_flake8():
     main_with_errors = pytest.importorskip('ament_flake8.main').main_with_errors
-    # puma_sim_node.py is the lead's file, still being written; lint it when it is done.
-    rc, errors = main_with_errors(argv=['--exclude', 'puma_sim/puma_sim_node.py'])
+    rc, errors = main_with_errors(argv=[])
     assert rc == 0, \
         'Found %d code style errors / warnings:\n' % len(errors) + \
         '\n'.join(errors)

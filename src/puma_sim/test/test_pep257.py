@@ -19,6 +19,5 @@ import pytest
 @pytest.mark.pep257
 def test_pep257():
     main = pytest.importorskip('ament_pep257.main').main
-    # puma_sim_node.py is the lead's file, still being written; lint it when it is done.
-    rc = main(argv=['.', 'test', '--exclude', 'puma_sim/puma_sim_node.py'])
+    rc = main(argv=['.', 'test'])
     assert rc == 0, 'Found code style errors / warnings'
