@@ -1,4 +1,5 @@
-"""Fixtures for whole-graph tests: the five nodes as separate processes, always stopped.
+"""
+Fixtures for whole-graph tests: the five nodes as separate processes, always stopped.
 
 The test process has its own rclpy node (an Observer) that publishes task specifications and
 records what the graph publishes, indexed by simulated time.
@@ -9,14 +10,12 @@ from __future__ import annotations
 import os
 from typing import List
 
-import numpy as np
-import pytest
-
-import rclpy  # noqa: E402
-
 from cosmos_bringup.graph import CosmosGraph  # noqa: E402
 from cosmos_bringup.observer import start_observed_graph  # noqa: E402
-from cosmos_control import OperationalSpaceModel, load_puma_model  # noqa: E402
+from cosmos_control import load_puma_model, OperationalSpaceModel  # noqa: E402
+import numpy as np
+import pytest
+import rclpy  # noqa: E402
 
 REPO = os.path.dirname(os.path.dirname(os.path.realpath(__file__)))
 URDF = os.path.join(REPO, 'urdf', 'puma560.urdf')
@@ -33,7 +32,8 @@ _RUNNING: List[CosmosGraph] = []
 
 
 def start_graph(log_dir: str, overrides=None, order=None, wait: bool = True, name='observer'):
-    """Start a graph and an Observer; the caller stops both (see the fixtures).
+    """
+    Start a graph and an Observer; the caller stops both (see the fixtures).
 
     Two graphs on one ROS domain would hear each other's topics: refuse a second one.
     """
@@ -47,7 +47,7 @@ def start_graph(log_dir: str, overrides=None, order=None, wait: bool = True, nam
 
 @pytest.fixture
 def make_graph(ros, tmp_path):
-    """Factory: start a graph with parameter overrides; every graph is stopped afterwards."""
+    """Return a factory starting graphs with parameter overrides; all are stopped after."""
     started = []
 
     def factory(overrides=None, order=None, wait: bool = True):
@@ -63,7 +63,7 @@ def make_graph(ros, tmp_path):
 
 
 def config_params(node: str) -> dict:
-    """The parameters config/cosmos.yaml gives a node (merged with the '/**' section)."""
+    """Return the parameters config/cosmos.yaml gives a node (merged with section '/**')."""
     import yaml
     with open(os.path.join(REPO, 'config', 'cosmos.yaml')) as f:
         data = yaml.safe_load(f)
@@ -84,7 +84,7 @@ def inverse_kinematics(kin: OperationalSpaceModel, q0, p_d, R_d, iterations: int
 
 
 def incline_start():
-    """Configuration 4 cm above the inclined plane's top centre, finger along -normal."""
+    """Return a configuration 4 cm above the incline's top centre, finger along -normal."""
     params = config_params('puma_sim')
     roll, pitch, yaw = params['incline.rpy']
     import pinocchio as pin

@@ -1,4 +1,5 @@
-"""Whole-graph contact tests: five nodes as separate processes in lockstep.
+"""
+Whole-graph contact tests: five nodes as separate processes in lockstep.
 
 Tolerances: 0.2 N in steady state and 1 mm in the surface plane are the task's targets.
 With the finger at rest on the surface, eq. 22 has no steady-state error in the force
@@ -9,9 +10,9 @@ static friction (mu = 0.3) holds the tangential position.
 
 from __future__ import annotations
 
-import numpy as np
 from cosmos_bringup.specs import force_spec
 from cosmos_nodes.conversions import wrench_to_array
+import numpy as np
 
 
 def steady_force(obs, t0):

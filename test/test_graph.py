@@ -1,4 +1,5 @@
-"""Whole-graph tests: five nodes as separate processes in lockstep (issue: the COSMOS graph).
+"""
+Whole-graph tests: five nodes as separate processes in lockstep (issue: the COSMOS graph).
 
 Tolerances:
 - free motion 1 mm / 0.5 deg: the targets of the task; with exact decoupling the error decays
@@ -11,10 +12,10 @@ from __future__ import annotations
 
 import math
 
+from cosmos_bringup.specs import motion_spec
+from cosmos_nodes.common import stamp_to_ns
 import numpy as np
 import pytest
-from cosmos_bringup.specs import force_spec, motion_spec
-from cosmos_nodes.common import stamp_to_ns
 
 SERVO_HZ = 200.0
 DYNAMICS_HZ = 100.0

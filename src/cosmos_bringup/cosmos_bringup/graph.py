@@ -1,4 +1,5 @@
-"""Start and stop the five-node COSMOS graph, each node its own process.
+"""
+Start and stop the five-node COSMOS graph, each node its own process.
 
 launch is not available from the PyPI wheels, so this does what a launch file would: start
 every node with `ros2 run`, wait until each is up and publishing, and stop them all (SIGINT,
@@ -8,6 +9,7 @@ then SIGTERM, then SIGKILL per process group) on exit, Ctrl-C or failure. Used b
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 import os
 import shutil
 import signal
@@ -15,7 +17,6 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Sequence
 
 NODES = (
@@ -53,7 +54,8 @@ class GraphProcess:
 
 @dataclass
 class CosmosGraph:
-    """The graph as separate processes. Use as a context manager; it always stops them.
+    """
+    The graph as separate processes. Use as a context manager; it always stops them.
 
     params_files: YAML files passed with --params-file, in order (later ones override).
     overrides: {node_name: {param: value}}, written to a last params file.
@@ -120,7 +122,8 @@ class CosmosGraph:
                 raise RuntimeError(f'{proc.name} exited with status {code}:\n{proc.log_tail()}')
 
     def wait_until_publishing(self, node, timeout: float = 60.0, executor=None) -> None:
-        """Block until every node's topic has delivered a message to `node` (an rclpy Node).
+        """
+        Block until every node's topic has delivered a message to `node` (an rclpy Node).
 
         executor: the executor `node` is spun by, if it has one (else rclpy's global one).
         """

@@ -1,4 +1,5 @@
-"""Observe the running COSMOS graph from a process of one's own.
+"""
+Observe the running COSMOS graph from a process of one's own.
 
 An Observer is an rclpy node with its own executor that records what the graph publishes,
 indexed by simulated time, publishes task specifications and waits (in wall time) for
@@ -10,17 +11,16 @@ from __future__ import annotations
 import time
 from typing import Callable, Dict, List, Optional
 
+from cosmos_bringup.graph import CosmosGraph, share_dir
+from cosmos_control import load_puma_model, OperationalSpaceModel
+from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
+from cosmos_nodes.common import CONTROL_QOS, stamp_to_ns, STATUS_QOS, TASK_QOS
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import rclpy
 import rclpy.executors
-from cosmos_control import OperationalSpaceModel, load_puma_model
-from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
-from cosmos_nodes.common import CONTROL_QOS, STATUS_QOS, TASK_QOS, stamp_to_ns
-from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
-
-from cosmos_bringup.graph import CosmosGraph, share_dir
 
 
 def default_urdf() -> str:
@@ -111,7 +111,8 @@ class Observer:
 
 def start_observed_graph(log_dir: str, overrides=None, order=None, wait: bool = True,
                          name: str = 'cosmos_observer', urdf: Optional[str] = None):
-    """Start the graph and an Observer; wait until every node publishes and coefficients flow.
+    """
+    Start the graph and an Observer; wait until every node publishes and coefficients flow.
 
     The caller stops both (observer.destroy(), graph.stop()); on failure here both are
     stopped before the exception propagates.

@@ -1,4 +1,5 @@
-"""Build cosmos_interfaces/TaskSpec messages (used by the task_spec command, experiments, tests).
+"""
+Build cosmos_interfaces/TaskSpec messages (used by the task_spec command, experiments, tests).
 
 Frames: R0 (base_link). Units: m, rad, N. The force frame's z_f is aligned with the applied
 force (paper, section 2).
@@ -8,10 +9,10 @@ from __future__ import annotations
 
 from typing import Optional, Sequence
 
-import numpy as np
 from cosmos_control import force_frame_from_normal
 from cosmos_interfaces.msg import TaskSpec
 from cosmos_nodes.conversions import rotation_to_quaternion_msg
+import numpy as np
 
 MODE_NAMES = {'free_motion': TaskSpec.MODE_FREE_MOTION,
               'impact_transition': TaskSpec.MODE_IMPACT_TRANSITION,
@@ -46,7 +47,8 @@ def force_spec(newtons: float, direction: Sequence[float], position: Sequence[fl
                rotation: np.ndarray, mode: str = 'contact',
                sigma_f: Sequence[int] = (1, 1, 0),
                twist: Optional[Sequence[float]] = None) -> TaskSpec:
-    """Apply `newtons` along `direction` (R0), free motion along the other axes of R_f.
+    """
+    Apply `newtons` along `direction` (R0), free motion along the other axes of R_f.
 
     R_f has z_f along `direction`; sigma_f = (1, 1, 0) by default: force control along z_f,
     position control in the plane normal to it, full orientation control.

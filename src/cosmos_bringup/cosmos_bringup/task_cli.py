@@ -1,4 +1,5 @@
-"""task_spec: publish a task specification (cosmos_interfaces/TaskSpec) from the command line.
+"""
+task_spec: publish a task specification (cosmos_interfaces/TaskSpec) from the command line.
 
     task_spec move --position 0.55 -0.15 0.30 [--rpy 3.1416 0 0]
     task_spec force --newtons 10 --direction 0 0 -1 [--free 1 1 0] [--mode contact]
@@ -34,7 +35,7 @@ def _quat_msg(R, msg) -> None:
 
 
 def force_frame_from_direction(direction) -> np.ndarray:
-    """An R_f whose z_f is the given direction (eq. 3: z_f aligned with f_d)."""
+    """Return an R_f whose z_f is the given direction (eq. 3: z_f aligned with f_d)."""
     from cosmos_control import force_frame_from_normal
     return force_frame_from_normal(np.asarray(direction, dtype=float), field='--direction')
 
@@ -81,7 +82,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def current_task(node, timeout: float):
-    """The specification in force and the tip pose, from /dynamics/coefficients."""
+    """Return the specification in force and the tip pose, from /dynamics/coefficients."""
     import rclpy
     from cosmos_interfaces.msg import DynamicCoefficients
     from cosmos_nodes.common import CONTROL_QOS

@@ -131,7 +131,7 @@ class PumaSimNode(Node):
         self.pub_wrist = self.create_publisher(WrenchStamped, '/wrist_sensor/raw', CONTROL_QOS)
         self.pub_contact = self.create_publisher(WrenchStamped, '/puma_sim/contact',
                                                  CONTROL_QOS)
-        self.pub_clock = self.create_publisher(Clock, '/clock', 10)
+        self.pub_clock = self.create_publisher(Clock, '/clock', CONTROL_QOS)
         for topic in self.sources:
             self.create_subscription(
                 JointState, topic,
