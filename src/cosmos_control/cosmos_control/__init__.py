@@ -10,6 +10,7 @@ Pure numpy + Pinocchio (no ROS). Modules follow the paper:
 - ``gain_design``: m_zf, k_zf and the force-loop gains (eq. 19-21).
 - ``sensing``: force-sensor filtering, force rate, tare and wrench frame changes.
 - ``transition``: the phases of impact transition control (eq. 18), ImpactTransition.
+- ``trajectory``: the desired pose moving with a specification's constant twist.
 """
 
 from .control_laws import (
@@ -60,6 +61,7 @@ from .task_specification import (
     TaskSpecification,
     validate_rotation,
 )
+from .trajectory import moving_reference
 from .transition import ImpactTransition
 
 __all__ = [
@@ -69,8 +71,9 @@ __all__ = [
     'E_xr_quaternion', 'effective_mass', 'force_frame_from_normal', 'force_loop_gains',
     'force_step_response', 'ForceRateEstimator', 'free_motion_torque', 'impact_transition_torque',
     'jacobian_for_representation', 'k_zf', 'load_model', 'load_puma_model', 'LowPassFilter',
-    'm_zf', 'Mode', 'motion_command', 'mu_and_p', 'omega_n_for_rise_time', 'OperationalSpaceModel',
-    'orientation_error', 'PUMA_LOAD_CELL_JOINTS', 'qd_products', 'rise_time_10_90',
+    'm_zf', 'Mode', 'motion_command', 'moving_reference', 'mu_and_p', 'omega_n_for_rise_time',
+    'OperationalSpaceModel', 'orientation_error', 'PUMA_LOAD_CELL_JOINTS', 'qd_products',
+    'rise_time_10_90',
     'rotation_from_quaternion', 'saturate', 'servo_contribution', 'sigma_from_flags',
     'TaskSpecification', 'unified_torque', 'validate_rotation', 'wrench_to_base',
 ]

@@ -234,6 +234,8 @@ def wrench_to_base(R_0s: np.ndarray, p_sensor_0: np.ndarray, p_point_0: np.ndarr
         raise ValueError(f'R_0s / wrench_sensor: expected (3, 3) and (6,), got {R.shape} and '
                          f'{w.shape}')
     f_0 = R @ w[:3]
-    lever = np.asarray(p_sensor_0, dtype=float) - np.asarray(p_point_0, dtype=float)
-    m_0 = R @ w[3:] + np.cross(lever, f_0)
+    x, y, z = np.asarray(p_sensor_0, dtype=float) - np.asarray(p_point_0, dtype=float)
+    fx, fy, fz = f_0
+    # lever x f_0 written out: np.cross costs ten times more on 3-vectors (per servo tick)
+    m_0 = R @ w[3:] + np.array((y * fz - z * fy, z * fx - x * fz, x * fy - y * fx))
     return np.concatenate((f_0, m_0))

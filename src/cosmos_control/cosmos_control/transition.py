@@ -15,6 +15,9 @@ ImpactTransition tracks which of these applies to a task in MODE_IMPACT_TRANSITI
                  `duration` seconds: eq. 18;
     'contact'    afterwards: eq. 17 / eq. 22. duration = 0 keeps 'transition' forever.
 
+With enabled = False (no impact transition control, the comparison of the impact
+experiment) the first sensed contact goes straight from 'approach' to 'contact'.
+
 Pure Python; the servos call update() once per tick with the sensed wrench, so every servo
 fed the same wrench stream changes phase on the same tick.
 """
@@ -29,14 +32,20 @@ PHASES = ('approach', 'transition', 'contact')
 class ImpactTransition:
     """Phase of the impact transition; see the module docstring."""
 
-    def __init__(self, duration: float, threshold: float):
-        """duration: s (>= 0); threshold: N, sensed force along Omega_tilde meaning contact."""
+    def __init__(self, duration: float, threshold: float, enabled: bool = True):
+        """
+        Set the phase timing.
+
+        duration: s (>= 0); threshold: N, sensed force along Omega_tilde meaning contact;
+        enabled: False skips the 'transition' phase (eq. 17 from the first contact).
+        """
         if not np.isfinite(duration) or duration < 0:
             raise ValueError(f'duration = {duration}: must be a finite number >= 0 s')
         if not np.isfinite(threshold) or threshold <= 0:
             raise ValueError(f'threshold = {threshold}: must be a finite number > 0 N')
         self.duration = float(duration)
         self.threshold = float(threshold)
+        self.enabled = bool(enabled)
         self.reset()
 
     def reset(self) -> None:
@@ -48,7 +57,7 @@ class ImpactTransition:
         if self.phase == 'approach':
             force_along = Omega_tilde[:3, :3] @ np.asarray(F_s, dtype=float)[:3]
             if np.linalg.norm(force_along) > self.threshold:
-                self.phase = 'transition'
+                self.phase = 'transition' if self.enabled else 'contact'
                 self.elapsed = 0.0
         elif self.phase == 'transition':
             self.elapsed += dt

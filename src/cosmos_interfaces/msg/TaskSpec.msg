@@ -23,6 +23,8 @@ geometry_msgs/Quaternion moment_frame
 uint8[3] sigma_r
 
 # Desired finger-tip (contact frame) motion in R0: x_d, xdot_d, xddot_d of eq. 9.
+# pose_d is the desired pose when the specification takes effect; it then moves on with
+# the constant twist_d (a straight line / fixed-axis rotation; zero twist holds the pose).
 geometry_msgs/Pose pose_d
 geometry_msgs/Twist twist_d
 geometry_msgs/Accel accel_d

@@ -299,11 +299,43 @@ def _non_empty(value) -> Optional[str]:
     return None if isinstance(value, str) and value else 'must be a non-empty string'
 
 
+def make_executor():
+    """
+    Return the executor that spins a COSMOS node (environment variable COSMOS_EXECUTOR).
+
+    'events' (default): rclpy.experimental.EventsExecutor, whose dispatch is C++; 'single':
+    rclpy's SingleThreadedExecutor, which rebuilds its wait set in Python on every callback
+    and so costs several times more CPU per message (scripts/benchmark measures both).
+    """
+    import os
+
+    import rclpy.executors
+    choice = os.environ.get('COSMOS_EXECUTOR', 'events')
+    if choice == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    if choice == 'single':
+        return rclpy.executors.SingleThreadedExecutor()
+    raise ValueError(f"COSMOS_EXECUTOR = {choice!r}: must be 'events' or 'single'")
+
+
+def spin(executor) -> None:
+    """
+    Spin ``executor`` until its context shuts down (Ctrl-C, rclpy.shutdown).
+
+    spin_once with a finite timeout: in these wheels (rclpy 7.1.6) EventsExecutor.spin() and
+    spin_once() without a timeout busy-wait without running any callback.
+    """
+    while executor.context.ok():
+        executor.spin_once(timeout_sec=0.1)
+
+
 def run_node(factory: Callable[[], Node], args=None) -> None:
     """
     ros2/demos main(): init, spin, clean shutdown on Ctrl-C or external shutdown.
 
-    A ParameterError at construction is printed as one clear line and exits with status 2.
+    The node is spun by ``make_executor()``. A ParameterError at construction is printed as
+    one clear line and exits with status 2.
     """
     import sys
 
@@ -314,7 +346,9 @@ def run_node(factory: Callable[[], Node], args=None) -> None:
     node = None
     try:
         node = factory()
-        rclpy.spin(node)
+        executor = make_executor()
+        executor.add_node(node)
+        spin(executor)
     except ParameterError as err:
         print(f'error: {err}', file=sys.stderr)
         rclpy.try_shutdown()

@@ -168,10 +168,14 @@ def coefficients_from_msg(msg: DynamicCoefficients, n_expected: int) -> Coeffici
     arrays = {}
     for field, shape in shapes.items():
         flat = np.asarray(getattr(msg, field), dtype=float)
-        size = int(np.prod(shape))
+        size = shape[0] * shape[1] if len(shape) == 2 else shape[0]
         if flat.size != size:
             raise ValueError(f'coefficients.{field} has {flat.size} values: expected {size}')
-        arrays[field] = _finite(f'coefficients.{field}', flat).reshape(shape)
+        arrays[field] = flat.reshape(shape)
+    # One finiteness check for all (servo rate); the slow path names the offending field.
+    if not np.isfinite(np.concatenate([a.ravel() for a in arrays.values()])).all():
+        for field, array in arrays.items():
+            _finite(f'coefficients.{field}', array)
     return CoefficientArrays(arrays['q'], arrays['j0'], arrays['lambda0'], arrays['b_tilde'],
                              arrays['c_tilde'], arrays['g'], arrays['omega'],
                              arrays['omega_tilde'])

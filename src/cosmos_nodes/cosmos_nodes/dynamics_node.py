@@ -19,6 +19,7 @@ from cosmos_nodes.common import (check_rates, CONTROL_QOS, decimation, declare_p
                                  shared_rate_specs, Status, TASK_QOS, tick_of)
 from cosmos_nodes.conversions import (coefficients_to_msg, decode_task, hold_task_msg,
                                       joint_vector)
+from cosmos_nodes.timing import TickRecorder
 import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -48,6 +49,7 @@ class DynamicsNode(Node):
         self.revision = 0
         self.last_tick = None
         self.last_msg = None
+        self.timing = TickRecorder.from_environment(self.get_name())   # benchmark only
         self.pub = self.create_publisher(DynamicCoefficients, '/dynamics/coefficients',
                                          CONTROL_QOS)
         self.create_subscription(JointState, '/joint_states',
@@ -103,6 +105,8 @@ class DynamicsNode(Node):
         self.last_msg = coefficients_to_msg(coeffs, self.task_msg, Omega, Omega_tilde,
                                             self.revision, msg.header.stamp)
         self.pub.publish(self.last_msg)
+        if self.timing is not None:
+            self.timing.mark(TickRecorder.PUBLISH, tick)
 
 
 def main(args=None):

@@ -12,10 +12,11 @@ Sources (parameter 'source'):
   wrist:  /wrist_sensor/raw, the six-axis force wrist in the `wrist_ft_sensor` frame, as the
           simulator documents it; the moment is shifted to the contact point.
 
-Subscribes: /finger_sensor/raw, /wrist_sensor/raw (geometry_msgs/WrenchStamped),
-            /joint_states (sensor_msgs/JointState).
+Subscribes: /finger_sensor/raw or /wrist_sensor/raw (geometry_msgs/WrenchStamped; only the
+            selected source), /joint_states (sensor_msgs/JointState).
 Publishes:  /force_sensor/wrench, /force_sensor/wrench_rate (geometry_msgs/WrenchStamped,
-            frame base_link, N and N m; rate in N/s and N m/s), /diagnostics.
+            frame base_link, N and N m; rate in N/s and N m/s; the rate only while it has a
+            subscriber), /diagnostics.
 Services:   ~/tare (std_srvs/Trigger): average the next tare_samples readings as the bias.
 """
 
@@ -28,6 +29,7 @@ from cosmos_nodes.common import (check_rates, CONTROL_QOS, declare_parameters, g
                                  period_ns, positive, run_node, shared_rate_specs, Status,
                                  tick_of)
 from cosmos_nodes.conversions import array_to_wrench, joint_vector, wrench_to_array
+from cosmos_nodes.timing import TickRecorder
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 from rclpy.node import Node
@@ -67,14 +69,14 @@ class ForceSensorNode(Node):
         self.joint_msg = None
         self.last_tick = None
         self.last_out = None
+        self.timing = TickRecorder.from_environment(self.get_name())   # benchmark only
         self.pub = self.create_publisher(WrenchStamped, '/force_sensor/wrench', CONTROL_QOS)
         self.pub_rate = self.create_publisher(WrenchStamped, '/force_sensor/wrench_rate',
                                               CONTROL_QOS)
         g = lambda cb: guarded(self, self.status, cb)  # noqa: E731
-        self.create_subscription(WrenchStamped, '/finger_sensor/raw', g(self.on_finger),
-                                 CONTROL_QOS)
-        self.create_subscription(WrenchStamped, '/wrist_sensor/raw', g(self.on_wrist),
-                                 CONTROL_QOS)
+        self.raw_callbacks = {'finger': g(self.on_finger), 'wrist': g(self.on_wrist)}
+        self.raw_subscription = None
+        self._subscribe_source()
         self.create_subscription(JointState, '/joint_states', g(self.on_joint_state),
                                  CONTROL_QOS)
         self.create_service(Trigger, '~/tare', self.on_tare)
@@ -96,6 +98,21 @@ class ForceSensorNode(Node):
         self.rate = ForceRateEstimator(self.params['rate_cutoff_hz'], dt, size=6)
         if 'source' in changed or 'tare_samples' in changed:
             self.bias = BiasEstimator(self.params['tare_samples'])
+        if 'source' in changed:
+            self._subscribe_source()
+
+    def _subscribe_source(self) -> None:
+        """
+        Subscribe to the selected sensor's raw topic only.
+
+        The simulator publishes a reading only while it has a subscriber, so the sensor
+        that is not selected costs nothing per tick.
+        """
+        if self.raw_subscription is not None:
+            self.destroy_subscription(self.raw_subscription)
+        source = self.params['source']
+        self.raw_subscription = self.create_subscription(
+            WrenchStamped, f'/{source}_sensor/raw', self.raw_callbacks[source], CONTROL_QOS)
 
     def on_tare(self, request, response):
         self.bias.start()
@@ -148,6 +165,8 @@ class ForceSensorNode(Node):
         self.last_tick = tick
         outs = []
         for pub, values in ((self.pub, F_s), (self.pub_rate, Fdot)):
+            if pub is self.pub_rate and pub.get_subscription_count() == 0:
+                break   # the rate only while someone uses it (servo rate gains 0: no one)
             out = WrenchStamped()
             out.header.stamp = self.joint_msg.header.stamp
             out.header.frame_id = 'base_link'
@@ -155,6 +174,8 @@ class ForceSensorNode(Node):
             pub.publish(out)
             outs.append(out)
         self.last_out = outs
+        if self.timing is not None:
+            self.timing.mark(TickRecorder.PUBLISH, tick)
 
 
 def main(args=None):

@@ -16,9 +16,14 @@ the twist is J0 qd with the latest J0 and the current qd.
 Mode impact_transition applies eq. 18 (pure dissipation along the force directions); when
 transition_duration_s > 0 the servo changes to eq. 17 / eq. 22 itself once contact has been
 sensed for that long (both servos see the same wrench stream, so they change on the same tick).
+With impact_transition_control false the first sensed contact goes straight to eq. 17.
+
+The desired pose moves with the specification's twist_d from the tick it took effect (the
+stamp of the first coefficients that carry it): x_d(t) = pose_d + twist_d t
+(cosmos_control.moving_reference), so one specification describes a constant-velocity motion.
 
 Subscribes: /joint_states, /dynamics/coefficients, /force_sensor/wrench,
-            /force_sensor/wrench_rate.
+            /force_sensor/wrench_rate (only while the rate gain k_fdot / k_mdot is not 0).
 Publishes:  /<node>/torque (sensor_msgs/JointState, effort = joint torque contribution, N m,
             stamped with the tick it answers), /diagnostics.
 """
@@ -26,14 +31,16 @@ Publishes:  /<node>/torque (sensor_msgs/JointState, effort = joint torque contri
 from __future__ import annotations
 
 from cosmos_control import control_laws as laws
-from cosmos_control import ImpactTransition, load_model, OperationalSpaceModel
+from cosmos_control import (ImpactTransition, load_model, moving_reference,
+                            OperationalSpaceModel)
 from cosmos_interfaces.msg import DynamicCoefficients
 from cosmos_nodes.common import (check_rates, CONTROL_QOS, decimation, declare_parameters,
-                                 guarded, JOINT_NAMES, model_specs, non_negative, ParamSpec,
-                                 period_ns, positive, run_node, shared_rate_specs, Status,
-                                 tick_of)
+                                 guarded, JOINT_NAMES, model_specs, non_negative, one_of,
+                                 ParamSpec, period_ns, positive, run_node, shared_rate_specs,
+                                 stamp_to_ns, Status, tick_of)
 from cosmos_nodes.conversions import (coefficients_from_msg, decode_task, joint_vector,
                                       wrench_to_array)
+from cosmos_nodes.timing import TickRecorder
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 from rclpy.node import Node
@@ -86,6 +93,10 @@ class ServoNode(Node):
             ParamSpec('contact_threshold_n', 1.0,
                       'Sensed force along the force directions that counts as contact, N.',
                       positive),
+            ParamSpec('impact_transition_control', True,
+                      'true: eq. 18 between first contact and eq. 17 (paper, section 4); '
+                      'false: eq. 17 from the first sensed contact (no transition control).',
+                      one_of(True, False)),
             ParamSpec('add_dynamics_compensation', block == 'translation',
                       'Add b_tilde + g (eq. 11, 14) to this contribution (exactly one servo).',
                       None, True),
@@ -97,7 +108,8 @@ class ServoNode(Node):
         self.n = model.nv
         self._on_params({})
         self.transition = ImpactTransition(self.params['transition_duration_s'],
-                                           self.params['contact_threshold_n'])
+                                           self.params['contact_threshold_n'],
+                                           self.params['impact_transition_control'])
 
         self.joint_msg = None
         self.coeff_msg = None
@@ -105,7 +117,9 @@ class ServoNode(Node):
         self.wrench_msg = None
         self.wrench_rate = np.zeros(6)
         self.last_answered = None     # (tick, torque msg)
+        self.timing = TickRecorder.from_environment(name)   # benchmark only
         self.task_revision = None
+        self.task_start_ns = 0
 
         self.pub = self.create_publisher(JointState, f'/{name}/torque', CONTROL_QOS)
         g = lambda cb: guarded(self, self.status, cb)  # noqa: E731
@@ -115,9 +129,17 @@ class ServoNode(Node):
                                  g(self.on_coefficients), CONTROL_QOS)
         self.create_subscription(WrenchStamped, '/force_sensor/wrench', g(self.on_wrench),
                                  CONTROL_QOS)
-        self.create_subscription(WrenchStamped, '/force_sensor/wrench_rate',
-                                 g(self.on_wrench_rate), CONTROL_QOS)
+        # The force rate only while this servo's rate gain is not 0 (default 0: a message
+        # less per tick; the sensor publishes the rate only while someone subscribes).
+        self.rate_subscription = None
+        if self.params[self.gain_names[4]] != 0.0:
+            self._subscribe_rate()
         self.status.report(Status.OK, 'waiting for coefficients')
+
+    def _subscribe_rate(self) -> None:
+        self.rate_subscription = self.create_subscription(
+            WrenchStamped, '/force_sensor/wrench_rate',
+            guarded(self, self.status, self.on_wrench_rate), CONTROL_QOS)
 
     def _on_params(self, changed) -> None:
         self.decimation = decimation(self.params)
@@ -125,6 +147,7 @@ class ServoNode(Node):
         if hasattr(self, 'transition'):
             self.transition.duration = self.params['transition_duration_s']
             self.transition.threshold = self.params['contact_threshold_n']
+            self.transition.enabled = self.params['impact_transition_control']
 
     # ------------------------------------------------------------------ inputs
     def on_joint_state(self, msg: JointState) -> None:
@@ -150,6 +173,10 @@ class ServoNode(Node):
 
         resend: the call comes from a joint state; one that repeats the tick already answered
         is a re-send by the simulator, answered with the same torque.
+
+        Real time: the wrench of the same tick is awaited while it is on its way (the
+        latest one is of the tick before), so the torque uses the newest reading; an older
+        wrench means the sensor is late or gone, and the tick is answered with it at once.
         """
         if self.joint_msg is None or self.coeff_msg is None or self.wrench_msg is None:
             return
@@ -158,14 +185,18 @@ class ServoNode(Node):
             if resend and self.params['lockstep']:
                 self.pub.publish(self.last_answered[1])  # a re-sent tick: same answer
             return
+        wrench_tick = tick_of(self.wrench_msg.header.stamp, self.period_ns)
         if self.params['lockstep']:
             coeff_tick = tick_of(self.coeff_msg.header.stamp, self.period_ns)
-            wrench_tick = tick_of(self.wrench_msg.header.stamp, self.period_ns)
             if coeff_tick != tick - tick % self.decimation or wrench_tick != tick:
                 return
+        elif wrench_tick == tick - 1:
+            return
         out = self.compute(tick)
         self.last_answered = (tick, out)
         self.pub.publish(out)
+        if self.timing is not None:
+            self.timing.mark(TickRecorder.ANSWER, tick, wrench_tick)
 
     def compute(self, tick: int) -> JointState:
         js = self.joint_msg
@@ -177,9 +208,15 @@ class ServoNode(Node):
             self.task_revision = self.coeff_msg.task_revision
             self.transition.reset()
             self.task = decode_task(task)
+            # the tick the specification took effect: x_d moves on with twist_d from there
+            self.task_start_ns = stamp_to_ns(self.coeff_msg.header.stamp)
         t = self.task
+        elapsed = max(0.0, (tick * self.period_ns - self.task_start_ns) * 1e-9)
+        position_d, rotation_d = moving_reference(t.position_d, t.rotation_d, t.twist_d, elapsed)
         gains = t.gains or {}
         kp, kv, k_force, k_damp, k_rate = (gains.get(n, self.params[n]) for n in self.gain_names)
+        if k_rate != 0.0 and self.rate_subscription is None:
+            self._subscribe_rate()      # the rate gain was changed from 0
         position, rotation = self.kinematics.contact_pose(q)
         twist = c.J0 @ qd
         F_s = wrench_to_array(self.wrench_msg.wrench)
@@ -189,7 +226,7 @@ class ServoNode(Node):
         tau = laws.servo_contribution(
             block=self.block, mode=mode, J0=c.J0, Lambda0=c.Lambda0, Omega=c.Omega,
             Omega_tilde=c.Omega_tilde, position=position, rotation=rotation, twist=twist,
-            position_d=t.position_d, rotation_d=t.rotation_d, twist_d=t.twist_d,
+            position_d=position_d, rotation_d=rotation_d, twist_d=t.twist_d,
             accel_d=t.accel_d, F_d=t.wrench_d, F_s=F_s, Fdot_s=self.wrench_rate,
             kp=kp, kv=kv, k_force=k_force, k_damping=k_damp, k_rate=k_rate)
         if self.params['add_dynamics_compensation']:

@@ -37,6 +37,7 @@ from cosmos_nodes.common import (_existing_file, check_rates, CONTROL_QOS, decla
                                  non_negative, ns_to_stamp, one_of, ParamSpec, period_ns,
                                  positive, run_node, shared_rate_specs, stamp_to_ns, Status)
 from cosmos_nodes.conversions import array_to_wrench, vector3
+from cosmos_nodes.timing import TickRecorder
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 from puma_sim.simulation import default_environment, PumaSimulation, SimulationConfig
@@ -124,6 +125,7 @@ class PumaSimNode(Node):
         self.last_progress = time.monotonic()
         self.last_sent = 0.0
         self.fault = False
+        self.timing = TickRecorder.from_environment(self.get_name())   # benchmark only
 
         self.pub_js = self.create_publisher(JointState, '/joint_states', CONTROL_QOS)
         self.pub_finger = self.create_publisher(WrenchStamped, '/finger_sensor/raw',
@@ -166,26 +168,39 @@ class PumaSimNode(Node):
         return self.tick * self.period_ns
 
     def publish_state(self) -> None:
+        if self.timing is not None:
+            self.timing.mark(TickRecorder.PUBLISH, self.tick)
         ns = self.stamp_ns()
         q, qd = self.sim.joint_state()
         js = JointState()
         ns_to_stamp(ns, js.header.stamp)
         js.name = list(JOINT_NAMES)
         js.position, js.velocity, js.effort = q.tolist(), qd.tolist(), self.applied.tolist()
-        for pub, frame, values in (
-                (self.pub_finger, 'finger', np.r_[self.sim.load_cell_readings(), 0, 0, 0]),
-                (self.pub_wrist, 'wrist_ft_sensor', self.sim.wrist_wrench()),
-                (self.pub_contact, 'base_link', self.sim.contact_wrench_true())):
+        # Only the readings someone subscribes to (force_sensor takes its selected sensor,
+        # observers the contact force and /clock): a publish costs more than the control
+        # computation of a tick (scripts/benchmark). A reader that starts later is served
+        # from its match on; in lockstep a tick it missed is re-sent.
+        for pub, frame, reading in (
+                (self.pub_finger, 'finger', self.finger_reading),
+                (self.pub_wrist, 'wrist_ft_sensor', self.sim.wrist_wrench),
+                (self.pub_contact, 'base_link', self.sim.contact_wrench_true)):
+            if pub.get_subscription_count() == 0:
+                continue
             msg = WrenchStamped()
             msg.header.stamp = js.header.stamp
             msg.header.frame_id = frame
-            array_to_wrench(values, msg.wrench)
+            array_to_wrench(reading(), msg.wrench)
             pub.publish(msg)
         self.pub_js.publish(js)
-        clock = Clock()
-        clock.clock = js.header.stamp
-        self.pub_clock.publish(clock)
+        if self.pub_clock.get_subscription_count() > 0:
+            clock = Clock()
+            clock.clock = js.header.stamp
+            self.pub_clock.publish(clock)
         self.last_sent = time.monotonic()
+
+    def finger_reading(self) -> np.ndarray:
+        """Return the finger load cells as a wrench (forces r, N; no moments)."""
+        return np.r_[self.sim.load_cell_readings(), 0.0, 0.0, 0.0]
 
     def on_contribution(self, topic: str, msg: JointState) -> None:
         effort = np.asarray(msg.effort, dtype=float)
@@ -196,6 +211,8 @@ class PumaSimNode(Node):
                                     f'{bool(np.all(np.isfinite(effort)))})')
             return
         tick = int(round(stamp_to_ns(msg.header.stamp) / self.period_ns))
+        if self.timing is not None:
+            self.timing.mark(TickRecorder.RECEIVE, tick, self.sources.index(topic))
         self.latest[topic] = (tick, effort)
         if self.params['lockstep']:
             self.try_advance()
@@ -214,6 +231,10 @@ class PumaSimNode(Node):
         self.advance(sum(v[1] for v in self.latest.values()))
 
     def advance(self, tau: np.ndarray) -> None:
+        if self.timing is not None:
+            missing = sum(1 << i for i, v in enumerate(self.latest.values())
+                          if v is None or v[0] != self.tick)
+            self.timing.mark(TickRecorder.STEP, self.tick, missing)
         self.applied = self.sim.step(tau)
         self.tick += 1
         self.last_progress = time.monotonic()

@@ -523,6 +523,8 @@ class PumaSimulation:
         p.enableJointForceTorqueSensor(rid, self.wrist_idx, True, physicsClientId=cid)
         info = p.getDynamicsInfo(rid, self.wrist_idx, physicsClientId=cid)
         self._wrist_p_inertial = np.array(info[3])            # link frame <- COM, m
+        px, py, pz = info[3]     # cross(p, f) = P f: a matrix product costs 1/15 of np.cross
+        self._wrist_p_cross = np.array([[0.0, -pz, py], [pz, 0.0, -px], [-py, px, 0.0]])
         self._wrist_r_inertial = np.array(p.getMatrixFromQuaternion(info[4])).reshape(3, 3)
         # Tip friction 1 and no restitution: the environment body's values rule the contact.
         p.changeDynamics(rid, self.tip_idx, lateralFriction=1.0, rollingFriction=0.0,
@@ -745,7 +747,7 @@ class PumaSimulation:
         # inertial (centre-of-mass) frame and about its centre of mass. Report the tool ON
         # the wrist, in the link frame, about the link frame origin (test_sensors.py).
         f = -(self._wrist_r_inertial @ np.asarray(raw[:3]))
-        m = -(self._wrist_r_inertial @ np.asarray(raw[3:])) + np.cross(self._wrist_p_inertial, f)
+        m = -(self._wrist_r_inertial @ np.asarray(raw[3:])) + self._wrist_p_cross @ f
         self._wrist = np.concatenate([f, m])
 
     # ------------------------------------------------------------------ external push

@@ -1,0 +1,148 @@
+"""
+impact: approach the table along its normal at increasing speeds, with and without eq. 18.
+
+Paper (section 4, 6): during the transition from free to constrained motion the active force
+command is pure dissipation, F_a = Lambda0 Omega_tilde F_a* (eq. 18), for tens of
+milliseconds; "by using the transition control scheme of equation (18), end-effector bounce
+was eliminated for impact velocities up to 4.0 in/sec" (0.10 m/s).
+
+Procedure: one graph with impact transition control (the servos' default) and one without
+(impact_transition_control: false, i.e. eq. 17 / 22 from the first sensed contact). For
+each speed: free motion to a start height above the table (more for faster speeds, so that
+the approach reaches its speed), then an impact_transition specification: approach along
+-z0 at the speed (only the velocity is servoed along the force direction), 10 N once in
+contact. Same designed gains in both graphs (experiments.design; eq. 18 then has the
+damping ratio k_vf / (2 sqrt(k_zf / m)) on the contact spring, reported).
+
+Metrics per speed from the TRUE contact force (/puma_sim/contact): peak normal force and
+bounces = losses of contact after the first touch (normal force falling to <= 0.01 N, a
+thousandth of the command). Sampling is the 200 Hz control tick: the peak between two
+samples and a loss of contact shorter than 5 ms are not seen.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, List, Tuple
+
+from cosmos_bringup.experiments import tasks
+from cosmos_bringup.experiments.design import design_force_gains, transition_damping_ratio
+from cosmos_bringup.experiments.metrics import bounces, max_bounce_free_speed, window
+from cosmos_bringup.experiments.report import pyplot, save
+import numpy as np
+
+NAME = 'impact'
+TITLE = 'Impact on the table with and without transition control (eq. 18)'
+PAPER_BOUNCE_FREE_SPEED_MPS = 4.0 * 0.0254       # 4.0 in/s
+CONTACT_THRESHOLD_N = 0.01
+FORCE_N = 10.0
+
+
+@dataclass(frozen=True)
+class Config:
+    speeds_mps: Tuple[float, ...] = (0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0)
+    after_contact_s: float = 0.4
+    servo_hz: float = 200.0
+
+
+QUICK = Config(speeds_mps=(0.1,), after_contact_s=0.3)
+MODES = (('with', True), ('without', False))
+
+
+def start_height(speed: float) -> float:
+    """Start this far (m) above the table: 1 cm plus 0.1 s of travel at the speed."""
+    return 0.01 + 0.1 * speed
+
+
+def run_mode(ctx, cfg: Config, label: str, transition: bool, q_start) -> List[Dict]:
+    """All speeds in one graph; return per-speed series and metrics."""
+    k_s = float(tasks.sim_param('finger_stiffness'))
+    k_e = float(tasks.sim_param('table.stiffness'))
+    overrides = tasks.merge(
+        {'/**': tasks.rate_overrides(cfg.servo_hz)},
+        {'puma_sim': {'initial_q': list(q_start)}},
+        {node: {'impact_transition_control': transition}
+         for node in ('position_servo', 'orientation_servo')})
+    trials = []
+    with ctx.session(f'{label}_transition_control', overrides) as session:
+        c = session.coefficients()
+        design = design_force_gains(c.Lambda0, c.Lambda0_inv, tasks.DOWN, k_s, k_e)
+        gains = design.gains()
+        ctx.result.parameters['design'] = design.as_dict()
+        ctx.result.parameters['transition_damping_ratio'] = transition_damping_ratio(design)
+        _, p0, R0 = tasks.home()
+        marks = []
+        for i, speed in enumerate(cfg.speeds_mps, start=1):
+            ctx.progress(f'{label} transition control: {speed:g} m/s ({i}/'
+                         f'{len(cfg.speeds_mps)})')
+            start = np.array([p0[0], p0[1], tasks.table_top() + start_height(speed)])
+            tasks.move_to(session, start, R0, gains, settle_s=0.6)
+            revision = tasks.touch(session, tasks.DOWN, FORCE_N, gains, approach_speed=speed,
+                                   settle_s=cfg.after_contact_s, position=start, rotation=R0)
+            marks.append((speed, revision, session.sim_time))
+        times = session.revision_times()
+        t, w = session.wrench_series('/puma_sim/contact')
+        force = tasks.applied_force(w, tasks.DOWN)
+    for speed, revision, t_end in marks:
+        mask = window(t, times[revision], t_end)
+        tt, ff = t[mask], force[mask]
+        touched = np.flatnonzero(ff > CONTACT_THRESHOLD_N)
+        t_touch = float(tt[touched[0]]) if touched.size else float('nan')
+        trials.append({'speed_mps': speed, 'peak_force_n': float(ff.max()),
+                       'bounces': bounces(tt, ff, CONTACT_THRESHOLD_N),
+                       't': tt - t_touch, 'force': ff})
+    return trials
+
+
+def run(ctx) -> None:
+    cfg = QUICK if ctx.quick else Config()
+    q_start, _, _ = tasks.start_above_table(start_height(cfg.speeds_mps[0]))
+    ctx.result.parameters.update({'speeds_mps': list(cfg.speeds_mps), 'force_n': FORCE_N,
+                                  'contact_threshold_n': CONTACT_THRESHOLD_N,
+                                  'servo_rate_hz': cfg.servo_hz})
+    results = {}
+    for label, transition in MODES:
+        results[label] = run_mode(ctx, cfg, label, transition, q_start)
+    r = ctx.result
+    speeds = list(cfg.speeds_mps)
+    for label, _ in MODES:
+        trials = results[label]
+        r.add(f'{label}_transition_peak_force_n', [x['peak_force_n'] for x in trials],
+              table=False)
+        r.add(f'{label}_transition_bounces', [x['bounces'] for x in trials], table=False)
+    r.add('speeds_mps', speeds, table=False)
+    for i, speed in enumerate(speeds):
+        w, wo = results['with'][i], results['without'][i]
+        r.add(f'at_{speed:.2f}_mps', f'peak {w["peak_force_n"]:.1f} N, {w["bounces"]} '
+              f'bounces | without: {wo["peak_force_n"]:.1f} N, {wo["bounces"]} bounces')
+    with_free = max_bounce_free_speed(speeds, [x['bounces'] for x in results['with']])
+    without_free = max_bounce_free_speed(speeds, [x['bounces'] for x in results['without']])
+    r.add('max_bounce_free_speed_mps', with_free, PAPER_BOUNCE_FREE_SPEED_MPS, ('>=', 0.5),
+          note='with transition control (eq. 18); tested speeds only, so a lower bound '
+          'when the fastest did not bounce')
+    r.add('no_transition_max_bounce_free_speed_mps', without_free,
+          note='eq. 17 / 22 from the first sensed contact')
+    r.add('no_transition_bounces_total', sum(x['bounces'] for x in results['without']),
+          target=('>=', 1), note='the issue asks to show that it bounces without eq. 18')
+    r.add('transition_damping_ratio', ctx.result.parameters['transition_damping_ratio'],
+          note='eq. 18 on the contact spring with the designed k_vf (> 1: no overshoot '
+          'in the linear model)')
+    r.series.update(results)
+    plot(ctx, results)
+
+
+def plot(ctx, results) -> None:
+    plt = pyplot()
+    fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    for ax, (label, _) in zip(axes, MODES):
+        for trial in results[label]:
+            ax.plot(trial['t'] * 1e3, trial['force'], '.-', ms=3, lw=1,
+                    label=f'{trial["speed_mps"]:g} m/s ({trial["bounces"]} bounces)')
+        ax.axhline(FORCE_N, color='k', lw=0.8, ls='--', label='command after contact')
+        ax.set_xlim(-20, 300)
+        ax.set_title(f'{label} impact transition control: true contact force')
+        ax.set_ylabel('N')
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, ncol=2)
+    axes[-1].set_xlabel('time since first touch, ms')
+    save(fig, ctx.plot_path('force'))

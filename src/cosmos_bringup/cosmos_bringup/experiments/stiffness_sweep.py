@@ -1,0 +1,164 @@
+"""
+stiffness_sweep: impact and force steps on tables of stiffness k_e from 1e3 to 1e6 N/m.
+
+Paper (section 7): "the effective stiffness will change for every different surface with
+which the manipulator makes contact. Thus, force compensators that are robust in the
+presence of large variation of effective stiffness are also required." Section 6 designs
+the force loop from m_zf and k_zf = (1/k_s + 1/k_e)^-1 (eq. 19-21).
+
+Procedure, per k_e (a fresh graph each, table.stiffness overridden, the paper's 200 Hz
+servo): gains designed for THIS k_e (experiments.design: k_zf from k_s and k_e, the
+effective mass along -z0, 15 ms model rise time, zeta 0.7), so k_f ranges over two orders
+of magnitude. The tip starts 1 cm above the table and hits it at 0.1 m/s (the paper's
+bounce-free speed) with impact transition control and 10 N, then a square wave 5 <-> 15 N.
+
+Reported per k_e: the designed k_f, impact peak force and bounces, rise time, overshoot and
+steady-state error of the steps, and stability: a run is stable when the force stays
+bounded (below 5 times the largest command) and settles (steady-state error under 1 N,
+the size of the smallest command's 10 %) in every step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, Optional, Tuple
+
+from cosmos_bringup.experiments import tasks
+from cosmos_bringup.experiments.design import design_force_gains
+from cosmos_bringup.experiments.impact import CONTACT_THRESHOLD_N
+from cosmos_bringup.experiments.metrics import bounces, window
+from cosmos_bringup.experiments.report import pyplot, save
+from cosmos_bringup.experiments.step_response import analyse_steps, square_wave, summarise
+import numpy as np
+
+NAME = 'stiffness_sweep'
+TITLE = 'Environment stiffness sweep 1e3 - 1e6 N/m (impact and force steps)'
+IMPACT_SPEED_MPS = 0.1
+IMPACT_FORCE_N = 10.0
+#: Acceleration the force loop may ask for on a 10 N step (m/s^2): 6 kg x 20 m/s^2 along
+#: -z0 is ~60 N m on joints 2 and 3 (peak 186 and 89 N m).
+ACCEL_LIMIT_MPS2 = 20.0
+
+
+@dataclass(frozen=True)
+class Config:
+    stiffnesses: Tuple[float, ...] = (1e3, 1e4, 1e5, 1e6)
+    low_n: float = 5.0
+    high_n: float = 15.0
+    half_period_s: float = 0.3
+    steps: int = 2
+    servo_hz: float = 200.0
+    accel_limit_mps2: Optional[float] = ACCEL_LIMIT_MPS2
+
+
+QUICK = Config(stiffnesses=(1e3, 1e6), half_period_s=0.25)
+
+
+def label_of(k_e: float) -> str:
+    return f'ke_{k_e:.0e}'.replace('+0', '').replace('+', '')
+
+
+def contact_damping(k_e: float) -> float:
+    """Table damping for stiffness k_e: config's value scaled by sqrt(k_e / config's k_e).
+
+    Keeps the contact's damping ratio (c / 2 sqrt(k_e m) for any mass) at config's; a fixed
+    500 N s/m would make the soft tables mostly viscous (c / k_e = 0.5 s at 1e3 N/m).
+    """
+    k_config = float(tasks.sim_param('table.stiffness'))
+    return float(tasks.sim_param('table.damping')) * (k_e / k_config) ** 0.5
+
+
+def run_one(ctx, cfg: Config, k_e: float, q_start) -> Dict[str, object]:
+    k_s = float(tasks.sim_param('finger_stiffness'))
+    damping = contact_damping(k_e)
+    overrides = tasks.merge({'/**': tasks.rate_overrides(cfg.servo_hz)},
+                            {'puma_sim': {'initial_q': q_start.tolist(),
+                                          'table.stiffness': float(k_e),
+                                          'table.damping': damping}})
+    label = label_of(k_e)
+    with ctx.session(label, overrides) as session:
+        c = session.coefficients()
+        design = design_force_gains(c.Lambda0, c.Lambda0_inv, tasks.DOWN, k_s, k_e,
+                                    accel_limit_mps2=cfg.accel_limit_mps2,
+                                    force_step_n=cfg.high_n - cfg.low_n)
+        gains = design.gains()
+        ctx.progress(f'k_e = {k_e:.0e} N/m: k_zf {design.k_zf:.4g} N/m, k_f {design.k_f:.4g}; '
+                     f'impact at {IMPACT_SPEED_MPS:g} m/s')
+        touch = tasks.touch(session, tasks.DOWN, IMPACT_FORCE_N, gains,
+                            approach_speed=IMPACT_SPEED_MPS, settle_s=0.3)
+        ctx.progress(f'k_e = {k_e:.0e} N/m: square wave')
+        t_wave = session.sim_time
+        commanded = square_wave(session, tasks.DOWN, gains, cfg.low_n, cfg.high_n,
+                                cfg.half_period_s, cfg.steps)
+        # the wave starts from the impact's 10 N: the first step is 10 -> 15 N
+        steps, series = analyse_steps(session, tasks.DOWN, commanded, session.sim_time)
+        times = session.revision_times()
+    t, force = series['t'], series['force']
+    impact = window(t, times[touch], t_wave)
+    values = summarise(steps)
+    bounded = bool(np.all(np.abs(force[window(t, times[touch], np.inf)])
+                          < 5.0 * max(cfg.high_n, IMPACT_FORCE_N)))
+    settled = all(s.steady_state_error < 1.0 for s in steps)
+    return {'k_e': k_e, 'damping': damping, 'design': design.as_dict(), 'steps': steps,
+            **values,
+            'impact_peak_force_n': float(force[impact].max()),
+            'impact_bounces': bounces(t[impact], force[impact], CONTACT_THRESHOLD_N),
+            'stable': bounded and settled, 'series': series, 't_impact': times[touch]}
+
+
+def run(ctx) -> None:
+    cfg = QUICK if ctx.quick else Config()
+    q_start, _, _ = tasks.start_above_table(0.01)
+    ctx.result.parameters.update({'stiffnesses_n_per_m': list(cfg.stiffnesses),
+                                  'impact_speed_mps': IMPACT_SPEED_MPS,
+                                  'servo_rate_hz': cfg.servo_hz})
+    runs = [run_one(ctx, cfg, k_e, q_start) for k_e in cfg.stiffnesses]
+    r = ctx.result
+    for run_ in runs:
+        label = label_of(run_['k_e'])
+        r.parameters[f'{label}_design'] = run_['design']
+        r.add(f'{label}_k_f', run_['design']['k_f'], table=False)
+        r.add(f'{label}_summary', f'k_f {run_["design"]["k_f"]:.3g}, rise '
+              f'{_ms(run_["rise_time_s"])}, overshoot {run_["overshoot_pct"]:.1f} %, error '
+              f'{run_["steady_state_error_max_n"]:.3f} N, impact {run_["impact_peak_force_n"]:.1f}'
+              f' N / {run_["impact_bounces"]} bounces')
+        for key in ('rise_time_s', 'overshoot_pct', 'steady_state_error_max_n',
+                    'impact_peak_force_n', 'impact_bounces', 'stable'):
+            r.add(f'{label}_{key}', run_[key], table=False)
+    r.add('all_stable', all(run_['stable'] for run_ in runs), target=('==', True),
+          note='bounded (< 5 x the largest command) and settled (error < 1 N) in every step, '
+          'for every k_e; gains redesigned from k_zf for each')
+    rises = [run_['rise_time_s'] for run_ in runs if run_['rise_time_s'] is not None]
+    if rises:
+        r.add('rise_time_spread_s', max(rises) - min(rises),
+              note='what varies: largest minus smallest rise time over k_e')
+    r.series.update({label_of(run_['k_e']): run_ for run_ in runs})
+    plot(ctx, runs)
+
+
+def _ms(value) -> str:
+    return 'n/a' if value is None else f'{value * 1e3:.1f} ms'
+
+
+def plot(ctx, runs) -> None:
+    plt = pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.5))
+    for run_ in runs:
+        s = run_['series']
+        label = f'k_e {run_["k_e"]:.0e} (k_f {run_["design"]["k_f"]:.3g})'
+        t0 = s['command_t'][0]
+        axes[1].plot((s['t'] - t0) * 1e3, s['force'], lw=1, label=label)
+        axes[0].plot((s['t'] - run_['t_impact']) * 1e3, s['force'], lw=1, label=label)
+    first = runs[0]['series']
+    axes[1].step((first['command_t'] - first['command_t'][0]) * 1e3, first['command_f'],
+                 where='post', color='k', lw=0.8, label='command')
+    axes[1].set_xlim(-50, (first['command_t'][-1] - first['command_t'][0]) * 1e3)
+    axes[1].set_title('force steps 5 <-> 15 N (true contact force)')
+    axes[0].set_xlim(0, 600)
+    axes[0].set_title(f'impact at {IMPACT_SPEED_MPS:g} m/s, 10 N (eq. 18 then eq. 17)')
+    for ax in axes:
+        ax.set_xlabel('ms')
+        ax.set_ylabel('N')
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    save(fig, ctx.plot_path('force'))

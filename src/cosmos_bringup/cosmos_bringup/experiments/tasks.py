@@ -1,0 +1,142 @@
+"""
+Task-level steps shared by the experiments: what a user sends on /task_spec, and where from.
+
+Everything goes through TaskSpec messages (cosmos_bringup.specs) and the Session of the
+runner; geometry comes from config/cosmos.yaml, the file the graph itself is started with.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Dict, Optional, Sequence, Tuple
+
+from cosmos_bringup.experiments.design import inverse_kinematics
+from cosmos_bringup.graph import default_params_file
+from cosmos_bringup.specs import force_spec, motion_spec
+from cosmos_nodes.conversions import wrench_to_array
+import numpy as np
+
+DOWN = np.array([0.0, 0.0, -1.0])
+
+
+@functools.lru_cache(maxsize=1)
+def config() -> Dict[str, Dict[str, object]]:
+    """Node name -> parameters of config/cosmos.yaml (with the '/**' section merged in)."""
+    import yaml
+    with open(default_params_file()) as f:
+        data = yaml.safe_load(f)
+    shared = data.get('/**', {}).get('ros__parameters', {})
+    return {node: {**shared, **section.get('ros__parameters', {})}
+            for node, section in data.items()}
+
+
+def sim_param(key: str):
+    return config()['puma_sim'][key]
+
+
+@functools.lru_cache(maxsize=1)
+def controller_model():
+    """Return the controller's kinematic/dynamic model (as the Observer has it)."""
+    from cosmos_bringup.observer import default_urdf
+    from cosmos_control import load_puma_model, OperationalSpaceModel
+    return OperationalSpaceModel(load_puma_model(default_urdf()), frame='finger_contact')
+
+
+def home() -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(q, tip position, tip rotation) of the configured initial_q."""
+    q = np.asarray(sim_param('initial_q'), dtype=float)
+    p, R = controller_model().contact_pose(q)
+    return q, p, R
+
+
+def table_top() -> float:
+    """Return z of the table's top face in R0 (m)."""
+    return float(sim_param('table.center')[2]) + 0.5 * float(sim_param('table.size')[2])
+
+
+def start_above_table(height: float, xy: Optional[Sequence[float]] = None,
+                      ) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(q, p, R): the finger pointing down, tip `height` m above the table at xy."""
+    q0, p0, R0 = home()
+    p = np.array([p0[0], p0[1], table_top() + height]) if xy is None else np.array(
+        [xy[0], xy[1], table_top() + height])
+    return inverse_kinematics(controller_model(), q0, p, R0), p, R0
+
+
+def with_gains(spec, gains: Dict[str, float]):
+    """Set the eight gains of a TaskSpec (use_gains = true) and return it."""
+    spec.use_gains = True
+    for name, value in gains.items():
+        setattr(spec.gains, name, float(value))
+    return spec
+
+
+def applied_force(wrench: np.ndarray, direction: Sequence[float]) -> np.ndarray:
+    """Force component along ``direction`` (R0) of (N, 6) wrenches applied by the tip, N."""
+    d = np.asarray(direction, dtype=float)
+    return np.asarray(wrench, dtype=float)[:, :3] @ (d / np.linalg.norm(d))
+
+
+def latest_applied(session, direction) -> float:
+    """Return the latest true contact force along ``direction`` the Observer saw (N)."""
+    if not session.obs.contact:
+        return 0.0
+    w = wrench_to_array(session.obs.contact[-1].wrench)
+    return float(applied_force(w[None, :], direction)[0])
+
+
+def touch(session, direction, newtons: float, gains: Dict[str, float],
+          approach_speed: float = 0.05, settle_s: float = 0.3,
+          position=None, rotation=None, max_sim_s: float = 5.0) -> int:
+    """
+    Approach along ``direction`` at approach_speed, impact transition (eq. 18), contact.
+
+    Returns the revision of the specification; returns once the contact force has reached
+    half of ``newtons`` and then ``settle_s`` more of simulated time have passed.
+    """
+    direction = np.asarray(direction, dtype=float)
+    direction = direction / np.linalg.norm(direction)
+    p0, R0 = session.tip_pose()
+    p = p0 if position is None else position
+    R = R0 if rotation is None else rotation
+    spec = force_spec(newtons, direction, p, R, mode='impact_transition',
+                      twist=np.r_[approach_speed * direction, 0.0, 0.0, 0.0])
+    revision = session.send(with_gains(spec, gains))
+    session.run_until(lambda: latest_applied(session, direction) > 0.5 * newtons,
+                      'contact', max_sim_s=max_sim_s)
+    session.run_for(settle_s)
+    return revision
+
+
+def hold_force(session, direction, newtons: float, gains: Dict[str, float],
+               position=None, rotation=None, twist=None, sigma_f=(1, 1, 0)) -> int:
+    """Send a contact-mode specification (eq. 17 / 22) and return its revision."""
+    p0, R0 = session.tip_pose()
+    spec = force_spec(newtons, direction, p0 if position is None else position,
+                      R0 if rotation is None else rotation, mode='contact',
+                      sigma_f=sigma_f, twist=twist)
+    return session.send(with_gains(spec, gains))
+
+
+def move_to(session, position, rotation, gains: Dict[str, float], settle_s: float = 0.5,
+            twist=None) -> int:
+    """Free motion to a pose (eq. 9, 14); run settle_s; return the revision."""
+    revision = session.send(with_gains(motion_spec(position, rotation, twist=twist), gains))
+    session.run_for(settle_s)
+    return revision
+
+
+def rate_overrides(servo_hz: float, dynamics_hz: Optional[float] = None) -> Dict[str, object]:
+    """Return the '/**' overrides of the shared rates (dynamics: 100 Hz or servo rate)."""
+    if dynamics_hz is None:
+        dynamics_hz = min(100.0, servo_hz)
+    return {'servo_rate_hz': float(servo_hz), 'dynamics_rate_hz': float(dynamics_hz)}
+
+
+def merge(*dicts: Dict[str, Dict[str, object]]) -> Dict[str, Dict[str, object]]:
+    """Merge {node: {param: value}} override dicts (later ones win)."""
+    out: Dict[str, Dict[str, object]] = {}
+    for d in dicts:
+        for node, params in d.items():
+            out.setdefault(node, {}).update(params)
+    return out

@@ -1,0 +1,104 @@
+"""
+Fixtures of the cosmos_nodes tests: rclpy in this process only, the URDF, a test harness.
+
+The nodes under test run in the pytest process, spun by one SingleThreadedExecutor together
+with a test-side node. ROS_AUTOMATIC_DISCOVERY_RANGE=OFF keeps them from discovering any
+other process (nodes of one process still see each other), so that these tests neither
+hear nor disturb a graph that another package's tests (or a demo) run on the same domain.
+"""
+
+import os
+from pathlib import Path
+import time
+from typing import Callable, List, Optional
+
+from cosmos_nodes.common import default_urdf_path
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+
+
+def _find_urdf() -> str:
+    """Locate puma560.urdf: share/cosmos_bringup (ament index) or the source tree."""
+    path = default_urdf_path()
+    if path and os.path.isfile(path):
+        return path
+    for parent in Path(__file__).resolve().parents:
+        candidate = parent / 'urdf' / 'puma560.urdf'
+        if candidate.is_file():
+            return str(candidate)
+    raise FileNotFoundError('urdf/puma560.urdf not found (source install/setup.bash)')
+
+
+@pytest.fixture(scope='session')
+def urdf_path() -> str:
+    return _find_urdf()
+
+
+@pytest.fixture(scope='session')
+def ros(urdf_path):
+    """Initialise rclpy once, isolated from other processes; urdf_path given to every node."""
+    old_range = os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE')
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'OFF'
+    rclpy.init(args=['cosmos_nodes_tests', '--ros-args', '-p', f'urdf_path:={urdf_path}'])
+    yield
+    rclpy.try_shutdown()
+    if old_range is None:
+        os.environ.pop('ROS_AUTOMATIC_DISCOVERY_RANGE', None)
+    else:
+        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = old_range
+
+
+class Harness:
+    """A test-side node and one executor spinning it together with the nodes under test."""
+
+    def __init__(self) -> None:
+        self.node = rclpy.create_node('cosmos_nodes_test_harness')
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self._nodes: List[Node] = [self.node]
+
+    def add(self, node: Node) -> Node:
+        """Spin `node` with the harness; it is destroyed at the end of the test."""
+        self._nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def record(self, msg_type, topic: str, qos) -> list:
+        """Subscribe the harness node to `topic`; return the list the messages go to."""
+        received: list = []
+        self.node.create_subscription(msg_type, topic, received.append, qos)
+        return received
+
+    def spin_until(self, done: Callable[[], bool], timeout: float = 5.0,
+                   action: Optional[Callable[[], None]] = None, what: str = 'condition'):
+        """Spin until `done()` holds, calling `action()` before every spin; fail on timeout."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if action is not None:
+                action()
+            self.executor.spin_once(timeout_sec=0.01)
+            if done():
+                return
+        pytest.fail(f'timed out after {timeout} s waiting for {what}')
+
+    def spin_for(self, duration: float, action: Optional[Callable[[], None]] = None):
+        """Spin for `duration` seconds (wall time), calling `action()` before every spin."""
+        deadline = time.monotonic() + duration
+        while time.monotonic() < deadline:
+            if action is not None:
+                action()
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        for node in reversed(self._nodes):
+            node.destroy_node()
+
+
+@pytest.fixture
+def harness(ros):
+    h = Harness()
+    yield h
+    h.close()

@@ -1,0 +1,130 @@
+"""
+The dynamics node in this process: coefficients for a joint state, task decoding.
+
+A test-side node publishes /joint_states and /task_spec and records /dynamics/coefficients
+and /diagnostics; one executor spins both. The coefficients are compared with the library's
+OperationalSpaceModel evaluated directly at the same q.
+"""
+
+import math
+
+from cosmos_control import load_puma_model, OperationalSpaceModel
+from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
+from cosmos_nodes.common import (CONTROL_QOS, JOINT_NAMES, ns_to_stamp, stamp_to_ns,
+                                 STATUS_QOS, TASK_QOS)
+from cosmos_nodes.conversions import decode_task, quaternion_xyzw, vector3
+from cosmos_nodes.dynamics_node import DynamicsNode
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import Quaternion
+import numpy as np
+from sensor_msgs.msg import JointState
+
+Q0 = np.array([0.0, 0.5301, -3.2017, 0.0, -0.47, math.pi])
+TICK_NS = 5_000_000          # servo_rate_hz 200 (default); dynamics every 2 ticks
+
+
+def joint_state(t_ns: int, q, qd=None) -> JointState:
+    msg = JointState()
+    ns_to_stamp(t_ns, msg.header.stamp)
+    msg.name = list(JOINT_NAMES)
+    msg.position = [float(v) for v in q]
+    msg.velocity = [float(v) for v in (np.zeros(len(q)) if qd is None else qd)]
+    return msg
+
+
+def matrix(values, rows: int) -> np.ndarray:
+    return np.asarray(values, dtype=float).reshape(rows, -1)
+
+
+def test_coefficients_and_task_revisions(harness, urdf_path):
+    expected = OperationalSpaceModel(load_puma_model(urdf_path)).compute(Q0)
+    harness.add(DynamicsNode())
+    coefficients = harness.record(DynamicCoefficients, '/dynamics/coefficients', CONTROL_QOS)
+    diagnostics = harness.record(DiagnosticArray, '/diagnostics', STATUS_QOS)
+    joints = harness.node.create_publisher(JointState, '/joint_states', CONTROL_QOS)
+    tasks = harness.node.create_publisher(TaskSpec, '/task_spec', TASK_QOS)
+
+    def at(t_ns):
+        return [m for m in coefficients if stamp_to_ns(m.header.stamp) == t_ns]
+
+    def coefficients_for(t_ns) -> DynamicCoefficients:
+        harness.spin_until(lambda: at(t_ns), action=lambda: joints.publish(joint_state(t_ns, Q0)),
+                           what=f'coefficients stamped {t_ns} ns')
+        return at(t_ns)[0]
+
+    def dynamics_status(text: str) -> DiagnosticStatus:
+        found = [s for a in diagnostics for s in a.status
+                 if s.name == 'dynamics' and text in s.message]
+        return found[-1] if found else None
+
+    # --- first joint state: coefficients at q, task = free motion holding the tip pose
+    msg = coefficients_for(0)
+    assert msg.n == 6 and msg.header.frame_id == 'base_link'
+    np.testing.assert_array_equal(msg.q, Q0)
+    np.testing.assert_allclose(matrix(msg.lambda0, 6), expected.Lambda0, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(matrix(msg.j0, 6), expected.J0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(msg.g, expected.g, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(matrix(msg.b_tilde, 6), expected.B_tilde, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(matrix(msg.c_tilde, 6), expected.C_tilde, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(vector3(msg.tip_pose.position), expected.position, atol=1e-12)
+    assert msg.task_revision == 1
+    assert msg.task.mode == TaskSpec.MODE_FREE_MOTION
+    held = decode_task(msg.task)
+    np.testing.assert_allclose(held.position_d, expected.position, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(held.rotation_d, expected.rotation, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(held.twist_d, np.zeros(6))
+    np.testing.assert_array_equal(held.wrench_d, np.zeros(6))
+    np.testing.assert_array_equal(matrix(msg.omega, 6), np.eye(6))
+    np.testing.assert_array_equal(matrix(msg.omega_tilde, 6), np.zeros((6, 6)))
+
+    # --- an invalid specification is refused; the held task stays in force (revision 1)
+    bad = TaskSpec()
+    bad.mode = TaskSpec.MODE_CONTACT
+    bad.force_frame = Quaternion(x=0.0, y=0.0, z=0.0, w=0.5)
+    bad.sigma_f, bad.sigma_r = [1, 1, 0], [1, 1, 1]
+    bad.pose_d = msg.tip_pose
+    tasks.publish(bad)
+    harness.spin_until(lambda: dynamics_status('rejected'), what='the rejection')
+    rejection = dynamics_status('rejected')
+    assert rejection.level == DiagnosticStatus.WARN
+    assert 'task_spec.force_frame' in rejection.message and '0.5' in rejection.message, \
+        rejection.message
+    msg = coefficients_for(2 * TICK_NS)
+    assert msg.task_revision == 1
+    assert msg.task.mode == TaskSpec.MODE_FREE_MOTION
+    np.testing.assert_array_equal(matrix(msg.omega, 6), np.eye(6))
+
+    # --- a valid contact specification is taken: revision 2, its Omega and Omega_tilde
+    good = TaskSpec()
+    good.mode = TaskSpec.MODE_CONTACT
+    good.force_frame = Quaternion(x=1.0, y=0.0, z=0.0, w=0.0)
+    good.sigma_f, good.sigma_r = [1, 1, 0], [1, 1, 1]
+    good.pose_d = msg.tip_pose
+    good.wrench_d.force.z = -5.0
+    tasks.publish(good)
+    harness.spin_until(lambda: dynamics_status('task specification 2 accepted'),
+                       what='the acceptance of specification 2')
+    msg = coefficients_for(4 * TICK_NS)
+    assert msg.task_revision == 2
+    assert msg.task.mode == TaskSpec.MODE_CONTACT
+    np.testing.assert_array_equal(quaternion_xyzw(msg.task.force_frame), [1.0, 0.0, 0.0, 0.0])
+    assert msg.task.wrench_d.force.z == -5.0
+    spec = decode_task(good).spec
+    np.testing.assert_allclose(matrix(msg.omega, 6), spec.Omega, atol=1e-15)
+    np.testing.assert_allclose(matrix(msg.omega_tilde, 6), spec.Omega_tilde, atol=1e-15)
+    np.testing.assert_allclose(matrix(msg.omega_tilde, 6)[2, 2], 1.0)
+
+
+def test_only_every_decimation_tick_gets_coefficients(harness):
+    harness.add(DynamicsNode())
+    coefficients = harness.record(DynamicCoefficients, '/dynamics/coefficients', CONTROL_QOS)
+    joints = harness.node.create_publisher(JointState, '/joint_states', CONTROL_QOS)
+    harness.spin_until(lambda: coefficients, action=lambda: joints.publish(joint_state(0, Q0)),
+                       what='the first coefficients')
+    # tick 1 is not a dynamics tick (decimation 2): no answer; tick 2 is
+    harness.spin_for(0.3, action=lambda: joints.publish(joint_state(TICK_NS, Q0)))
+    assert {stamp_to_ns(m.header.stamp) for m in coefficients} == {0}
+    harness.spin_until(lambda: any(stamp_to_ns(m.header.stamp) == 2 * TICK_NS
+                                   for m in coefficients),
+                       action=lambda: joints.publish(joint_state(2 * TICK_NS, Q0)),
+                       what='coefficients of tick 2')

@@ -1,0 +1,124 @@
+"""
+The servo nodes in this process: the published torque is the library's control law.
+
+The test feeds coefficients (built with conversions.coefficients_to_msg from the library's
+OperationalSpaceModel), a sensed wrench and a joint state, all stamped with the same tick,
+and compares the torque with control_laws.servo_contribution evaluated directly (plus
+b_tilde + g for the position servo, which owns the dynamics compensation).
+"""
+
+import math
+
+from cosmos_control import control_laws as laws
+from cosmos_control import load_puma_model, OperationalSpaceModel
+from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
+from cosmos_nodes.common import CONTROL_QOS, JOINT_NAMES, ns_to_stamp, stamp_to_ns
+from cosmos_nodes.conversions import (array_to_wrench, coefficients_to_msg, decode_task,
+                                      rotation_to_quaternion_msg)
+from cosmos_nodes.servo_node import ServoNode
+from geometry_msgs.msg import Quaternion, WrenchStamped
+import numpy as np
+import pytest
+from sensor_msgs.msg import JointState
+
+Q0 = np.array([0.0, 0.5301, -3.2017, 0.0, -0.47, math.pi])
+QD = np.array([0.1, -0.2, 0.15, 0.05, -0.1, 0.2])
+F_S = np.array([0.5, -0.3, -4.0, 0.01, 0.02, -0.03])      # sensed wrench, R0, N and N m
+TICK_NS = 5_000_000
+GAINS = {   # block: (kp, kv, k_force, k_damping, k_rate) parameter names, as in servo_node
+    'translation': ('kp_position', 'kv_position', 'k_f', 'k_vf', 'k_fdot'),
+    'rotation': ('kp_orientation', 'kv_orientation', 'k_m', 'k_vm', 'k_mdot'),
+}
+TOPICS = {'translation': '/position_servo/torque', 'rotation': '/orientation_servo/torque'}
+
+
+def contact_task(position, rotation) -> TaskSpec:
+    """Return force control along -z of R0, moment control about z; pose_d off the tip."""
+    msg = TaskSpec()
+    msg.mode = TaskSpec.MODE_CONTACT
+    msg.force_frame = Quaternion(x=1.0, y=0.0, z=0.0, w=0.0)
+    msg.sigma_f = [1, 1, 0]
+    msg.moment_frame = Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)
+    msg.sigma_r = [1, 1, 0]
+    p = msg.pose_d.position
+    p.x, p.y, p.z = (float(v) for v in np.asarray(position) + [0.01, -0.02, 0.005])
+    angle = 0.05    # pose_d.orientation: the tip rotation turned about x of R0
+    R_d = np.array([[1, 0, 0], [0, math.cos(angle), -math.sin(angle)],
+                    [0, math.sin(angle), math.cos(angle)]]) @ rotation
+    rotation_to_quaternion_msg(R_d, msg.pose_d.orientation)
+    msg.twist_d.linear.x = 0.02
+    msg.twist_d.angular.y = -0.01
+    msg.accel_d.linear.y = 0.1
+    msg.wrench_d.force.z = -10.0
+    msg.wrench_d.torque.z = 0.2
+    return msg
+
+
+def stamped(t_ns: int, msg):
+    ns_to_stamp(t_ns, msg.header.stamp)
+    return msg
+
+
+def joint_state(t_ns: int) -> JointState:
+    msg = stamped(t_ns, JointState())
+    msg.name = list(JOINT_NAMES)
+    msg.position = Q0.tolist()
+    msg.velocity = QD.tolist()
+    return msg
+
+
+def wrench(t_ns: int) -> WrenchStamped:
+    msg = stamped(t_ns, WrenchStamped())
+    array_to_wrench(F_S, msg.wrench)
+    return msg
+
+
+@pytest.mark.parametrize('block', ['translation', 'rotation'])
+def test_torque_is_the_control_law(harness, urdf_path, block):
+    osm = OperationalSpaceModel(load_puma_model(urdf_path))
+    coeffs = osm.compute(Q0)
+    task_msg = contact_task(coeffs.position, coeffs.rotation)
+    task = decode_task(task_msg)
+    Omega, Omega_tilde = task.spec.Omega, task.spec.Omega_tilde
+    coeff_msg = coefficients_to_msg(coeffs, task_msg, Omega, Omega_tilde, 1,
+                                    joint_state(0).header.stamp)
+
+    servo = harness.add(ServoNode(block))
+    torques = harness.record(JointState, TOPICS[block], CONTROL_QOS)
+    pubs = {
+        'joints': harness.node.create_publisher(JointState, '/joint_states', CONTROL_QOS),
+        'coefficients': harness.node.create_publisher(DynamicCoefficients,
+                                                      '/dynamics/coefficients', CONTROL_QOS),
+        'wrench': harness.node.create_publisher(WrenchStamped, '/force_sensor/wrench',
+                                                CONTROL_QOS),
+    }
+
+    def feed(wrench_t_ns: int):
+        def publish():
+            pubs['coefficients'].publish(coeff_msg)
+            pubs['wrench'].publish(wrench(wrench_t_ns))
+            pubs['joints'].publish(joint_state(0))
+        return publish
+
+    # lockstep: a wrench of another tick does not complete tick 0, so there is no answer
+    harness.spin_for(0.3, action=feed(TICK_NS))
+    assert torques == []
+    harness.spin_until(lambda: torques, action=feed(0), what=f'{TOPICS[block]}')
+    out = torques[0]
+    assert stamp_to_ns(out.header.stamp) == 0
+    assert list(out.name) == list(JOINT_NAMES)
+
+    kp, kv, k_force, k_damping, k_rate = (servo.get_parameter(n).value for n in GAINS[block])
+    position, rotation = osm.contact_pose(Q0)
+    expected = laws.servo_contribution(
+        block=block, mode='contact', J0=coeffs.J0, Lambda0=coeffs.Lambda0, Omega=Omega,
+        Omega_tilde=Omega_tilde, position=position, rotation=rotation, twist=coeffs.J0 @ QD,
+        position_d=task.position_d, rotation_d=task.rotation_d, twist_d=task.twist_d,
+        accel_d=task.accel_d, F_d=task.wrench_d, F_s=F_S, Fdot_s=np.zeros(6), kp=kp, kv=kv,
+        k_force=k_force, k_damping=k_damping, k_rate=k_rate)
+    compensation = laws.b_tilde_from_coefficients(coeffs.B_tilde, coeffs.C_tilde, QD) + coeffs.g
+    if block == 'translation':
+        expected = expected + compensation
+    np.testing.assert_allclose(out.effort, expected, rtol=1e-12, atol=1e-9)
+    # the law is exercised, not only gravity: motion and force errors contribute
+    assert np.linalg.norm(np.asarray(out.effort) - compensation) > 0.1
