@@ -281,14 +281,14 @@ def model_specs() -> list:
     return [
         ParamSpec('urdf_path', default_urdf_path(),
                   'Robot description (URDF file); default: share/cosmos_bringup/urdf/'
-                  'puma560.urdf.', _existing_file, read_only=True),
+                  'puma560.urdf.', existing_file, read_only=True),
         ParamSpec('contact_frame', 'finger_contact',
                   'Operational point: URDF frame at the finger-tip contact point.',
                   _non_empty, read_only=True),
     ]
 
 
-def _existing_file(value) -> Optional[str]:
+def existing_file(value) -> Optional[str]:
     import os
     if isinstance(value, str) and os.path.isfile(value):
         return None

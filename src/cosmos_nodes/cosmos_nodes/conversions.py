@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import math
 from typing import Optional
 
-from cosmos_control import rotation_from_quaternion, TaskSpecification
+from cosmos_control import rotation_from_quaternion, sigma_from_flags, TaskSpecification
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 import numpy as np
 import pinocchio as pin
@@ -20,6 +20,7 @@ MODES = {
     TaskSpec.MODE_IMPACT_TRANSITION: 'impact_transition',
     TaskSpec.MODE_CONTACT: 'contact',
 }
+POSITIVE_GAINS = ('kp_position', 'kv_position', 'kp_orientation', 'kv_orientation')
 GAIN_FIELDS = ('kp_position', 'kv_position', 'kp_orientation', 'kv_orientation',
                'k_f', 'k_vf', 'k_m', 'k_vm')
 
@@ -84,8 +85,11 @@ def decode_task(msg: TaskSpec) -> DecodedTask:
     R_f = rotation_from_quaternion(quaternion_xyzw(msg.force_frame), field='task_spec.force_frame')
     R_r = rotation_from_quaternion(quaternion_xyzw(msg.moment_frame),
                                    field='task_spec.moment_frame')
-    spec = TaskSpecification.from_flags(R_f=R_f, sigma_f=list(msg.sigma_f),
-                                        R_r=R_r, sigma_r=list(msg.sigma_r))
+    sigma_f = [int(v) for v in msg.sigma_f]
+    sigma_r = [int(v) for v in msg.sigma_r]
+    sigma_from_flags(sigma_f, field='task_spec.sigma_f')
+    sigma_from_flags(sigma_r, field='task_spec.sigma_r')
+    spec = TaskSpecification.from_flags(R_f=R_f, sigma_f=sigma_f, R_r=R_r, sigma_r=sigma_r)
     position_d = _finite('task_spec.pose_d.position', vector3(msg.pose_d.position))
     rotation_d = rotation_from_quaternion(quaternion_xyzw(msg.pose_d.orientation),
                                           field='task_spec.pose_d.orientation')
@@ -99,8 +103,15 @@ def decode_task(msg: TaskSpec) -> DecodedTask:
         gains = {}
         for name in GAIN_FIELDS:
             value = float(getattr(msg.gains, name))
-            if not math.isfinite(value) or value <= 0.0:
-                raise ValueError(f'task_spec.gains.{name} = {value}: must be a finite number > 0')
+            # Stiffness and damping of eq. 9 must be positive; the force gains of eq. 22
+            # may be zero (as the servos' own parameters allow).
+            if name in POSITIVE_GAINS:
+                if not math.isfinite(value) or value <= 0.0:
+                    raise ValueError(
+                        f'task_spec.gains.{name} = {value}: must be a finite number > 0')
+            elif not math.isfinite(value) or value < 0.0:
+                raise ValueError(
+                    f'task_spec.gains.{name} = {value}: must be a finite number >= 0')
             gains[name] = value
     return DecodedTask(MODES[msg.mode], spec, position_d, rotation_d, twist_d, accel_d,
                        wrench_d, gains)

@@ -205,9 +205,9 @@ class ServoNode(Node):
         c = self.coeffs
         task = self.coeff_msg.task
         if self.coeff_msg.task_revision != self.task_revision:
+            self.task = decode_task(task)   # first: a task that fails to decode changes nothing
             self.task_revision = self.coeff_msg.task_revision
             self.transition.reset()
-            self.task = decode_task(task)
             # the tick the specification took effect: x_d moves on with twist_d from there
             self.task_start_ns = stamp_to_ns(self.coeff_msg.header.stamp)
         t = self.task

@@ -134,7 +134,15 @@ def test_non_positive_gain_is_rejected_when_used(name, value):
         decode_task(msg)
     text = str(err.value)
     assert f'task_spec.gains.{name} = {value}' in text, text
-    assert '> 0' in text, text
+    # Stiffness/damping of eq. 9 must be > 0; the force gains of eq. 22 may be 0.
+    assert ('> 0' if name.startswith(('kp_', 'kv_')) else '>= 0') in text, text
+
+
+@pytest.mark.parametrize('name', ['k_f', 'k_vf', 'k_m', 'k_vm'])
+def test_zero_force_gain_is_accepted_as_the_node_parameters_allow(name):
+    msg = all_gains(contact_task())
+    setattr(msg.gains, name, 0.0)
+    assert decode_task(msg).gains[name] == 0.0
 
 
 def test_hold_task_holds_the_given_pose(urdf_path):

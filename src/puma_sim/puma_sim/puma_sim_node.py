@@ -32,9 +32,10 @@ from __future__ import annotations
 
 import time
 
-from cosmos_nodes.common import (_existing_file, check_rates, CONTROL_QOS, declare_parameters,
-                                 default_urdf_path, finite_list, guarded, JOINT_NAMES,
-                                 non_negative, ns_to_stamp, one_of, ParamSpec, period_ns,
+from cosmos_nodes.common import (check_rates, CONTROL_QOS, declare_parameters,
+                                 default_urdf_path, existing_file, finite_list, guarded,
+                                 JOINT_NAMES, non_negative, ns_to_stamp, one_of, ParamSpec,
+                                 period_ns,
                                  positive, run_node, shared_rate_specs, stamp_to_ns, Status)
 from cosmos_nodes.conversions import array_to_wrench, vector3
 from cosmos_nodes.timing import TickRecorder
@@ -94,7 +95,7 @@ class PumaSimNode(Node):
         self.status = Status(self)
         specs = shared_rate_specs() + [
             ParamSpec('urdf_path', default_urdf_path(), 'Robot description (URDF).',
-                      _existing_file, True),
+                      existing_file, True),
             ParamSpec('gui', False, 'Open the PyBullet GUI instead of DIRECT.',
                       one_of(True, False), True),
             ParamSpec('physics_dt', 0.0005, 'Physics step, s (<= 1 ms; the servo period must '
