@@ -45,10 +45,17 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def machine_busy_seconds() -> float:
-    """CPU time all cores spent outside idle and iowait since boot, s (/proc/stat)."""
+def machine_busy_seconds(steal_only: bool = False) -> float:
+    """
+    CPU time of all cores outside idle and iowait since boot, s (/proc/stat).
+
+    It includes steal (time the hypervisor gave another machine): this one is shared too.
+    steal_only: return the steal alone.
+    """
     with open('/proc/stat') as f:
         values = [int(v) for v in f.readline().split()[1:]]
+    if steal_only:
+        return values[7] / os.sysconf('SC_CLK_TCK')
     idle = values[3] + values[4]
     return (sum(values[:8]) - idle) / os.sysconf('SC_CLK_TCK')
 
@@ -61,6 +68,7 @@ class Window:
     t1_ns: int
     cpu: Dict[str, float]
     machine_busy: float
+    steal: float = 0.0
 
     @property
     def seconds(self) -> float:
@@ -76,17 +84,17 @@ def measure_window(pids: Dict[str, int], warmup: float, seconds: float,
             check()
         time.sleep(0.1)
     c0 = {name: cpu_seconds(pid) for name, pid in pids.items()}
-    m0 = machine_busy_seconds()
+    m0, s0 = machine_busy_seconds(), machine_busy_seconds(steal_only=True)
     t0 = time.monotonic_ns()
     time.sleep(seconds)
     t1 = time.monotonic_ns()
     c1 = {name: cpu_seconds(pid) for name, pid in pids.items()}
-    m1 = machine_busy_seconds()
+    m1, s1 = machine_busy_seconds(), machine_busy_seconds(steal_only=True)
     if check is not None:
         check()
     span = (t1 - t0) * 1e-9
     return Window(t0, t1, {n: 100.0 * (c1[n] - c0[n]) / span for n in pids},
-                  100.0 * (m1 - m0) / span)
+                  100.0 * (m1 - m0) / span, 100.0 * (s1 - s0) / span)
 
 
 def wait_quiet(timeout: float, threshold_pct: float = 25.0) -> float:
@@ -220,6 +228,7 @@ def analyse(records: Dict[str, np.ndarray], window: Window, rate_hz: float,
         out['nodes'].setdefault(name, {})['cpu_pct'] = round(cpu, 1)
     out['cpu_total_pct'] = round(sum(window.cpu.values()), 1)
     out['machine_busy_pct'] = round(window.machine_busy, 1)
+    out['steal_pct'] = round(window.steal, 1)
     return out
 
 
@@ -260,7 +269,7 @@ def run_graph(rate_hz: float, dynamics_hz: float, lockstep: bool, warmup: float,
     decimation = int(round(rate_hz / dynamics_hz))
     result = analyse(records, window, rate_hz, decimation, lockstep)
     result.update(mode='lockstep' if lockstep else 'real time', servo_rate_hz=rate_hz,
-                  dynamics_rate_hz=dynamics_hz, executor=executor)
+                  dynamics_rate_hz=dynamics_hz, executor=executor, records_dir=timing_dir)
     return result
 
 
@@ -297,7 +306,8 @@ def run_limit(rate_hz: float, decimation: int, warmup: float, seconds: float,
         raise RuntimeError(f'bench_limit: no record from the sim stand-in ({timing_dir})')
     result = analyse(records, window, rate_hz, decimation, True, sim='sim',
                      sensor='sensor', dynamics='dynamics')
-    result.update(mode='lockstep', servo_rate_hz=rate_hz, executor=executor)
+    result.update(mode='lockstep', servo_rate_hz=rate_hz, executor=executor,
+                  records_dir=timing_dir)
     return result
 
 

@@ -8,6 +8,8 @@ sizes, topics, QoS) along the same hops and with the same lockstep rule as the g
     sim --joint_states, finger raw--> sensor --wrench--> servo x2 --torque--> sim
     sim --joint_states--> dynamics --coefficients (every decimation ticks)--> servo x2
 
+The servos take the coefficients raw and read them from the bytes, as the COSMOS servos do.
+
 As in the graph, the simulator's other readings (wrist, contact, /clock) and the force rate
 are published only while something subscribes to them, which nothing does here.
 
@@ -27,7 +29,7 @@ import time
 from cosmos_interfaces.msg import DynamicCoefficients
 from cosmos_nodes.common import (CONTROL_QOS, JOINT_NAMES, make_executor, ns_to_stamp, spin,
                                  tick_of)
-from cosmos_nodes.conversions import hold_task_msg
+from cosmos_nodes.conversions import hold_task_msg, SerializedCoefficients
 from cosmos_nodes.timing import TickRecorder
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
@@ -209,8 +211,9 @@ class LimitNode(Node):
         self.last = None
         self.pub = self.create_publisher(JointState, f'/{self.role}/torque', CONTROL_QOS)
         self.create_subscription(JointState, '/joint_states', self.on_servo_joint, CONTROL_QOS)
+        # Raw and read from the bytes, as the servos take it (SerializedCoefficients).
         self.create_subscription(DynamicCoefficients, '/dynamics/coefficients',
-                                 self.on_coefficients, CONTROL_QOS)
+                                 self.on_coefficients, CONTROL_QOS, raw=True)
         self.create_subscription(WrenchStamped, '/force_sensor/wrench', self.on_wrench,
                                  CONTROL_QOS)
 
@@ -218,8 +221,8 @@ class LimitNode(Node):
         self.joint = msg
         self.servo_answer(True)
 
-    def on_coefficients(self, msg: DynamicCoefficients) -> None:
-        self.coeff = msg
+    def on_coefficients(self, data: bytes) -> None:
+        self.coeff = SerializedCoefficients(data)
         self.servo_answer(False)
 
     def on_wrench(self, msg: WrenchStamped) -> None:

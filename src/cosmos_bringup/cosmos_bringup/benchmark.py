@@ -11,12 +11,14 @@ that they share the machine's state (machines here are shared and noisy; read ra
    lockstep: the most ticks per second rclpy allows here.
 3. graph, lockstep: the five COSMOS processes, ticks per second and CPU per node, as a
    fraction of the limit.
-4. graph, real time at servo_rate_hz (default 1 kHz, dynamics at half of it): rates,
-   jitter, missed cycles, sensor-to-torque latency, CPU per node (bench_graph's
-   definitions).
+4. graph, real time at each of --realtime-rates (default 1 kHz, the target, and COSMOS's
+   200 Hz; dynamics at half): rates, jitter, missed cycles, sensor-to-torque latency, CPU
+   per node (bench_graph's definitions).
+5. optional (--profile): the lockstep graph under py-spy, where each node spends its time.
 
 Every graph and limit run starts its processes afresh and stops them all; nothing observes
-the graph while it is measured.
+the graph while it is measured. Before each run the benchmark waits (up to --wait-quiet
+seconds) for other load on the machine to end, and it reports how busy the machine was.
 """
 
 from __future__ import annotations
@@ -89,7 +91,9 @@ def table(results: dict) -> str:
         graph_rate = lock['sim_ticks_per_s'] if lock else None
         limit_rate = limit['sim_ticks_per_s'] if limit else None
         fraction = graph_rate / limit_rate if lock and limit else None
-        rows.append([f'lockstep{label}', 'ticks per wall second (graph vs bare rclpy)',
+        runs = len(results.get('lockstep_runs', [])) if not suffix else 1
+        best = f', best of {runs}' if runs > 1 else ''
+        rows.append([f'lockstep{label}', f'ticks per wall second (graph vs bare rclpy{best})',
                      _fmt(graph_rate, 0), f'{_fmt(limit_rate, 0)} (limit)',
                      _fmt(fraction), '>= 1000; >= 0.7 of limit' if not suffix else '',
                      _met(graph_rate >= 1000 and fraction >= 0.7) if fraction and not suffix
@@ -105,9 +109,11 @@ def table(results: dict) -> str:
                          f'{_fmt(lat["p99"])}', '', '', '', ''])
             rows.append(['lockstep', 'CPU per node, %', _cpu(lock),
                          f'{_cpu(limit)} (limit)' if limit else '', '', '', ''])
-            rows.append(['lockstep', 'machine busy during the run, % of 200',
-                         _fmt(lock['machine_busy_pct'], 0),
-                         _fmt(limit['machine_busy_pct'], 0) + ' (limit)' if limit else '',
+            rows.append(['lockstep', 'machine busy (of it steal), % of 200',
+                         f'{_fmt(lock["machine_busy_pct"], 0)} '
+                         f'({_fmt(lock.get("steal_pct"), 0)})',
+                         f'{_fmt(limit["machine_busy_pct"], 0)} '
+                         f'({_fmt(limit.get("steal_pct"), 0)}) (limit)' if limit else '',
                          '', '', ''])
     for rt in results.get('realtime', []):
         rate = rt['servo_rate_hz']
@@ -133,9 +139,10 @@ def table(results: dict) -> str:
                      f'{_fmt(lat["p50"], 3)} / {_fmt(lat["p99"], 3)} / {_fmt(lat["max"], 3)}',
                      '', '', 'p99 <= 1 ms', _met(ok)])
         rows.append([where, 'CPU per node, %', _cpu(rt), '', '', '', ''])
-        rows.append([where, 'CPU per tick, ms; machine busy, % of 200',
+        rows.append([where, 'CPU per tick, ms; machine busy (of it steal), % of 200',
                      f'{_fmt(10.0 * rt["cpu_total_pct"] / rate)}; '
-                     f'{_fmt(rt["machine_busy_pct"], 0)}', '', '', '', ''])
+                     f'{_fmt(rt["machine_busy_pct"], 0)} ({_fmt(rt.get("steal_pct"), 0)})',
+                     '', '', '', ''])
     header = ['what', 'quantity', 'measured', 'reference', 'ratio', 'target', 'met']
     lines = ['| ' + ' | '.join(header) + ' |', '|' + '---|' * len(header)]
     lines += ['| ' + ' | '.join(r) + ' |' for r in rows]
@@ -164,6 +171,12 @@ def main(argv=None) -> int:
                         help='executor of the graph and the limit (COSMOS_EXECUTOR)')
     parser.add_argument('--compare-executors', action='store_true',
                         help='also run the limit and the lockstep graph with the other one')
+    parser.add_argument('--repeat', type=int, default=2,
+                        help='runs of the limit and of the lockstep graph, alternating; the '
+                        'best of each is reported, all are in the JSON (default 2)')
+    parser.add_argument('--profile', action='store_true',
+                        help='also run the lockstep graph under py-spy and print where each '
+                        'node spends its time (needs py-spy; not timed)')
     parser.add_argument('--skip', action='append', default=[],
                         choices=('library', 'limit', 'lockstep', 'realtime'),
                         help='leave a section out (may be repeated)')
@@ -171,8 +184,9 @@ def main(argv=None) -> int:
                         help='where the JSON goes (default results/benchmark)')
     args = parser.parse_args(argv)
     if (args.seconds <= 0 or args.warmup < 0 or args.rate <= 0 or args.wait_quiet < 0
-            or min(args.realtime_rates) <= 0):
-        parser.error('--seconds and the rates must be > 0, --warmup and --wait-quiet >= 0')
+            or min(args.realtime_rates) <= 0 or args.repeat < 1):
+        parser.error('--seconds and the rates must be > 0, --warmup and --wait-quiet >= 0, '
+                     '--repeat >= 1')
 
     import rclpy
 
@@ -207,16 +221,22 @@ def main(argv=None) -> int:
     rclpy.init()
     try:
         window = {'warmup': args.warmup, 'seconds': args.seconds, 'log_dir': log_dir}
-        if 'limit' not in args.skip:
-            quiet()
-            say(f'limit: bare rclpy ping-pong, {args.executor} executor')
-            results['limit'] = bench_graph.run_limit(args.rate, decimation,
-                                                     executor=args.executor, **window)
-        if 'lockstep' not in args.skip:
-            quiet()
-            say(f'graph, lockstep, {args.executor} executor')
-            results['lockstep'] = bench_graph.run_graph(
-                args.rate, args.rate / decimation, True, executor=args.executor, **window)
+        # Alternating limit and graph runs; the best of each is the least disturbed one.
+        for attempt in range(args.repeat):
+            if 'limit' not in args.skip:
+                quiet()
+                say(f'limit: bare rclpy ping-pong, {args.executor} executor '
+                    f'({attempt + 1}/{args.repeat})')
+                results.setdefault('limit_runs', []).append(bench_graph.run_limit(
+                    args.rate, decimation, executor=args.executor, **window))
+            if 'lockstep' not in args.skip:
+                quiet()
+                say(f'graph, lockstep, {args.executor} executor ({attempt + 1}/{args.repeat})')
+                results.setdefault('lockstep_runs', []).append(bench_graph.run_graph(
+                    args.rate, args.rate / decimation, True, executor=args.executor, **window))
+        for key in ('limit', 'lockstep'):
+            if f'{key}_runs' in results:
+                results[key] = max(results[f'{key}_runs'], key=lambda r: r['sim_ticks_per_s'])
         if args.compare_executors and 'limit' not in args.skip:
             quiet()
             say(f'limit: bare rclpy ping-pong, {other} executor')
@@ -227,6 +247,12 @@ def main(argv=None) -> int:
             say(f'graph, lockstep, {other} executor')
             results[f'lockstep_{other}'] = bench_graph.run_graph(
                 args.rate, args.rate / decimation, True, executor=other, **window)
+        if args.profile:
+            from cosmos_bringup import bench_profile
+            quiet()
+            say('profile: lockstep graph under py-spy')
+            results['profile'] = bench_profile.profile_graph(
+                args.rate, args.rate / decimation, executor=args.executor, **window)
         if 'realtime' not in args.skip:
             results['realtime'] = []
             for rate in args.realtime_rates:
@@ -246,6 +272,10 @@ def main(argv=None) -> int:
     with open(path, 'w') as f:
         json.dump(results, f, indent=1)
     print(text)
+    if 'profile' in results:
+        from cosmos_bringup.bench_profile import format_profile
+        print('\nWhere the time goes (lockstep, py-spy, share of samples):')
+        print(format_profile(results['profile']))
     say(f'done in {results["duration_s"]:.0f} s; JSON: {path}; load average before '
         f'{" ".join(load_before)}, after {" ".join(results["machine"]["loadavg_after"])}')
     return 0

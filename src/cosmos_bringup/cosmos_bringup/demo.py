@@ -84,16 +84,17 @@ def main(argv: Optional[List[str]] = None) -> int:
     interrupted = False
     try:
         for index, name in enumerate(names, start=1):
-            try:
-                results.append(run_experiment(load(name), out_dir, quick=args.quick,
-                                              index=index, total=len(names), log=log))
-            except KeyboardInterrupt:
+            result = run_experiment(load(name), out_dir, quick=args.quick, index=index,
+                                    total=len(names), log=log)
+            results.append(result)
+            report.write_summary(summary_path, report.summary(
+                results, run, time.monotonic() - started, vars(args)))
+            if result.status == 'interrupted':
                 interrupted = True
-                print('demo: interrupted; graphs stopped', flush=True)
+                print('demo: interrupted; its graph is stopped', flush=True)
                 break
-            finally:
-                report.write_summary(summary_path, report.summary(
-                    results, run, time.monotonic() - started, vars(args)))
+    except KeyboardInterrupt:      # between experiments
+        interrupted = True
     finally:
         rclpy.try_shutdown()
     wall = time.monotonic() - started

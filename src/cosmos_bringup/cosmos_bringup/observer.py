@@ -14,13 +14,21 @@ from typing import Callable, Dict, List, Optional
 from cosmos_bringup.graph import CosmosGraph, share_dir
 from cosmos_control import load_puma_model, OperationalSpaceModel
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
-from cosmos_nodes.common import CONTROL_QOS, stamp_to_ns, STATUS_QOS, TASK_QOS
+from cosmos_nodes.common import stamp_to_ns, STATUS_QOS, TASK_QOS
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import rclpy
 import rclpy.executors
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
+
+# The control topics' QoS (best effort, volatile: compatible with their writers) but a deep
+# queue: a control node wants only the newest sample, an observer wants every one, and a
+# depth-1 reader in a busy test process (garbage collection, other work) loses ticks.
+OBSERVER_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT,
+                          history=HistoryPolicy.KEEP_LAST, depth=200,
+                          durability=DurabilityPolicy.VOLATILE)
 
 
 def default_urdf() -> str:
@@ -44,15 +52,14 @@ class Observer:
                                                      '/orientation_servo/torque': []}
         self.diagnostics: List = []
         n = self.node
-        n.create_subscription(JointState, '/joint_states', self.joint_states.append, CONTROL_QOS)
+        qos = OBSERVER_QOS
+        n.create_subscription(JointState, '/joint_states', self.joint_states.append, qos)
         n.create_subscription(DynamicCoefficients, '/dynamics/coefficients',
-                              self.coefficients.append, CONTROL_QOS)
-        n.create_subscription(WrenchStamped, '/force_sensor/wrench', self.wrench.append,
-                              CONTROL_QOS)
-        n.create_subscription(WrenchStamped, '/puma_sim/contact', self.contact.append,
-                              CONTROL_QOS)
+                              self.coefficients.append, qos)
+        n.create_subscription(WrenchStamped, '/force_sensor/wrench', self.wrench.append, qos)
+        n.create_subscription(WrenchStamped, '/puma_sim/contact', self.contact.append, qos)
         for topic, store in self.torques.items():
-            n.create_subscription(JointState, topic, store.append, CONTROL_QOS)
+            n.create_subscription(JointState, topic, store.append, qos)
         n.create_subscription(DiagnosticArray, '/diagnostics',
                               lambda m: self.diagnostics.extend(m.status), STATUS_QOS)
         self.task_pub = n.create_publisher(TaskSpec, '/task_spec', TASK_QOS)

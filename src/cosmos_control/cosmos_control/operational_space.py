@@ -221,7 +221,8 @@ class OperationalSpaceModel:
 
     def _check_q(self, q: np.ndarray) -> np.ndarray:
         q = np.asarray(q, dtype=float)
-        if q.shape != (self.model.nq,) or not np.all(np.isfinite(q)):
+        # ndarray.all(): np.all() costs a Python-level wrapper (~4 us here, servo rate)
+        if q.shape != (self.model.nq,) or not np.isfinite(q).all():
             raise ValueError(
                 f'q: expected {self.model.nq} finite joint positions, got {np.asarray(q)!r}')
         return q

@@ -18,6 +18,11 @@ ImpactTransition tracks which of these applies to a task in MODE_IMPACT_TRANSITI
 With enabled = False (no impact transition control, the comparison of the impact
 experiment) the first sensed contact goes straight from 'approach' to 'contact'.
 
+"The duration of the impact transition control is a function of the impact velocity": with
+end_speed > 0, 'transition' lasts at least `duration` and then until the speed along the
+force directions has fallen below end_speed (m/s), at most MAX_DURATION_FACTOR times
+`duration`; a fast impact is then dissipated before eq. 22 pushes again.
+
 Pure Python; the servos call update() once per tick with the sensed wrench, so every servo
 fed the same wrench stream changes phase on the same tick.
 """
@@ -27,18 +32,24 @@ from __future__ import annotations
 import numpy as np
 
 PHASES = ('approach', 'transition', 'contact')
+#: With an end speed, the transition ends at the latest after this many times `duration`.
+MAX_DURATION_FACTOR = 10.0
 
 
 class ImpactTransition:
     """Phase of the impact transition; see the module docstring."""
 
-    def __init__(self, duration: float, threshold: float, enabled: bool = True):
+    def __init__(self, duration: float, threshold: float, enabled: bool = True,
+                 end_speed: float = 0.0):
         """
         Set the phase timing.
 
         duration: s (>= 0); threshold: N, sensed force along Omega_tilde meaning contact;
-        enabled: False skips the 'transition' phase (eq. 17 from the first contact).
+        enabled: False skips the 'transition' phase (eq. 17 from the first contact);
+        end_speed: m/s (>= 0), 0 ends the transition after `duration` whatever the speed.
         """
+        if not np.isfinite(end_speed) or end_speed < 0:
+            raise ValueError(f'end_speed = {end_speed}: must be a finite number >= 0 m/s')
         if not np.isfinite(duration) or duration < 0:
             raise ValueError(f'duration = {duration}: must be a finite number >= 0 s')
         if not np.isfinite(threshold) or threshold <= 0:
@@ -46,14 +57,21 @@ class ImpactTransition:
         self.duration = float(duration)
         self.threshold = float(threshold)
         self.enabled = bool(enabled)
+        self.end_speed = float(end_speed)
         self.reset()
 
     def reset(self) -> None:
         self.phase = 'approach'
         self.elapsed = 0.0
 
-    def update(self, F_s: np.ndarray, Omega_tilde: np.ndarray, dt: float) -> str:
-        """Advance by one tick of dt seconds with the sensed wrench F_s (R0); return the phase."""
+    def update(self, F_s: np.ndarray, Omega_tilde: np.ndarray, dt: float,
+               twist: np.ndarray = None) -> str:
+        """
+        Advance by one tick of dt seconds; return the phase.
+
+        F_s: sensed wrench (R0); twist: [v; omega] of the operational point (R0), needed
+        only with an end speed (None: treated as at rest).
+        """
         if self.phase == 'approach':
             force_along = Omega_tilde[:3, :3] @ np.asarray(F_s, dtype=float)[:3]
             if np.linalg.norm(force_along) > self.threshold:
@@ -62,5 +80,11 @@ class ImpactTransition:
         elif self.phase == 'transition':
             self.elapsed += dt
             if self.duration > 0 and self.elapsed >= self.duration - 1e-12:
-                self.phase = 'contact'
+                speed = 0.0
+                if self.end_speed > 0.0 and twist is not None:
+                    speed = float(np.linalg.norm(
+                        Omega_tilde[:3, :3] @ np.asarray(twist, dtype=float)[:3]))
+                late = self.elapsed >= MAX_DURATION_FACTOR * self.duration - 1e-12
+                if speed < self.end_speed or self.end_speed == 0.0 or late:
+                    self.phase = 'contact'
         return self.phase

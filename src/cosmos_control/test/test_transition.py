@@ -42,3 +42,23 @@ def test_zero_duration_keeps_eq_18():
 def test_bad_settings_are_refused(duration, threshold):
     with pytest.raises(ValueError):
         ImpactTransition(duration, threshold)
+
+
+def test_end_speed_makes_the_transition_last_until_the_impact_is_dissipated():
+    phases = ImpactTransition(duration=0.01, threshold=1.0, end_speed=0.01)
+    moving = np.array([0.0, 0.0, -0.05, 0.0, 0.0, 0.0])     # still going into the surface
+    sliding = np.array([0.5, 0.0, -0.001, 0.0, 0.0, 0.0])   # fast only along the surface
+    phases.update(wrench(-2.0), OMEGA_TILDE, DT, moving)
+    assert [phases.update(wrench(-9.0), OMEGA_TILDE, DT, moving) for _ in range(4)] == \
+        ['transition'] * 4                                   # 20 ms > duration, still fast
+    assert phases.update(wrench(-9.0), OMEGA_TILDE, DT, sliding) == 'contact'
+
+
+def test_end_speed_transition_ends_at_the_latest_after_ten_durations():
+    phases = ImpactTransition(duration=0.01, threshold=1.0, end_speed=0.01)
+    moving = np.array([0.0, 0.0, -0.05, 0.0, 0.0, 0.0])
+    phases.update(wrench(-2.0), OMEGA_TILDE, DT, moving)
+    seen = [phases.update(wrench(-9.0), OMEGA_TILDE, DT, moving) for _ in range(20)]
+    assert seen.index('contact') == 19                       # 20 ticks = 0.1 s = 10 x 10 ms
+    with pytest.raises(ValueError, match='end_speed'):
+        ImpactTransition(0.01, 1.0, end_speed=-1.0)

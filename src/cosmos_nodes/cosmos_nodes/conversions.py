@@ -50,7 +50,7 @@ def array_to_wrench(values, msg) -> None:
 
 def _finite(field: str, values) -> np.ndarray:
     array = np.asarray(values, dtype=float)
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():    # the method: np.all() adds a Python-level wrapper
         raise ValueError(f'{field} = {array.tolist()}: every value must be finite')
     return array
 
@@ -152,6 +152,59 @@ def coefficients_to_msg(coeffs, task_msg: TaskSpec, Omega, Omega_tilde, revision
     msg.task = task_msg
     msg.task_revision = int(revision)
     return msg
+
+
+class _Stamp:
+    """builtin_interfaces/Time's two fields, for stamp_to_ns and tick_of."""
+
+    __slots__ = ('sec', 'nanosec')
+
+    def __init__(self, sec: int, nanosec: int) -> None:
+        self.sec, self.nanosec = sec, nanosec
+
+
+class _Header:
+    __slots__ = ('stamp',)
+
+    def __init__(self, stamp: _Stamp) -> None:
+        self.stamp = stamp
+
+
+class SerializedCoefficients:
+    """
+    A DynamicCoefficients received raw, read from its bytes (cosmos_nodes.cdr).
+
+    Has the attributes coefficients_from_msg and the servos use: header.stamp, n, the
+    float64 arrays (read-only numpy views into the bytes) and task_revision; ``task`` (the
+    TaskSpec) is deserialized only when asked for, i.e. when the revision changes. Reading
+    costs about a sixth of rclpy's deserialization, which builds every nested message.
+    """
+
+    ARRAYS = ('q', 'j0', 'lambda0', 'b_tilde', 'c_tilde', 'g', 'omega', 'omega_tilde')
+    _layout = None
+
+    def __init__(self, data: bytes) -> None:
+        if SerializedCoefficients._layout is None:
+            from cosmos_nodes.cdr import Layout
+            SerializedCoefficients._layout = Layout(
+                DynamicCoefficients, ('header.stamp.sec', 'header.stamp.nanosec', 'n',
+                                      'task_revision') + self.ARRAYS)
+        fields = self._layout.read(data)
+        self.data = data
+        self.header = _Header(_Stamp(fields['header.stamp.sec'],
+                                     fields['header.stamp.nanosec']))
+        self.n = fields['n']
+        self.task_revision = fields['task_revision']
+        for name in self.ARRAYS:
+            setattr(self, name, fields[name])
+        self._task = None
+
+    @property
+    def task(self) -> TaskSpec:
+        if self._task is None:
+            from rclpy.serialization import deserialize_message
+            self._task = deserialize_message(self.data, DynamicCoefficients).task
+        return self._task
 
 
 @dataclass

@@ -149,7 +149,7 @@ class ForceSensorNode(Node):
         if self.params['lockstep'] and tick_of(raw.header.stamp, self.period_ns) != tick:
             return
         reading = wrench_to_array(raw.wrench)
-        if not np.all(np.isfinite(reading)):
+        if not np.isfinite(reading).all():
             raise ValueError(f'{source}_sensor/raw = {reading.tolist()}: not finite')
         reading = self.bias.update(reading)
         q = joint_vector(self.joint_msg, 'position', JOINT_NAMES, self.joint_msg.position)

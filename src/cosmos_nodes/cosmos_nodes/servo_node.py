@@ -39,7 +39,7 @@ from cosmos_nodes.common import (check_rates, CONTROL_QOS, decimation, declare_p
                                  ParamSpec, period_ns, positive, run_node, shared_rate_specs,
                                  stamp_to_ns, Status, tick_of)
 from cosmos_nodes.conversions import (coefficients_from_msg, decode_task, joint_vector,
-                                      wrench_to_array)
+                                      SerializedCoefficients, wrench_to_array)
 from cosmos_nodes.timing import TickRecorder
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
@@ -97,6 +97,10 @@ class ServoNode(Node):
                       'true: eq. 18 between first contact and eq. 17 (paper, section 4); '
                       'false: eq. 17 from the first sensed contact (no transition control).',
                       one_of(True, False)),
+            ParamSpec('transition_end_speed_mps', 0.0,
+                      'When > 0, the transition lasts transition_duration_s and then until the '
+                      'speed along the force directions is below this, m/s (at most 10 times '
+                      'the duration); 0: exactly transition_duration_s.', non_negative),
             ParamSpec('add_dynamics_compensation', block == 'translation',
                       'Add b_tilde + g (eq. 11, 14) to this contribution (exactly one servo).',
                       None, True),
@@ -109,7 +113,8 @@ class ServoNode(Node):
         self._on_params({})
         self.transition = ImpactTransition(self.params['transition_duration_s'],
                                            self.params['contact_threshold_n'],
-                                           self.params['impact_transition_control'])
+                                           self.params['impact_transition_control'],
+                                           self.params['transition_end_speed_mps'])
 
         self.joint_msg = None
         self.coeff_msg = None
@@ -118,6 +123,11 @@ class ServoNode(Node):
         self.wrench_rate = np.zeros(6)
         self.last_answered = None     # (tick, torque msg)
         self.timing = TickRecorder.from_environment(name)   # benchmark only
+        # The torque message is refilled every tick (publish() serializes at once; building
+        # a nested message costs three times more); last_answered refers to it.
+        self.out_msg = JointState()
+        self.out_msg.header.frame_id = name
+        self.out_msg.name = list(JOINT_NAMES)
         self.task_revision = None
         self.task_start_ns = 0
 
@@ -125,8 +135,10 @@ class ServoNode(Node):
         g = lambda cb: guarded(self, self.status, cb)  # noqa: E731
         self.create_subscription(JointState, '/joint_states', g(self.on_joint_state),
                                  CONTROL_QOS)
+        # Raw: read the arrays from the bytes (SerializedCoefficients) instead of letting
+        # rclpy build the whole message with its nested TaskSpec every time.
         self.create_subscription(DynamicCoefficients, '/dynamics/coefficients',
-                                 g(self.on_coefficients), CONTROL_QOS)
+                                 g(self.on_coefficients), CONTROL_QOS, raw=True)
         self.create_subscription(WrenchStamped, '/force_sensor/wrench', g(self.on_wrench),
                                  CONTROL_QOS)
         # The force rate only while this servo's rate gain is not 0 (default 0: a message
@@ -148,13 +160,17 @@ class ServoNode(Node):
             self.transition.duration = self.params['transition_duration_s']
             self.transition.threshold = self.params['contact_threshold_n']
             self.transition.enabled = self.params['impact_transition_control']
+            self.transition.end_speed = self.params['transition_end_speed_mps']
 
     # ------------------------------------------------------------------ inputs
     def on_joint_state(self, msg: JointState) -> None:
         self.joint_msg = msg
         self.try_answer(resend=True)
 
-    def on_coefficients(self, msg: DynamicCoefficients) -> None:
+    def on_coefficients(self, msg) -> None:
+        """Take coefficients: serialized bytes (the subscription) or a DynamicCoefficients."""
+        if isinstance(msg, (bytes, bytearray, memoryview)):
+            msg = SerializedCoefficients(msg)
         self.coeffs = coefficients_from_msg(msg, self.n)
         self.coeff_msg = msg
         self.try_answer()
@@ -203,9 +219,10 @@ class ServoNode(Node):
         q = joint_vector(js, 'position', JOINT_NAMES, js.position)
         qd = joint_vector(js, 'velocity', JOINT_NAMES, js.velocity)
         c = self.coeffs
-        task = self.coeff_msg.task
         if self.coeff_msg.task_revision != self.task_revision:
-            self.task = decode_task(task)   # first: a task that fails to decode changes nothing
+            # .task deserializes the TaskSpec (SerializedCoefficients): on a new revision only.
+            # Decoded first: a task that fails to decode changes nothing.
+            self.task = decode_task(self.coeff_msg.task)
             self.task_revision = self.coeff_msg.task_revision
             self.transition.reset()
             # the tick the specification took effect: x_d moves on with twist_d from there
@@ -222,7 +239,7 @@ class ServoNode(Node):
         F_s = wrench_to_array(self.wrench_msg.wrench)
         mode = t.mode
         if mode == 'impact_transition':
-            mode = self.transition.update(F_s, c.Omega_tilde, self.period_ns * 1e-9)
+            mode = self.transition.update(F_s, c.Omega_tilde, self.period_ns * 1e-9, twist)
         tau = laws.servo_contribution(
             block=self.block, mode=mode, J0=c.J0, Lambda0=c.Lambda0, Omega=c.Omega,
             Omega_tilde=c.Omega_tilde, position=position, rotation=rotation, twist=twist,
@@ -231,10 +248,8 @@ class ServoNode(Node):
             kp=kp, kv=kv, k_force=k_force, k_damping=k_damp, k_rate=k_rate)
         if self.params['add_dynamics_compensation']:
             tau = tau + laws.b_tilde_from_coefficients(c.B_tilde, c.C_tilde, qd) + c.g
-        out = JointState()
+        out = self.out_msg
         out.header.stamp = js.header.stamp
-        out.header.frame_id = self.get_name()
-        out.name = list(JOINT_NAMES)
         out.effort = tau.tolist()
         if self.status.message != mode:
             self.status.report(Status.OK, mode, tick=tick, task_revision=self.task_revision)

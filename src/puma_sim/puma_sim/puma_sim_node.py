@@ -127,6 +127,11 @@ class PumaSimNode(Node):
         self.last_sent = 0.0
         self.fault = False
         self.timing = TickRecorder.from_environment(self.get_name())   # benchmark only
+        # One message object per published topic, refilled every tick: publish() serializes
+        # at once, and building nested messages costs more than filling them.
+        self.js_msg = JointState()
+        self.js_msg.name = list(JOINT_NAMES)
+        self.wrench_msgs = {}
 
         self.pub_js = self.create_publisher(JointState, '/joint_states', CONTROL_QOS)
         self.pub_finger = self.create_publisher(WrenchStamped, '/finger_sensor/raw',
@@ -173,9 +178,8 @@ class PumaSimNode(Node):
             self.timing.mark(TickRecorder.PUBLISH, self.tick)
         ns = self.stamp_ns()
         q, qd = self.sim.joint_state()
-        js = JointState()
+        js = self.js_msg
         ns_to_stamp(ns, js.header.stamp)
-        js.name = list(JOINT_NAMES)
         js.position, js.velocity, js.effort = q.tolist(), qd.tolist(), self.applied.tolist()
         # Only the readings someone subscribes to (force_sensor takes its selected sensor,
         # observers the contact force and /clock): a publish costs more than the control
@@ -187,9 +191,11 @@ class PumaSimNode(Node):
                 (self.pub_contact, 'base_link', self.sim.contact_wrench_true)):
             if pub.get_subscription_count() == 0:
                 continue
-            msg = WrenchStamped()
+            msg = self.wrench_msgs.get(frame)
+            if msg is None:
+                msg = self.wrench_msgs[frame] = WrenchStamped()
+                msg.header.frame_id = frame
             msg.header.stamp = js.header.stamp
-            msg.header.frame_id = frame
             array_to_wrench(reading(), msg.wrench)
             pub.publish(msg)
         self.pub_js.publish(js)
@@ -199,14 +205,15 @@ class PumaSimNode(Node):
             self.pub_clock.publish(clock)
         self.last_sent = time.monotonic()
 
-    def finger_reading(self) -> np.ndarray:
+    def finger_reading(self) -> tuple:
         """Return the finger load cells as a wrench (forces r, N; no moments)."""
-        return np.r_[self.sim.load_cell_readings(), 0.0, 0.0, 0.0]
+        rx, ry, rz = self.sim.load_cell_readings()
+        return (rx, ry, rz, 0.0, 0.0, 0.0)
 
     def on_contribution(self, topic: str, msg: JointState) -> None:
         effort = np.asarray(msg.effort, dtype=float)
-        if list(msg.name) != list(JOINT_NAMES) or effort.shape != (6,) or not np.all(
-                np.isfinite(effort)):
+        if list(msg.name) != list(JOINT_NAMES) or effort.shape != (6,) or not np.isfinite(
+                effort).all():
             self.get_logger().error(f'{topic}: bad contribution dropped (names {list(msg.name)}'
                                     f', {effort.size} efforts, finite: '
                                     f'{bool(np.all(np.isfinite(effort)))})')

@@ -677,9 +677,10 @@ class PumaSimulation:
         simulation is not advanced).
         """
         tau = np.asarray(tau, dtype=float)
-        if tau.shape != (6,) or not np.all(np.isfinite(tau)):
+        # ndarray methods, not np.all / np.clip: their wrappers cost ~10 us per tick here
+        if tau.shape != (6,) or not np.isfinite(tau).all():
             _fail('tau', tau.tolist(), 'must be 6 finite joint torques (N m)')
-        applied = np.clip(tau, -self.torque_limits, self.torque_limits)
+        applied = tau.clip(-self.torque_limits, self.torque_limits)
         self._applied = applied
         cid, rid = self.client_id, self.robot_id
         movable, arm, tip = self.movable_idx, self.arm_idx, self.tip_idx
@@ -854,7 +855,9 @@ class PumaSimulation:
             f_on_tip = (c[9] * np.asarray(c[7]) + c[10] * np.asarray(c[11])
                         + c[12] * np.asarray(c[13]))
             force -= f_on_tip
-            moment -= np.cross(np.asarray(c[5]) - origin, f_on_tip)
+            rx, ry, rz = np.asarray(c[5]) - origin      # r x f written out: np.cross costs
+            fx, fy, fz = f_on_tip                       # ~40 us here, per contact point
+            moment -= np.array((ry * fz - rz * fy, rz * fx - rx * fz, rx * fy - ry * fx))
         return np.concatenate([force, moment])
 
     def in_contact(self) -> bool:

@@ -16,9 +16,15 @@ the tip pose and velocity are computed from the current joint state. In each gra
 - step response: touch the table (10 N, eq. 18 then 17) and step the force 10 -> 15 -> 5 N.
 
 Metrics: RMS and worst tip tracking error |p - p_d(t)| over the line (the same start
-transient in every run, so the growth over the 1000 Hz run is the staleness), and the
-rise time, overshoot and steady-state error of the steps. Gains: the 1000 Hz set-up of
-experiments.design.
+transient in every run, so the growth over the 1000 Hz run is the staleness), the largest
+distance of the path from the 1000 Hz run's path at the same time (the staleness alone),
+how much Lambda0 changes between two updates during the line, and the rise time, overshoot
+and steady-state error of the steps. Gains: the 1000 Hz set-up of experiments.design.
+
+What to expect: along a constant-velocity line the decoupled command F_m* is nearly zero, so
+a Lambda0 that is a few per cent off multiplies almost nothing; what acts is the staleness
+of g(q) and of J0 (the twist estimate), both small at 0.5 m/s over 40 ms. At rest (the
+force steps) the coefficients do not change at all.
 """
 
 from __future__ import annotations
@@ -53,6 +59,27 @@ QUICK = Config(servo_hz=200.0, dynamics_hz=(25.0, 200.0), line_length_m=0.1,
                hold_s=0.1, half_period_s=0.15, setup=PAPER_SETUP)
 
 
+def coefficient_changes(messages, t0: float, t1: float) -> Dict[str, float]:
+    """
+    How much the coefficients change from one update to the next while moving (t0..t1).
+
+    The largest relative change of Lambda0 (Frobenius norm) and of g (N m) between
+    consecutive /dynamics/coefficients: what a servo's copy is off by just before an update.
+    """
+    from cosmos_nodes.common import stamp_to_ns
+    seen = {}
+    for m in messages:
+        t = stamp_to_ns(m.header.stamp) * 1e-9
+        if t0 <= t <= t1 and t not in seen:
+            seen[t] = (np.asarray(m.lambda0).reshape(6, 6), np.asarray(m.g))
+    ordered = [seen[t] for t in sorted(seen)]
+    lam = [float(np.linalg.norm(b[0] - a[0]) / np.linalg.norm(a[0]))
+           for a, b in zip(ordered, ordered[1:])]
+    grav = [float(np.abs(b[1] - a[1]).max()) for a, b in zip(ordered, ordered[1:])]
+    return {'lambda0_change_per_update': max(lam) if lam else None,
+            'g_change_per_update_nm': max(grav) if grav else None}
+
+
 def run_one(ctx, cfg: Config, dynamics_hz: float, q_start, p_start, R_start) -> Dict:
     k_s = float(tasks.sim_param('finger_stiffness'))
     k_e = float(tasks.sim_param('table.stiffness'))
@@ -84,14 +111,17 @@ def run_one(ctx, cfg: Config, dynamics_hz: float, q_start, p_start, R_start) -> 
         steps, series = analyse_steps(session, tasks.DOWN, commanded, session.sim_time)
         times = session.revision_times()
         tp, positions, _ = session.tip_series()
+        coefficients = session.messages('/dynamics/coefficients')
     t0, t1 = times[line], times[hold]
+    staleness = coefficient_changes(coefficients, t0, t1)
     desired = p0 + np.outer(np.clip(tp, t0, t1) - t0, twist[:3])
     moving = window(tp, t0, t1)
     error = norm_rows(positions - desired)
     values = summarise(steps)
-    return {'dynamics_hz': dynamics_hz, 'tracking_rms_error_m': rms(error[moving]),
+    return {'dynamics_hz': dynamics_hz, 'tracking_rms_error_m': rms(error[moving]), **staleness,
             'tracking_max_error_m': float(error[moving].max()), **values,
-            'error_t': tp[moving] - t0, 'error': error[moving], 'series': series}
+            'error_t': tp[moving] - t0, 'error': error[moving], 'series': series,
+            'line_p': positions[moving]}
 
 
 def run(ctx) -> None:
@@ -107,6 +137,12 @@ def run(ctx) -> None:
                                   'setup': cfg.setup.__dict__})
     runs = [run_one(ctx, cfg, hz, q_start, p_start, R_start) for hz in cfg.dynamics_hz]
     reference = runs[-1]     # coefficients at the servo rate
+    for run_ in runs:
+        # the same motion from the same start: how far the path departs from the reference
+        ref_p = np.column_stack([np.interp(run_['error_t'], reference['error_t'],
+                                           reference['line_p'][:, i]) for i in range(3)])
+        inside = run_['error_t'] <= reference['error_t'][-1]
+        run_['deviation_max_m'] = float(norm_rows(run_['line_p'] - ref_p)[inside].max())
     r = ctx.result
     for run_ in runs:
         hz = run_['dynamics_hz']
@@ -117,6 +153,13 @@ def run(ctx) -> None:
               f'{run_["tracking_rms_error_m"] / reference["tracking_rms_error_m"]:.3g} of '
               f'the {reference["dynamics_hz"]:g} Hz run')
         r.add(prefix + 'tracking_max_error_m', run_['tracking_max_error_m'], table=False)
+        r.add(prefix + 'deviation_from_servo_rate_run_max_m', run_['deviation_max_m'],
+              note='largest distance from the path of the run with coefficients every tick, '
+              'at the same time since the start of the line')
+        r.add(prefix + 'lambda0_change_per_update', run_['lambda0_change_per_update'],
+              note='largest relative change of Lambda0 between two updates during the line')
+        r.add(prefix + 'g_change_per_update_nm', run_['g_change_per_update_nm'],
+              table=False)
         r.add(prefix + 'rise_time_s', run_['rise_time_s'])
         r.add(prefix + 'overshoot_pct', run_['overshoot_pct'], table=False)
         r.add(prefix + 'steady_state_error_n', run_['steady_state_error_max_n'])

@@ -6,8 +6,11 @@ command is pure dissipation, F_a = Lambda0 Omega_tilde F_a* (eq. 18), for tens o
 milliseconds; "by using the transition control scheme of equation (18), end-effector bounce
 was eliminated for impact velocities up to 4.0 in/sec" (0.10 m/s).
 
-Procedure: one graph with impact transition control (the servos' default) and one without
-(impact_transition_control: false, i.e. eq. 17 / 22 from the first sensed contact). For
+Procedure: one graph with impact transition control (the servos' default, eq. 18 for
+transition_duration_s = 50 ms), one without (impact_transition_control: false, i.e. eq. 17 /
+22 from the first sensed contact) and one whose transition lasts until the speed along the
+normal is below 1 cm/s (transition_end_speed_mps; the paper: "the duration of the impact
+transition control is a function of the impact velocity"). For
 each speed: free motion to a start height above the table (more for faster speeds, so that
 the approach reaches its speed), then an impact_transition specification: approach along
 -z0 at the speed (only the velocity is servoed along the force direction), 10 N once in
@@ -43,10 +46,14 @@ class Config:
     speeds_mps: Tuple[float, ...] = (0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0)
     after_contact_s: float = 0.4
     servo_hz: float = 200.0
+    modes: tuple = None        # None: every mode of MODES
 
 
-QUICK = Config(speeds_mps=(0.1,), after_contact_s=0.3)
-MODES = (('with', True), ('without', False))
+#: label, impact_transition_control, transition_end_speed_mps (servo parameters)
+MODES = (('with', True, 0.0), ('without', False, 0.0), ('speed_end', True, 0.01))
+QUICK = Config(speeds_mps=(0.1,), after_contact_s=0.3, modes=MODES[:2])
+DESCRIPTIONS = {'with': 'eq. 18 for 50 ms', 'without': 'no transition control',
+                'speed_end': 'eq. 18 until < 1 cm/s'}
 
 
 def start_height(speed: float) -> float:
@@ -54,14 +61,16 @@ def start_height(speed: float) -> float:
     return 0.01 + 0.1 * speed
 
 
-def run_mode(ctx, cfg: Config, label: str, transition: bool, q_start) -> List[Dict]:
+def run_mode(ctx, cfg: Config, label: str, transition: bool, end_speed: float,
+             q_start) -> List[Dict]:
     """All speeds in one graph; return per-speed series and metrics."""
     k_s = float(tasks.sim_param('finger_stiffness'))
     k_e = float(tasks.sim_param('table.stiffness'))
     overrides = tasks.merge(
         {'/**': tasks.rate_overrides(cfg.servo_hz)},
         {'puma_sim': {'initial_q': list(q_start)}},
-        {node: {'impact_transition_control': transition}
+        {node: {'impact_transition_control': transition,
+                'transition_end_speed_mps': end_speed}
          for node in ('position_servo', 'orientation_servo')})
     trials = []
     with ctx.session(f'{label}_transition_control', overrides) as session:
@@ -73,8 +82,7 @@ def run_mode(ctx, cfg: Config, label: str, transition: bool, q_start) -> List[Di
         _, p0, R0 = tasks.home()
         marks = []
         for i, speed in enumerate(cfg.speeds_mps, start=1):
-            ctx.progress(f'{label} transition control: {speed:g} m/s ({i}/'
-                         f'{len(cfg.speeds_mps)})')
+            ctx.progress(f'{DESCRIPTIONS[label]}: {speed:g} m/s ({i}/{len(cfg.speeds_mps)})')
             start = np.array([p0[0], p0[1], tasks.table_top() + start_height(speed)])
             tasks.move_to(session, start, R0, gains, settle_s=0.6)
             revision = tasks.touch(session, tasks.DOWN, FORCE_N, gains, approach_speed=speed,
@@ -100,21 +108,29 @@ def run(ctx) -> None:
     ctx.result.parameters.update({'speeds_mps': list(cfg.speeds_mps), 'force_n': FORCE_N,
                                   'contact_threshold_n': CONTACT_THRESHOLD_N,
                                   'servo_rate_hz': cfg.servo_hz})
+    modes = cfg.modes or MODES
     results = {}
-    for label, transition in MODES:
-        results[label] = run_mode(ctx, cfg, label, transition, q_start)
+    for label, transition, end_speed in modes:
+        results[label] = run_mode(ctx, cfg, label, transition, end_speed, q_start)
     r = ctx.result
     speeds = list(cfg.speeds_mps)
-    for label, _ in MODES:
+    for label in results:
         trials = results[label]
         r.add(f'{label}_transition_peak_force_n', [x['peak_force_n'] for x in trials],
               table=False)
         r.add(f'{label}_transition_bounces', [x['bounces'] for x in trials], table=False)
     r.add('speeds_mps', speeds, table=False)
     for i, speed in enumerate(speeds):
-        w, wo = results['with'][i], results['without'][i]
-        r.add(f'at_{speed:.2f}_mps', f'peak {w["peak_force_n"]:.1f} N, {w["bounces"]} '
-              f'bounces | without: {wo["peak_force_n"]:.1f} N, {wo["bounces"]} bounces')
+        cells = [f'{results[label][i]["peak_force_n"]:.0f} N {results[label][i]["bounces"]}b'
+                 for label in results]
+        r.add(f'peak_n_bounces_{speed:.2f}_mps', ' | '.join(cells),
+              note='' if i else 'per speed: ' + ' | '.join(
+                  DESCRIPTIONS[label] for label in results) + ' (peak force, bounces)')
+    if 'speed_end' in results:
+        r.add('speed_end_max_bounce_free_speed_mps', max_bounce_free_speed(
+            speeds, [x['bounces'] for x in results['speed_end']]),
+            note='eq. 18 until the speed along the normal is below 1 cm/s (at least 50 ms): '
+            'the duration as a function of the impact velocity, as the paper says')
     with_free = max_bounce_free_speed(speeds, [x['bounces'] for x in results['with']])
     without_free = max_bounce_free_speed(speeds, [x['bounces'] for x in results['without']])
     r.add('max_bounce_free_speed_mps', with_free, PAPER_BOUNCE_FREE_SPEED_MPS, ('>=', 0.5),
@@ -133,14 +149,14 @@ def run(ctx) -> None:
 
 def plot(ctx, results) -> None:
     plt = pyplot()
-    fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
-    for ax, (label, _) in zip(axes, MODES):
+    fig, axes = plt.subplots(len(results), 1, figsize=(9, 3.5 * len(results)), sharex=True)
+    for ax, label in zip(axes, results):
         for trial in results[label]:
             ax.plot(trial['t'] * 1e3, trial['force'], '.-', ms=3, lw=1,
                     label=f'{trial["speed_mps"]:g} m/s ({trial["bounces"]} bounces)')
         ax.axhline(FORCE_N, color='k', lw=0.8, ls='--', label='command after contact')
         ax.set_xlim(-20, 300)
-        ax.set_title(f'{label} impact transition control: true contact force')
+        ax.set_title(f'{DESCRIPTIONS[label]}: true contact force')
         ax.set_ylabel('N')
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7, ncol=2)

@@ -162,13 +162,24 @@ class Session:
         self._stop()
 
     def _stop(self) -> None:
-        if self.recorder is not None:
-            self.ctx.result.sim_time_s += max(0.0, self.sim_time)
-            self.recorder.stop()
-        if self.obs is not None:
-            self.obs.destroy()
-        if self.graph is not None:
-            self.graph.stop()
+        # A second Ctrl-C must not cut the stopping of the processes short.
+        import signal
+        import threading
+        main = threading.current_thread() is threading.main_thread()
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+        try:
+            if self.recorder is not None:
+                self.ctx.result.sim_time_s += max(0.0, self.sim_time)
+                self.recorder.stop()
+            if self.obs is not None:
+                self.obs.destroy()
+        finally:
+            try:
+                if self.graph is not None:
+                    self.graph.stop()
+            finally:
+                if main:
+                    signal.signal(signal.SIGINT, previous)
 
     # ------------------------------------------------------------------ time
     @property
@@ -389,8 +400,8 @@ def run_experiment(module, out_dir: str, quick: bool = False, index: int = 1,
     """
     Run one experiment module; return its Result (status 'error' with the traceback if it failed).
 
-    KeyboardInterrupt is recorded (status 'interrupted') and re-raised after the graph
-    has been stopped and the MCAP file closed.
+    Ctrl-C (KeyboardInterrupt) stops the experiment: its graph is stopped and its MCAP
+    file closed, and the Result comes back with status 'interrupted' (the caller stops).
     """
     ctx = ExperimentContext(module.NAME, module.TITLE, out_dir, quick, index, total, log)
     ctx.progress(f'{module.TITLE}{" (quick)" if quick else ""}')
@@ -399,7 +410,7 @@ def run_experiment(module, out_dir: str, quick: bool = False, index: int = 1,
         ctx.result.status = 'ok'
     except KeyboardInterrupt:
         ctx.result.status = 'interrupted'
-        raise
+        ctx.result.error = 'interrupted (Ctrl-C or SIGTERM)'
     except Exception as err:  # noqa: BLE001 - reported in the table and summary.json
         ctx.result.status = 'error'
         ctx.result.error = f'{err!r}\n{traceback.format_exc()}'

@@ -152,7 +152,11 @@ def run(ctx) -> None:
             result.add(prefix + 'overshoot_pct', values['overshoot_pct'])
             result.add(prefix + 'steady_state_error_n', values['steady_state_error_max_n'],
                        PAPER_STEADY_STATE_ERROR_N,
-                       note='with joint stiction, as the paper had (no target)')
+                       note='with the joint friction of PUMA560.md, as the paper had stiction '
+                       '(no target): the proportional loop stops where (1 + k_f) times the '
+                       'force error, mapped to the joints, no longer beats their breakaway '
+                       'torques (5.5 N m on joint 2, 2.6 N m on joint 3; once moving, the '
+                       'larger Coulomb torques stop them again)')
         result.add(prefix + 'rise_time_max_s', values['rise_time_max_s'], table=False)
         result.add(prefix + 'steady_state_error_mean_n', values['steady_state_error_n'],
                    table=False)

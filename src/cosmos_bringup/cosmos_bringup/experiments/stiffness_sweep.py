@@ -8,9 +8,19 @@ the force loop from m_zf and k_zf = (1/k_s + 1/k_e)^-1 (eq. 19-21).
 
 Procedure, per k_e (a fresh graph each, table.stiffness overridden, the paper's 200 Hz
 servo): gains designed for THIS k_e (experiments.design: k_zf from k_s and k_e, the
-effective mass along -z0, 15 ms model rise time, zeta 0.7), so k_f ranges over two orders
-of magnitude. The tip starts 1 cm above the table and hits it at 0.1 m/s (the paper's
-bounce-free speed) with impact transition control and 10 N, then a square wave 5 <-> 15 N.
+effective mass along -z0, 15 ms model rise time, zeta 0.7). The tip starts 1 cm above the
+table and hits it at 0.1 m/s (the paper's bounce-free speed) with impact transition control
+and 10 N, then a square wave 5 <-> 15 N.
+
+Two things the plain design needs on soft tables, found by running it:
+- an acceleration limit: a step df on k_zf = 1e3 N/m is 1 cm of travel, and a 15 ms loop
+  asks omega_n^2 df / k_zf ~ 200 m/s^2 for it, far past the arm's torques; saturated, the
+  loop lost contact and slammed back (k_f 135: 4 bounces at impact, steps never settled).
+  omega_n is therefore capped at sqrt(a_max k_zf / df), a_max = 20 m/s^2 (k_f <= ~12);
+- the table's damping scaled with sqrt(k_e) (the same damping ratio as config's table):
+  config's 500 N s/m on a 1e4 N/m table is a 50 ms viscous lag, and with k_f ~ 12 that
+  force-proportional-to-velocity feedback made the 200 Hz loop oscillate without end.
+The tables are then as damped as the configured one, and what still varies is reported.
 
 Reported per k_e: the designed k_f, impact peak force and bounces, rise time, overshoot and
 steady-state error of the steps, and stability: a run is stable when the force stays
@@ -59,7 +69,8 @@ def label_of(k_e: float) -> str:
 
 
 def contact_damping(k_e: float) -> float:
-    """Table damping for stiffness k_e: config's value scaled by sqrt(k_e / config's k_e).
+    """
+    Return the table damping for stiffness k_e: config's scaled by sqrt(k_e / config's k_e).
 
     Keeps the contact's damping ratio (c / 2 sqrt(k_e m) for any mass) at config's; a fixed
     500 N s/m would make the soft tables mostly viscous (c / k_e = 0.5 s at 1e3 N/m).
@@ -125,6 +136,8 @@ def run(ctx) -> None:
         for key in ('rise_time_s', 'overshoot_pct', 'steady_state_error_max_n',
                     'impact_peak_force_n', 'impact_bounces', 'stable'):
             r.add(f'{label}_{key}', run_[key], table=False)
+    for run_ in runs:
+        r.add(f'{label_of(run_["k_e"])}_table_damping_n_s_per_m', run_['damping'], table=False)
     r.add('all_stable', all(run_['stable'] for run_ in runs), target=('==', True),
           note='bounded (< 5 x the largest command) and settled (error < 1 N) in every step, '
           'for every k_e; gains redesigned from k_zf for each')

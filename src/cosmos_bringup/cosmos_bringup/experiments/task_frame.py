@@ -24,8 +24,8 @@ angle between the force direction in force and the true normal is reported.
 
 Metrics from the TRUE contact force and the recorded joint states: normal-force RMS error,
 tracking error in the surface, friction ratio, and (cylinder) the force-direction error.
-Set-up: the 1000 Hz one of experiments.design (the quick version: the paper's 200 Hz one),
-because friction along the surface couples into the force loop (see sliding.py).
+Set-up: the 1000 Hz one of experiments.design, because friction along the surface couples
+into the force loop and the paper-rate design leaves the tip soft along it (see sliding.py).
 """
 
 from __future__ import annotations
@@ -36,8 +36,8 @@ from typing import Dict, List
 
 from cosmos_bringup.experiments import tasks
 from cosmos_bringup.experiments.design import (cylinder_point, design_force_gains,
-                                               FAST_SETUP, inverse_kinematics,
-                                               PAPER_SETUP, rot_x, Setup)
+                                               FAST_SETUP, inverse_kinematics, rot_x,
+                                               Setup)
 from cosmos_bringup.experiments.metrics import rms, window
 from cosmos_bringup.experiments.report import pyplot, save
 from cosmos_bringup.specs import force_spec
@@ -60,8 +60,7 @@ class Config:
     setup: Setup = FAST_SETUP
 
 
-QUICK = Config(incline_distance_m=0.03, cylinder_start_deg=-25.0, hold_s=0.2,
-               setup=PAPER_SETUP)
+QUICK = Config(incline_distance_m=0.03, cylinder_start_deg=-25.0, hold_s=0.2)
 
 
 def incline_geometry():

@@ -12,14 +12,17 @@ PUMA560.md; a fresh graph each): the finger in free space at the home pose; a co
 specification with f_d = 0 along +x0 (sigma_f = 1 1 0 in a force frame whose z_f is +x0),
 position held along y0, z0 and the orientation held; the force gains of the table design
 (experiments.design). Then /puma_sim/external_force pushes the tip along +x0 with a force
-growing at ramp_n_per_s until the tip has moved stop_displacement_m.
+growing at ramp_n_per_s until the tip has moved stop_displacement_m. The Observer publishes
+the growing push from its own process, so the simulator applies each value a little later
+than it was computed; the force at the onset is therefore taken from the finger sensor,
+which the push acts through (/force_sensor/wrench, the controller's own measurement).
 
 Motion has started when the tip's speed along the push first exceeds onset_speed_mps
 (2 mm/s, from J0 qd of the recorded joint states); the reported force is the push in effect
 then. Without friction any push moves the arm: the controller's admittance along x0,
 v / f = (1 + k_f) / (m k_vf) with m the effective mass, gives the onset speed at a push of
-onset_speed (m k_vf) / (1 + k_f), reported as the prediction. The displacement criterion
-(0.5 mm) is reported too.
+onset_speed (m k_vf) / (1 + k_f), reported as the prediction (the loop's lag adds the
+ramp's growth over a few ms). The displacement criterion (0.5 mm) is in summary.json.
 """
 
 from __future__ import annotations
@@ -106,7 +109,11 @@ def run(ctx) -> None:
                          f'{cfg.ramp_n_per_s:g} N/s')
             pushes, t_ramp, p_rest = push_until_moving(ctx, session, cfg, gains)
             t, q, qd = session.joint_series()
+            ts, ws = session.wrench_series('/force_sensor/wrench')
         kin = tasks.controller_model()
+        # the push as the finger sensor measures it (it acts beyond the load cells): the
+        # tip applies -push to whatever pushes it
+        sensed_push = -(ws[:, :3] @ DIRECTION)
         positions = np.array([kin.contact_pose(qi)[0] for qi in q])
         speed = np.array([float((kin.compute(qi).J0 @ vi)[:3] @ DIRECTION)
                           for qi, vi in zip(q, qd)])
@@ -116,8 +123,9 @@ def run(ctx) -> None:
         after = window(t, t_ramp, np.inf)
         t_speed = crossing_time(t[after], speed[after], ONSET_SPEED_MPS)
         t_disp = crossing_time(t[after], displacement[after], ONSET_DISPLACEMENT_M)
-        onset_force = None if t_speed is None else value_at(t_speed, push_t, push_f)
-        disp_force = None if t_disp is None else value_at(t_disp, push_t, push_f)
+        onset_force = None if t_speed is None else value_at(t_speed, ts, sensed_push)
+        disp_force = None if t_disp is None else value_at(t_disp, ts, sensed_push)
+        commanded_at_onset = None if t_speed is None else value_at(t_speed, push_t, push_f)
         admittance = (1.0 + design.k_f) / (m_x * design.k_vf)
         prefix = f'{label}_'
         if stiction:
@@ -131,9 +139,11 @@ def run(ctx) -> None:
                   note=f'2 mm/s / admittance (1 + k_f) / (m k_vf), m = {m_x:.3g} kg along '
                   f'x0, k_f {design.k_f:.3g}, k_vf {design.k_vf:.3g} 1/s')
         r.add(prefix + 'force_at_0.5mm_n', disp_force, table=False)
+        r.add(prefix + 'published_push_at_onset_n', commanded_at_onset, table=False)
         r.add(prefix + 'admittance_mps_per_n', admittance, table=False)
         r.series[label] = {'t': t - t_ramp, 'displacement': displacement, 'speed': speed,
                            'push_t': push_t - t_ramp, 'push_f': push_f,
+                           'sensed_t': ts - t_ramp, 'sensed_push': sensed_push,
                            't_onset': None if t_speed is None else t_speed - t_ramp}
     plot(ctx, r.series, cfg)
 
@@ -143,7 +153,9 @@ def plot(ctx, series, cfg: Config) -> None:
     fig, axes = plt.subplots(2, len(series), figsize=(6.5 * len(series), 6), squeeze=False)
     for col, (label, s) in enumerate(series.items()):
         ax = axes[0, col]
-        ax.step(s['push_t'], s['push_f'], where='post', label='push along +x0')
+        ax.step(s['push_t'], s['push_f'], where='post', label='push published along +x0')
+        ax.plot(s['sensed_t'], s['sensed_push'], lw=1, label='push as the finger sensor '
+                'measures it')
         if s['t_onset'] is not None:
             ax.axvline(s['t_onset'], color='r', lw=0.8, ls='--', label='motion (2 mm/s)')
         ax.set_title(f'{label}: zero force along x0')
