@@ -123,14 +123,35 @@ def _plain(value):
     return value
 
 
+# Lockstep pacing by the experiment process (Session(pace=True)).
+PACE_TOPIC = '/experiment/pace'
+DEFAULT_CONTRIBUTIONS = ('/position_servo/torque', '/orientation_servo/torque')
+
+
 class Session:
     """One graph run: processes, Observer, TopicRecorder; always stopped on exit."""
 
     def __init__(self, ctx: 'ExperimentContext', label: str,
-                 overrides: Optional[Dict[str, Dict[str, Any]]] = None):
+                 overrides: Optional[Dict[str, Dict[str, Any]]] = None, pace: bool = False):
+        """
+        Prepare a session; the graph starts on entering the context.
+
+        pace: the experiment process becomes one more lockstep contribution (zero torque on
+        PACE_TOPIC), answered only after its action has seen the tick, so a specification
+        it streams (time-varying Omega) is in step with simulated time however slowly this
+        process runs. Without it, lockstep does not wait for the experiment.
+        """
         self.ctx = ctx
         self.label = label
-        self.overrides = _plain(overrides or {})    # numpy values -> YAML-safe numbers
+        overrides = {k: dict(v) for k, v in (overrides or {}).items()}
+        self.pace = pace
+        self._pace_pub = None
+        self._paced_stamp = None
+        if pace:
+            sim = overrides.setdefault('puma_sim', {})
+            sim['contributions'] = list(sim.get('contributions', DEFAULT_CONTRIBUTIONS)) + [
+                PACE_TOPIC]
+        self.overrides = _plain(overrides)    # numpy values -> YAML-safe numbers
         self.graph = None
         self.obs = None
         self.recorder: Optional[TopicRecorder] = None
@@ -211,11 +232,29 @@ class Session:
                 self.graph.check_alive()
                 raise TimeoutError(f'{self.label}: {what}: no simulated progress for '
                                    f'{STALL_TIMEOUT_S} s (sim time {t:.3f} s)')
+            self._answer_pace()
             if max_sim_s is not None and t - start > max_sim_s:
                 raise TimeoutError(f'{self.label}: {what}: not reached within {max_sim_s} s '
                                    'of simulated time')
             self.recorder.discover(min_interval_s=1.0)
             self.ctx.tick()
+
+    def _answer_pace(self) -> None:
+        """Pacing: answer the newest joint state with a zero contribution (see __init__)."""
+        if not self.pace or not self.obs.joint_states:
+            return
+        from cosmos_nodes.common import CONTROL_QOS, JOINT_NAMES
+        from sensor_msgs.msg import JointState
+        if self._pace_pub is None:
+            self._pace_pub = self.obs.node.create_publisher(JointState, PACE_TOPIC,
+                                                            CONTROL_QOS)
+        stamp = self.obs.joint_states[-1].header.stamp
+        msg = JointState()
+        msg.header.stamp = stamp
+        msg.header.frame_id = 'experiment'
+        msg.name = list(JOINT_NAMES)
+        msg.effort = [0.0] * len(JOINT_NAMES)
+        self._pace_pub.publish(msg)
 
     def _taken(self) -> int:
         obs = self.obs
@@ -368,9 +407,9 @@ class ExperimentContext:
             self.result.bag = os.path.relpath(path, self.out_dir)
         return self._bag
 
-    def session(self, label: str, overrides: Optional[Dict[str, Dict[str, Any]]] = None
-                ) -> Session:
-        return Session(self, label, overrides)
+    def session(self, label: str, overrides: Optional[Dict[str, Dict[str, Any]]] = None,
+                pace: bool = False) -> Session:
+        return Session(self, label, overrides, pace=pace)
 
     def progress(self, text: str) -> None:
         """Say what is happening now (prefixed with experiment index and elapsed time)."""

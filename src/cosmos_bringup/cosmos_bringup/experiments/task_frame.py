@@ -151,7 +151,8 @@ def run_cylinder(ctx, cfg: Config) -> Dict[str, object]:
     k_e = float(tasks.sim_param('cylinder.stiffness'))
     updates: List[tuple] = []        # (sim time sent, theta of the force frame, theta_d)
     overrides = tasks.merge(cfg.setup.overrides(), {'puma_sim': {'initial_q': q_start.tolist()}})
-    with ctx.session('cylinder', overrides) as session:
+    # The specification is streamed from here: pace lockstep by this process.
+    with ctx.session('cylinder', overrides, pace=True) as session:
         c = session.coefficients()
         design = design_force_gains(c.Lambda0, c.Lambda0_inv, -normal0, k_s, k_e,
                                     rise_time_s=cfg.setup.rise_time_s)
