@@ -99,7 +99,9 @@ def run(ctx) -> None:
                                   'onset_displacement_m': ONSET_DISPLACEMENT_M})
     r = ctx.result
     for label, stiction in cfg.runs:
-        with ctx.session(label, {'puma_sim': {'joint_friction': stiction}}) as session:
+        # The push ramp is published from here: pace lockstep by this process.
+        with ctx.session(label, {'puma_sim': {'joint_friction': stiction}},
+                         pace=True) as session:
             c = session.coefficients()
             design = design_force_gains(c.Lambda0, c.Lambda0_inv, tasks.DOWN, k_s, k_e)
             gains = design.gains()
