@@ -89,6 +89,24 @@ def cylinder_angle(center, axis, p) -> float:
     return math.atan2(float(r @ side), float(r @ up))
 
 
+def design_and_touch(ctx, session, cfg: Config, label: str, normal, k_s: float,
+                     k_e: float):
+    """
+    Design the force gains at the current pose (eq. 20, 21) and touch the surface with 10 N.
+
+    The force acts along -normal (R0); the design is recorded under '<label>_design'.
+    Returns the gains the session's specifications use.
+    """
+    c = session.coefficients()
+    design = design_force_gains(c.Lambda0, c.Lambda0_inv, -normal, k_s, k_e,
+                                rise_time_s=cfg.setup.rise_time_s)
+    gains = cfg.setup.gains(design)
+    ctx.result.parameters[f'{label}_design'] = design.as_dict()
+    ctx.progress(f'{label}: approach along -normal, 10 N')
+    tasks.touch(session, -normal, FORCE_N, gains)
+    return gains
+
+
 def run_incline(ctx, cfg: Config) -> Dict[str, object]:
     kin = tasks.controller_model()
     q_home, _, R_home = tasks.home()
@@ -102,13 +120,7 @@ def run_incline(ctx, cfg: Config) -> Dict[str, object]:
     k_e = float(tasks.sim_param('incline.stiffness'))
     overrides = tasks.merge(cfg.setup.overrides(), {'puma_sim': {'initial_q': q_start.tolist()}})
     with ctx.session('incline', overrides) as session:
-        c = session.coefficients()
-        design = design_force_gains(c.Lambda0, c.Lambda0_inv, -normal, k_s, k_e,
-                                    rise_time_s=cfg.setup.rise_time_s)
-        gains = cfg.setup.gains(design)
-        ctx.result.parameters['incline_design'] = design.as_dict()
-        ctx.progress('incline: approach along -normal, 10 N')
-        tasks.touch(session, -normal, FORCE_N, gains)
+        gains = design_and_touch(ctx, session, cfg, 'incline', normal, k_s, k_e)
         p0, R0 = session.tip_pose()
         ctx.progress(f'incline: move {cfg.incline_distance_m:g} m in the plane')
         twist = np.r_[SPEED_MPS * along, 0.0, 0.0, 0.0]
@@ -153,13 +165,7 @@ def run_cylinder(ctx, cfg: Config) -> Dict[str, object]:
     overrides = tasks.merge(cfg.setup.overrides(), {'puma_sim': {'initial_q': q_start.tolist()}})
     # The specification is streamed from here: pace lockstep by this process.
     with ctx.session('cylinder', overrides, pace=True) as session:
-        c = session.coefficients()
-        design = design_force_gains(c.Lambda0, c.Lambda0_inv, -normal0, k_s, k_e,
-                                    rise_time_s=cfg.setup.rise_time_s)
-        gains = cfg.setup.gains(design)
-        ctx.result.parameters['cylinder_design'] = design.as_dict()
-        ctx.progress('cylinder: approach along -normal, 10 N')
-        tasks.touch(session, -normal0, FORCE_N, gains)
+        gains = design_and_touch(ctx, session, cfg, 'cylinder', normal0, k_s, k_e)
         ctx.progress(f'cylinder: along the surface from {cfg.cylinder_start_deg:g} to '
                      f'{cfg.cylinder_end_deg:g} deg, specification every '
                      f'{cfg.update_period_s * 1e3:g} ms')
