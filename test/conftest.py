@@ -31,8 +31,7 @@ def ros():
 _RUNNING: List[CosmosGraph] = []
 
 
-def start_graph(log_dir: str, overrides=None, order=None, wait: bool = True, name='observer',
-                remaps=None):
+def start_graph(log_dir: str, overrides=None, order=None, wait: bool = True, name='observer'):
     """
     Start a graph and an Observer; the caller stops both (see the fixtures).
 
@@ -41,8 +40,7 @@ def start_graph(log_dir: str, overrides=None, order=None, wait: bool = True, nam
     running = [g for g in _RUNNING if any(p.popen.poll() is None for p in g.processes)]
     assert not running, 'another graph is still running in this domain'
     graph, observer = start_observed_graph(log_dir, overrides, order, wait,
-                                           name=f'graph_test_{name}', urdf=URDF,
-                                           remaps=remaps)
+                                           name=f'graph_test_{name}', urdf=URDF)
     _RUNNING.append(graph)
     return graph, observer
 
@@ -52,9 +50,9 @@ def make_graph(ros, tmp_path):
     """Return a factory starting graphs with parameter overrides; all are stopped after."""
     started = []
 
-    def factory(overrides=None, order=None, wait: bool = True, remaps=None):
+    def factory(overrides=None, order=None, wait: bool = True):
         pair = start_graph(str(tmp_path / f'graph{len(started)}'), overrides, order, wait,
-                           name=f'observer{len(started)}', remaps=remaps)
+                           name=f'observer{len(started)}')
         started.append(pair)
         return pair
 
