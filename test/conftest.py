@@ -31,7 +31,8 @@ def ros():
 _RUNNING: List[CosmosGraph] = []
 
 
-def start_graph(log_dir: str, overrides=None, order=None, wait: bool = True, name='observer'):
+def start_graph(log_dir: str, overrides=None, order=None, wait: bool = True, name='observer',
+                remaps=None):
     """
     Start a graph and an Observer; the caller stops both (see the fixtures).
 
@@ -40,7 +41,8 @@ def start_graph(log_dir: str, overrides=None, order=None, wait: bool = True, nam
     running = [g for g in _RUNNING if any(p.popen.poll() is None for p in g.processes)]
     assert not running, 'another graph is still running in this domain'
     graph, observer = start_observed_graph(log_dir, overrides, order, wait,
-                                           name=f'graph_test_{name}', urdf=URDF)
+                                           name=f'graph_test_{name}', urdf=URDF,
+                                           remaps=remaps)
     _RUNNING.append(graph)
     return graph, observer
 
@@ -50,9 +52,9 @@ def make_graph(ros, tmp_path):
     """Return a factory starting graphs with parameter overrides; all are stopped after."""
     started = []
 
-    def factory(overrides=None, order=None, wait: bool = True):
+    def factory(overrides=None, order=None, wait: bool = True, remaps=None):
         pair = start_graph(str(tmp_path / f'graph{len(started)}'), overrides, order, wait,
-                           name=f'observer{len(started)}')
+                           name=f'observer{len(started)}', remaps=remaps)
         started.append(pair)
         return pair
 

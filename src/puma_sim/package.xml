@@ -18,6 +18,9 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>cosmos_control</exec_depend>
   <exec_depend>cosmos_nodes</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <!-- pybullet and pin (Pinocchio, tests only) come from PyPI (scripts/requirements.txt). -->

@@ -60,6 +60,10 @@ class CosmosGraph:
     params_files: YAML files passed with --params-file, in order (later ones override).
     overrides: {node_name: {param: value}}, written to a last params file.
     order: node executables in start order (a test may shuffle it).
+    remaps: {executable: {from_topic: to_topic}}, passed as `-r from:=to` (e.g. to put a
+    fault-injection relay between a node and its readers).
+    expect_dead: executables stopped on purpose (kill(), interrupt()); check_alive() ignores
+    them until restart().
     """
 
     params_files: Sequence[str] = ()
@@ -68,6 +72,8 @@ class CosmosGraph:
     log_dir: Optional[str] = None
     env: Optional[Dict[str, str]] = None
     processes: List[GraphProcess] = field(default_factory=list)
+    remaps: Dict[str, Dict[str, str]] = field(default_factory=dict)
+    expect_dead: set[str] = field(default_factory=set)
 
     def __post_init__(self):
         if not self.params_files:
@@ -82,6 +88,8 @@ class CosmosGraph:
         if ros2 is None:
             raise RuntimeError("no 'ros2' on PATH: source install/setup.bash first")
         cmd = [ros2, 'run', package, executable, '--ros-args']
+        for source, target in (self.remaps or {}).get(executable, {}).items():
+            cmd += ['-r', f'{source}:={target}']
         for path in self.params_files:
             cmd += ['--params-file', path]
         if self.overrides:
@@ -117,6 +125,8 @@ class CosmosGraph:
 
     def check_alive(self) -> None:
         for proc in self.processes:
+            if proc.name in self.expect_dead:
+                continue
             code = proc.popen.poll()
             if code is not None:
                 raise RuntimeError(f'{proc.name} exited with status {code}:\n{proc.log_tail()}')
@@ -179,10 +189,80 @@ class CosmosGraph:
                 pass
 
     def kill(self, executable: str) -> None:
+        """SIGKILL the node's process group (it is then expected dead until restart())."""
+        self.expect_dead.add(executable)
         for proc in self.processes:
             if proc.name == executable and proc.popen.poll() is None:
                 os.killpg(proc.popen.pid, signal.SIGKILL)
                 proc.popen.wait(timeout=5)
+
+    def interrupt(self, executable: str, timeout: float = 10.0) -> Optional[int]:
+        """
+        Send SIGINT to the node's process group and wait for it to exit; return its status.
+
+        The node is then expected dead until restart(). Raises TimeoutError if it is still
+        running after `timeout` s (stop() or kill() ends it then).
+        """
+        self.expect_dead.add(executable)
+        code = None
+        for proc in self.processes:
+            if proc.name != executable:
+                continue
+            if proc.popen.poll() is None:
+                try:
+                    os.killpg(proc.popen.pid, signal.SIGINT)
+                except ProcessLookupError:
+                    pass
+                try:
+                    proc.popen.wait(timeout=timeout)
+                except subprocess.TimeoutExpired:
+                    raise TimeoutError(
+                        f'{executable} still running {timeout} s after SIGINT') from None
+            code = proc.popen.returncode
+        return code
+
+    def restart(self, executable: str) -> GraphProcess:
+        """
+        Start the node's process again: the same command, its log appended to the same file.
+
+        A process of it still alive is killed first (SIGKILL to its group). The new process
+        replaces the old one in `processes` (so stop() stops it) and check_alive() watches
+        it again.
+        """
+        by_exe = {n[1]: n for n in NODES}
+        package = by_exe[executable][0]
+        index = None
+        for i, proc in enumerate(self.processes):
+            if proc.name != executable:
+                continue
+            index = i
+            if proc.popen.poll() is None:
+                self.expect_dead.add(executable)
+                os.killpg(proc.popen.pid, signal.SIGKILL)
+                proc.popen.wait(timeout=5)
+            try:
+                os.killpg(proc.popen.pid, signal.SIGKILL)   # children that outlived it
+            except (ProcessLookupError, PermissionError):
+                pass
+        log_path = os.path.join(self.log_dir, f'{executable}.log')
+        log = open(log_path, 'a')
+        log.write(f'\n--- CosmosGraph.restart({executable!r}) ---\n')
+        log.flush()
+        env = dict(os.environ if self.env is None else self.env)
+        env.setdefault('PYTHONUNBUFFERED', '1')
+        try:
+            popen = subprocess.Popen(self.command(package, executable), stdout=log,
+                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                     start_new_session=True, env=env)
+        finally:
+            log.close()
+        new = GraphProcess(executable, popen, log_path)
+        if index is None:
+            self.processes.append(new)
+        else:
+            self.processes[index] = new
+        self.expect_dead.discard(executable)
+        return new
 
     def __enter__(self) -> 'CosmosGraph':
         try:

@@ -117,14 +117,18 @@ class Observer:
 
 
 def start_observed_graph(log_dir: str, overrides=None, order=None, wait: bool = True,
-                         name: str = 'cosmos_observer', urdf: Optional[str] = None):
+                         name: str = 'cosmos_observer', urdf: Optional[str] = None,
+                         remaps=None):
     """
     Start the graph and an Observer; wait until every node publishes and coefficients flow.
 
     The caller stops both (observer.destroy(), graph.stop()); on failure here both are
     stopped before the exception propagates.
+    remaps: CosmosGraph.remaps; a remapped publisher's topic then needs a relay before
+    `wait` can see it publish (start with wait=False, add the relay, then wait).
     """
-    graph = CosmosGraph(overrides=overrides or {}, order=order, log_dir=log_dir)
+    graph = CosmosGraph(overrides=overrides or {}, order=order, log_dir=log_dir,
+                        remaps=remaps or {})
     observer = None
     try:
         graph.start()

@@ -11,6 +11,9 @@ Pure numpy + Pinocchio (no ROS). Modules follow the paper:
 - ``sensing``: force-sensor filtering, force rate, tare and wrench frame changes.
 - ``transition``: the phases of impact transition control (eq. 18), ImpactTransition.
 - ``trajectory``: the desired pose moving with a specification's constant twist.
+- ``task_validation``: whole-specification checks of a task (fields, limits, reachability
+  and the eq. 9 servo's peak speed), DecodedTask.
+- ``safety``: the safe hold, drive-side torque and torque-rate limits, input monitors.
 """
 
 from .control_laws import (
@@ -53,6 +56,8 @@ from .operational_space import (
     PUMA_LOAD_CELL_JOINTS,
     qd_products,
 )
+from .safety import (hold_torque, HoldController, HoldLatch, PUMA_PEAK_TORQUE,
+                     SampleMonitor, stamp_problem, TorqueGuard)
 from .sensing import BiasEstimator, ForceRateEstimator, LowPassFilter, wrench_to_base
 from .task_specification import (
     force_frame_from_normal,
@@ -61,19 +66,37 @@ from .task_specification import (
     TaskSpecification,
     validate_rotation,
 )
+from .task_validation import (
+    DecodedTask,
+    GAIN_FIELDS,
+    IKResult,
+    inverse_kinematics,
+    MODES,
+    peak_speed,
+    POSITIVE_GAINS,
+    TaskLimits,
+    validate_task,
+)
 from .trajectory import moving_reference
 from .transition import ImpactTransition
 
 __all__ = [
     'active_force_command', 'b_tilde', 'b_tilde_from_coefficients', 'BiasEstimator',
     'block_gains', 'block_torque', 'closed_loop_parameters', 'ImpactTransition',
-    'Coefficients', 'commanded_torque', 'CONTACT_FRAME', 'damping_command', 'DEFAULT_SIGMA_MIN',
+    'Coefficients', 'commanded_torque', 'CONTACT_FRAME', 'damping_command', 'DecodedTask',
+    'DEFAULT_SIGMA_MIN',
     'E_xr_quaternion', 'effective_mass', 'force_frame_from_normal', 'force_loop_gains',
-    'force_step_response', 'ForceRateEstimator', 'free_motion_torque', 'impact_transition_torque',
+    'force_step_response', 'ForceRateEstimator', 'free_motion_torque', 'GAIN_FIELDS',
+    'IKResult', 'impact_transition_torque', 'inverse_kinematics',
     'jacobian_for_representation', 'k_zf', 'load_model', 'load_puma_model', 'LowPassFilter',
-    'm_zf', 'Mode', 'motion_command', 'moving_reference', 'mu_and_p', 'omega_n_for_rise_time',
-    'OperationalSpaceModel', 'orientation_error', 'PUMA_LOAD_CELL_JOINTS', 'qd_products',
-    'rise_time_10_90',
+    'm_zf', 'Mode', 'MODES', 'motion_command', 'moving_reference', 'mu_and_p',
+    'omega_n_for_rise_time',
+    'OperationalSpaceModel', 'orientation_error', 'peak_speed', 'POSITIVE_GAINS',
+    'PUMA_LOAD_CELL_JOINTS', 'qd_products', 'rise_time_10_90',
     'rotation_from_quaternion', 'saturate', 'servo_contribution', 'sigma_from_flags',
-    'TaskSpecification', 'unified_torque', 'validate_rotation', 'wrench_to_base',
+    'TaskLimits',
+    'TaskSpecification', 'unified_torque', 'HoldController', 'hold_torque', 'HoldLatch',
+    'PUMA_PEAK_TORQUE',
+    'SampleMonitor', 'stamp_problem', 'TorqueGuard', 'validate_rotation', 'validate_task',
+    'wrench_to_base',
 ]

@@ -52,6 +52,18 @@ STATUS_QOS = QoSProfile(
     depth=10,
 )
 
+# The safe hold (cosmos_control.safety; README 'Safety'): any node may request it, the
+# simulator (the drive side) latches it and publishes its state; /safety/reset leaves it.
+SAFETY_STATE_QOS = QoSProfile(
+    reliability=ReliabilityPolicy.RELIABLE,
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+HOLD_REQUEST_TOPIC = '/safety/hold_request'
+SAFETY_STATE_TOPIC = '/safety/state'
+SAFETY_RESET_SERVICE = '/safety/reset'
+
 JOINT_NAMES = ('joint1', 'joint2', 'joint3', 'joint4', 'joint5', 'joint6')
 
 
@@ -231,6 +243,57 @@ def guarded(node: Node, status: Status, callback: Callable) -> Callable:
     return wrapper
 
 
+class HoldRequester:
+    """
+    Ask the drive for the safe hold: publishes on /safety/hold_request.
+
+    DiagnosticStatus: level ERROR, name = this node, message = the reason. The same reason is
+    logged once per run of requests (a persisting fault requests the hold every tick).
+    """
+
+    def __init__(self, node: Node, status: 'Status'):
+        from diagnostic_msgs.msg import DiagnosticStatus
+        self._node = node
+        self._status = status
+        self._msg_type = DiagnosticStatus
+        self._pub = node.create_publisher(DiagnosticStatus, HOLD_REQUEST_TOPIC, STATUS_QOS)
+        self.last_reason: Optional[str] = None
+        self.count = 0
+
+    def request(self, reason: str) -> None:
+        self.count += 1
+        self._pub.publish(self._msg_type(level=self._msg_type.ERROR, name=self._node.get_name(),
+                                         message=reason, hardware_id='puma560'))
+        if reason != self.last_reason:
+            self._node.get_logger().error(f'hold requested: {reason}')
+            self._status.report(Status.ERROR, f'hold requested: {reason}')
+        self.last_reason = reason
+
+    def clear(self) -> None:
+        self.last_reason = None
+
+
+def joint_state_problem(msg, last) -> Optional[str]:
+    """
+    Return why a sensor_msgs/JointState is unacceptable, or None.
+
+    Names and order must be JOINT_NAMES, position and velocity six finite values each, and
+    the stamp must not go backwards from ``last`` (the previous accepted one, or None).
+    """
+    if list(msg.name) != list(JOINT_NAMES):
+        return f'name = {list(msg.name)}: expected {list(JOINT_NAMES)}'
+    for field in ('position', 'velocity'):
+        values = getattr(msg, field)
+        if len(values) != len(JOINT_NAMES):
+            return f'{field} has {len(values)} values: expected {len(JOINT_NAMES)}'
+        if not all(math.isfinite(v) for v in values):
+            return f'{field} = {list(values)}: not finite'
+    if last is not None and stamp_to_ns(msg.header.stamp) < stamp_to_ns(last.header.stamp):
+        return (f'stamp {stamp_to_ns(msg.header.stamp) * 1e-9:.3f} s goes backwards (last '
+                f'{stamp_to_ns(last.header.stamp) * 1e-9:.3f} s)')
+    return None
+
+
 def shared_rate_specs() -> list:
     """Return the rates every node must agree on (config/cosmos.yaml, section '/**')."""
     return [
@@ -319,14 +382,24 @@ def make_executor():
     raise ValueError(f"COSMOS_EXECUTOR = {choice!r}: must be 'events' or 'single'")
 
 
-def spin(executor) -> None:
+class _StopRequest:
+    """Set by SIGINT / SIGTERM; the spin loop ends at its next turn (no exception raised)."""
+
+    def __init__(self) -> None:
+        self.signal = None
+
+    def __call__(self, signum, frame) -> None:
+        self.signal = signum
+
+
+def spin(executor, stop: Optional[_StopRequest] = None) -> None:
     """
-    Spin ``executor`` until its context shuts down (Ctrl-C, rclpy.shutdown).
+    Spin ``executor`` until its context shuts down or ``stop`` is set (Ctrl-C).
 
     spin_once with a finite timeout: in these wheels (rclpy 7.1.6) EventsExecutor.spin() and
     spin_once() without a timeout busy-wait without running any callback.
     """
-    while executor.context.ok():
+    while executor.context.ok() and (stop is None or stop.signal is None):
         executor.spin_once(timeout_sec=0.1)
 
 
@@ -337,18 +410,30 @@ def run_node(factory: Callable[[], Node], args=None) -> None:
     The node is spun by ``make_executor()``. A ParameterError at construction is printed as
     one clear line and exits with status 2.
     """
+    import signal
     import sys
 
     import rclpy
     from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(args=args)
+    # rclpy's own SIGINT handler would shut the context down before the node could send its
+    # last message, and a KeyboardInterrupt raised inside a callback is logged as a fatal
+    # error with a traceback. Instead SIGINT / SIGTERM set a flag, the spin loop ends, and the
+    # node's on_shutdown() (simulator: latch the hold; servos: request it) still publishes.
+    stop = _StopRequest()
+    signal.signal(signal.SIGINT, stop)
+    signal.signal(signal.SIGTERM, stop)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = factory()
         executor = make_executor()
         executor.add_node(node)
-        spin(executor)
+        spin(executor, stop)
+        handler = getattr(node, 'on_shutdown', None)
+        if stop.signal is not None and handler is not None and rclpy.ok():
+            handler()
     except ParameterError as err:
         print(f'error: {err}', file=sys.stderr)
         rclpy.try_shutdown()

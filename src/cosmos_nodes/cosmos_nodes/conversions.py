@@ -7,22 +7,21 @@ Frames: R0 = base_link. Quaternions on the wire are ROS order (x, y, z, w).
 from __future__ import annotations
 
 from dataclasses import dataclass
-import math
 from typing import Optional
 
-from cosmos_control import rotation_from_quaternion, sigma_from_flags, TaskSpecification
+# DecodedTask, MODES and the gain names live in the library; re-exported for existing users.
+from cosmos_control import (  # noqa: F401
+    DecodedTask,
+    GAIN_FIELDS,
+    MODES,
+    OperationalSpaceModel,
+    POSITIVE_GAINS,
+    TaskLimits,
+    validate_task,
+)
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 import numpy as np
 import pinocchio as pin
-
-MODES = {
-    TaskSpec.MODE_FREE_MOTION: 'free_motion',
-    TaskSpec.MODE_IMPACT_TRANSITION: 'impact_transition',
-    TaskSpec.MODE_CONTACT: 'contact',
-}
-POSITIVE_GAINS = ('kp_position', 'kv_position', 'kp_orientation', 'kv_orientation')
-GAIN_FIELDS = ('kp_position', 'kv_position', 'kp_orientation', 'kv_orientation',
-               'k_f', 'k_vf', 'k_m', 'k_vm')
 
 
 def quaternion_xyzw(msg) -> np.ndarray:
@@ -55,66 +54,35 @@ def _finite(field: str, values) -> np.ndarray:
     return array
 
 
-@dataclass(frozen=True)
-class DecodedTask:
-    """
-    A validated task specification in library terms (section 2 and 5, 'program decoding').
+def task_fields(msg: TaskSpec) -> dict:
+    """Return a TaskSpec's fields as the plain values cosmos_control.validate_task takes."""
+    return {
+        'mode': int(msg.mode),
+        'force_frame': quaternion_xyzw(msg.force_frame),
+        'sigma_f': [int(v) for v in msg.sigma_f],
+        'moment_frame': quaternion_xyzw(msg.moment_frame),
+        'sigma_r': [int(v) for v in msg.sigma_r],
+        'position_d': vector3(msg.pose_d.position),
+        'orientation_d': quaternion_xyzw(msg.pose_d.orientation),
+        'twist_d': np.concatenate([vector3(msg.twist_d.linear), vector3(msg.twist_d.angular)]),
+        'accel_d': np.concatenate([vector3(msg.accel_d.linear), vector3(msg.accel_d.angular)]),
+        'wrench_d': wrench_to_array(msg.wrench_d),
+        'use_gains': bool(msg.use_gains),
+        'gains': {name: float(getattr(msg.gains, name)) for name in GAIN_FIELDS},
+    }
 
-    All quantities in R0, SI units.
-    """
 
-    mode: str
-    spec: TaskSpecification          # Omega, Omega_tilde (eq. 3, 4)
-    position_d: np.ndarray           # (3,) m
-    rotation_d: np.ndarray           # (3, 3)
-    twist_d: np.ndarray              # (6,) [v; omega], m/s, rad/s
-    accel_d: np.ndarray              # (6,) m/s^2, rad/s^2
-    wrench_d: np.ndarray             # (6,) N, N m, applied by the finger on the environment
-    gains: Optional[dict]            # None: the servo's configured gains
-
-
-def decode_task(msg: TaskSpec) -> DecodedTask:
+def decode_task(msg: TaskSpec, limits: Optional[TaskLimits] = None,
+                model: Optional[OperationalSpaceModel] = None, q=None) -> DecodedTask:
     """
     Check a TaskSpec as a whole and decode it; ValueError names the field and value.
 
-    Nothing of a rejected message takes effect: the caller keeps its previous task.
+    Nothing of a rejected message takes effect: the caller keeps its previous task. The
+    checks are cosmos_control.validate_task's: with ``limits`` also the wrench and speed
+    limits, with ``model`` and the current joint positions ``q`` (rad) also the
+    reachability of the first target and the servo's predicted peak speed.
     """
-    if msg.mode not in MODES:
-        raise ValueError(f'task_spec.mode = {msg.mode}: must be one of '
-                         f'{sorted(MODES)} ({", ".join(MODES.values())})')
-    R_f = rotation_from_quaternion(quaternion_xyzw(msg.force_frame), field='task_spec.force_frame')
-    R_r = rotation_from_quaternion(quaternion_xyzw(msg.moment_frame),
-                                   field='task_spec.moment_frame')
-    sigma_f = [int(v) for v in msg.sigma_f]
-    sigma_r = [int(v) for v in msg.sigma_r]
-    sigma_from_flags(sigma_f, field='task_spec.sigma_f')
-    sigma_from_flags(sigma_r, field='task_spec.sigma_r')
-    spec = TaskSpecification.from_flags(R_f=R_f, sigma_f=sigma_f, R_r=R_r, sigma_r=sigma_r)
-    position_d = _finite('task_spec.pose_d.position', vector3(msg.pose_d.position))
-    rotation_d = rotation_from_quaternion(quaternion_xyzw(msg.pose_d.orientation),
-                                          field='task_spec.pose_d.orientation')
-    twist_d = _finite('task_spec.twist_d', np.concatenate(
-        [vector3(msg.twist_d.linear), vector3(msg.twist_d.angular)]))
-    accel_d = _finite('task_spec.accel_d', np.concatenate(
-        [vector3(msg.accel_d.linear), vector3(msg.accel_d.angular)]))
-    wrench_d = _finite('task_spec.wrench_d', wrench_to_array(msg.wrench_d))
-    gains = None
-    if msg.use_gains:
-        gains = {}
-        for name in GAIN_FIELDS:
-            value = float(getattr(msg.gains, name))
-            # Stiffness and damping of eq. 9 must be positive; the force gains of eq. 22
-            # may be zero (as the servos' own parameters allow).
-            if name in POSITIVE_GAINS:
-                if not math.isfinite(value) or value <= 0.0:
-                    raise ValueError(
-                        f'task_spec.gains.{name} = {value}: must be a finite number > 0')
-            elif not math.isfinite(value) or value < 0.0:
-                raise ValueError(
-                    f'task_spec.gains.{name} = {value}: must be a finite number >= 0')
-            gains[name] = value
-    return DecodedTask(MODES[msg.mode], spec, position_d, rotation_d, twist_d, accel_d,
-                       wrench_d, gains)
+    return validate_task(task_fields(msg), limits=limits, model=model, q=q)
 
 
 def hold_task_msg(position, rotation) -> TaskSpec:

@@ -6,20 +6,40 @@ it computes the configuration-dependent coefficients J0, Lambda0, B_tilde, C_til
 contact-frame pose for the latest joint state (eq. 10, 11, 12, 14) and decodes the current
 task specification into Omega and Omega_tilde (eq. 3, 4: 'run time program decoding').
 
-Subscribes: /joint_states (sensor_msgs/JointState), /task_spec (cosmos_interfaces/TaskSpec).
-Publishes:  /dynamics/coefficients (cosmos_interfaces/DynamicCoefficients), /diagnostics.
+Task specifications are checked as a whole (cosmos_control.validate_task: numbers, frames,
+flags, modes, gains, and the limits max_force_n, max_moment_nm, max_speed_mps,
+max_angular_speed_rps, the first target reachable within the joint limits and not too far
+for the speed limits) against the latest joint state before any part takes effect; every
+decision is published on /dynamics/task_status (accepted or rejected, with the reason naming
+field, value and limit) and a rejected one leaves the previous specification in force.
+
+Safety (README 'Safety'): while the simulator holds (/safety/state) the task in force is a
+free-motion hold of the current pose, renewed every update, and user specifications are
+refused; after /safety/reset that hold stays in force until a new specification arrives, so
+nothing resumes motion by itself. Near a singularity (Lambda0's inverse clamped, eq. 12) the
+status says so. Bad joint states are dropped and counted; max_bad_samples in a row or an
+exception in a callback request the hold.
+
+Subscribes: /joint_states (sensor_msgs/JointState), /task_spec (cosmos_interfaces/TaskSpec),
+            /safety/state (diagnostic_msgs/DiagnosticStatus).
+Publishes:  /dynamics/coefficients (cosmos_interfaces/DynamicCoefficients),
+            /dynamics/task_status (diagnostic_msgs/DiagnosticStatus: OK accepted / WARN
+            rejected; values: revision, stamp of the specification), /diagnostics.
 """
 
 from __future__ import annotations
 
-from cosmos_control import load_model, OperationalSpaceModel
+from cosmos_control import load_model, OperationalSpaceModel, SampleMonitor, TaskLimits
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 from cosmos_nodes.common import (check_rates, CONTROL_QOS, decimation, declare_parameters,
-                                 guarded, JOINT_NAMES, model_specs, ParamSpec, period_ns,
-                                 shared_rate_specs, Status, TASK_QOS, tick_of)
+                                 guarded, HoldRequester, in_range, JOINT_NAMES,
+                                 joint_state_problem, model_specs, ParamSpec, period_ns, positive,
+                                 SAFETY_STATE_QOS, SAFETY_STATE_TOPIC, shared_rate_specs,
+                                 stamp_to_ns, Status, STATUS_QOS, TASK_QOS, tick_of)
 from cosmos_nodes.conversions import (coefficients_to_msg, decode_task, hold_task_msg,
                                       joint_vector)
 from cosmos_nodes.timing import TickRecorder
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -37,6 +57,22 @@ class DynamicsNode(Node):
             ParamSpec('locked_joints', list(LOCKED_JOINTS),
                       'URDF joints held at zero in the controller model (the finger load '
                       'cells: the controller treats the finger as rigid).', None, True),
+            ParamSpec('max_bad_samples', 5, 'Bad joint states in a row that mean hold.',
+                      in_range(1, 1000)),
+            ParamSpec('max_force_n', 50.0, 'Largest |force| of a task wrench_d, N.', positive),
+            ParamSpec('max_moment_nm', 5.0, 'Largest |moment| of a task wrench_d, N m.',
+                      positive),
+            ParamSpec('max_speed_mps', 1.0, 'Largest |twist_d| linear and predicted peak speed '
+                      'of the servo (eq. 9) towards the first target, m/s.', positive),
+            ParamSpec('max_angular_speed_rps', 3.0, 'The same for rotation, rad/s.', positive),
+            ParamSpec('kp_position', 400.0, 'k_p the servos use when a task has no gains (for '
+                      'the predicted peak speed; keep equal to position_servo), 1/s^2.',
+                      positive),
+            ParamSpec('kv_position', 40.0, 'k_v likewise, 1/s.', positive),
+            ParamSpec('kp_orientation', 400.0, 'k_p likewise for rotation, 1/s^2.', positive),
+            ParamSpec('kv_orientation', 40.0, 'k_v likewise for rotation, 1/s.', positive),
+            ParamSpec('singularity_warning', 0.02, 'The status warns of a singularity while '
+                      'the smallest singular value of J0 is below this.', positive),
         ]
         self.params = declare_parameters(self, specs, on_change=self._on_params,
                                          cross_check=check_rates)
@@ -50,8 +86,18 @@ class DynamicsNode(Node):
         self.last_tick = None
         self.last_msg = None
         self.timing = TickRecorder.from_environment(self.get_name())   # benchmark only
+        self.holding = False
+        self.joint_msg = None
+        self.singular = False
+        self.holds = HoldRequester(self, self.status)
+        self.monitor = SampleMonitor('/joint_states', self.params['max_bad_samples'])
         self.pub = self.create_publisher(DynamicCoefficients, '/dynamics/coefficients',
                                          CONTROL_QOS)
+        self.pub_task_status = self.create_publisher(DiagnosticStatus, '/dynamics/task_status',
+                                                     STATUS_QOS)
+        self.create_subscription(DiagnosticStatus, SAFETY_STATE_TOPIC,
+                                 guarded(self, self.status, self.on_safety_state),
+                                 SAFETY_STATE_QOS)
         self.create_subscription(JointState, '/joint_states',
                                  guarded(self, self.status, self.on_joint_state), CONTROL_QOS)
         self.create_subscription(TaskSpec, '/task_spec',
@@ -65,21 +111,68 @@ class DynamicsNode(Node):
         self.decimation = decimation(self.params)
         self.period_ns = period_ns(self.params)
 
+    def on_callback_error(self, err: Exception) -> None:
+        """Request the hold after an exception in a callback (guarded)."""
+        self.holds.request(f'exception in a callback: {err!r}')
+
+    def on_safety_state(self, msg: DiagnosticStatus) -> None:
+        holding = any(kv.key == 'state' and kv.value == 'hold' for kv in msg.values)
+        if holding and not self.holding:
+            self.get_logger().warning(f'the simulator holds ({msg.message}): the task in '
+                                      'force is a hold of the current pose')
+        self.holding = holding
+
+    def task_decision(self, msg: TaskSpec, accepted: bool, text: str) -> None:
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.OK if accepted else DiagnosticStatus.WARN,
+            name=self.get_name(), message=text, hardware_id='puma560')
+        status.values = [KeyValue(key='revision', value=str(self.revision)),
+                         KeyValue(key='stamp', value=str(stamp_to_ns(msg.header.stamp)))]
+        self.pub_task_status.publish(status)
+
     def on_task_spec(self, msg: TaskSpec) -> None:
+        if self.holding:
+            return self.reject(msg, 'the safe hold is latched; call /safety/reset first')
+        limits = TaskLimits(**{name: self.params[name] for name in (
+            'max_force_n', 'max_moment_nm', 'max_speed_mps', 'max_angular_speed_rps',
+            'kp_position', 'kv_position', 'kp_orientation', 'kv_orientation')})
+        q = None
+        if self.joint_msg is not None:
+            q = np.asarray(self.joint_msg.position, dtype=float)
         try:
-            task = decode_task(msg)
+            task = decode_task(msg, limits, self.osm if q is not None else None, q)
         except ValueError as err:
-            reason = f'task specification rejected: {err}; the previous one stays in force'
-            self.get_logger().error(reason)
-            self.status.report(Status.WARN, reason, task_revision=self.revision)
-            return
+            return self.reject(msg, str(err))
+        self.accept(msg, task)
+
+    def reject(self, msg: TaskSpec, problem: str) -> None:
+        reason = f'task specification rejected: {problem}; the previous one stays in force'
+        self.get_logger().error(reason)
+        self.status.report(Status.WARN, reason, task_revision=self.revision)
+        self.task_decision(msg, False, reason)
+
+    def accept(self, msg: TaskSpec, task, log: bool = True) -> None:
         self.task_msg, self.task = msg, task
         self.revision += 1
-        self.get_logger().info(f'task specification {self.revision} accepted: {task.mode}')
-        self.status.report(Status.OK, f'task specification {self.revision} accepted',
-                           mode=task.mode)
+        text = f'task specification {self.revision} accepted: {task.mode}'
+        if log:
+            self.get_logger().info(text)
+            self.status.report(Status.OK, f'task specification {self.revision} accepted',
+                               mode=task.mode)
+            self.task_decision(msg, True, text)
 
     def on_joint_state(self, msg: JointState) -> None:
+        problem = joint_state_problem(msg, self.joint_msg)
+        if problem is not None:
+            self.get_logger().warning(f'/joint_states: sample dropped: {problem}',
+                                      throttle_duration_sec=1.0)
+            self.status.report(Status.WARN, f'/joint_states: bad sample dropped '
+                               f'({self.monitor.total + 1} so far): {problem}')
+            if self.monitor.bad(problem):
+                self.holds.request(self.monitor.describe())
+            return
+        self.monitor.good()
+        self.joint_msg = msg
         tick = tick_of(msg.header.stamp, self.period_ns)
         due = tick % self.decimation == 0 if self.params['lockstep'] else (
             self.last_tick is None or tick - self.last_tick >= self.decimation)
@@ -93,9 +186,12 @@ class DynamicsNode(Node):
             return
         q = joint_vector(msg, 'position', JOINT_NAMES, msg.position)
         coeffs = self.osm.compute(q)
-        if self.task_msg is None:
-            # Before any user specification: free motion holding the pose we find.
-            self.on_task_spec(hold_task_msg(coeffs.position, coeffs.rotation))
+        if self.task_msg is None or self.holding:
+            # Before any user specification, and during the safe hold: free motion holding
+            # the pose we find (so that leaving the hold starts from no error).
+            hold = hold_task_msg(coeffs.position, coeffs.rotation)
+            self.accept(hold, decode_task(hold), log=self.task_msg is None)
+        self.watch_singularity(coeffs, tick)
         self.last_tick = tick
         spec = self.task.spec
         if self.task.mode == 'free_motion':
@@ -107,6 +203,20 @@ class DynamicsNode(Node):
         self.pub.publish(self.last_msg)
         if self.timing is not None:
             self.timing.mark(TickRecorder.PUBLISH, tick)
+
+    def watch_singularity(self, coeffs, tick: int) -> None:
+        """Say on /diagnostics when J0 nears a singularity (Lambda0 of eq. 12 grows)."""
+        sigma = float(np.linalg.svd(coeffs.J0, compute_uv=False)[-1])
+        singular = sigma < self.params['singularity_warning']
+        if singular and not self.singular:
+            bounded = (f'; Lambda0 bounded at 1 / sigma_min = {self.osm.Lambda0_bound:.0f}'
+                       if coeffs.clamped else '')
+            self.status.report(
+                Status.WARN, f'near a singularity: smallest singular value of J0 = {sigma:.4f}'
+                f' (warning below {self.params["singularity_warning"]}){bounded}', tick=tick)
+        elif self.singular and not singular:
+            self.status.report(Status.OK, 'away from singularities', tick=tick)
+        self.singular = singular
 
 
 def main(args=None):

@@ -17,17 +17,20 @@ Subscribes: /finger_sensor/raw or /wrist_sensor/raw (geometry_msgs/WrenchStamped
 Publishes:  /force_sensor/wrench, /force_sensor/wrench_rate (geometry_msgs/WrenchStamped,
             frame base_link, N and N m; rate in N/s and N m/s; the rate only while it has a
             subscriber), /diagnostics.
+Safety: a raw reading that is not finite or beyond the sensor's range (range_n, range_nm)
+and a bad joint state are dropped and counted (a re-sent tick once); max_bad_samples in a
+row or an exception in a callback request the safe hold (/safety/hold_request).
 Services:   ~/tare (std_srvs/Trigger): average the next tare_samples readings as the bias.
 """
 
 from __future__ import annotations
 
-from cosmos_control import load_model, OperationalSpaceModel
+from cosmos_control import load_model, OperationalSpaceModel, SampleMonitor
 from cosmos_control.sensing import BiasEstimator, ForceRateEstimator, LowPassFilter, wrench_to_base
 from cosmos_nodes.common import (check_rates, CONTROL_QOS, declare_parameters, guarded,
-                                 in_range, JOINT_NAMES, model_specs, one_of, ParamSpec,
-                                 period_ns, positive, run_node, shared_rate_specs, Status,
-                                 tick_of)
+                                 HoldRequester, in_range, JOINT_NAMES, joint_state_problem,
+                                 model_specs, one_of, ParamSpec, period_ns, positive, run_node,
+                                 shared_rate_specs, Status, tick_of)
 from cosmos_nodes.conversions import array_to_wrench, joint_vector, wrench_to_array
 from cosmos_nodes.timing import TickRecorder
 from geometry_msgs.msg import WrenchStamped
@@ -56,6 +59,11 @@ class ForceSensorNode(Node):
                       positive),
             ParamSpec('tare_samples', 20, 'Readings averaged by the ~/tare service.',
                       in_range(1, 100000)),
+            ParamSpec('range_n', 200.0, 'Sensor range: a raw force component beyond it is a '
+                      'bad reading, N.', positive),
+            ParamSpec('range_nm', 20.0, 'Sensor range for moments (wrist), N m.', positive),
+            ParamSpec('max_bad_samples', 5, 'Bad readings or joint states in a row that mean '
+                      'hold.', in_range(1, 1000)),
         ]
         self.params = declare_parameters(self, specs, on_change=self._on_params,
                                          cross_check=self._cross_check)
@@ -67,6 +75,9 @@ class ForceSensorNode(Node):
 
         self.raw = {'finger': None, 'wrist': None}
         self.joint_msg = None
+        self.holds = HoldRequester(self, self.status)
+        self.monitor = SampleMonitor('force_sensor inputs', self.params['max_bad_samples'])
+        self.bad_tick = None
         self.last_tick = None
         self.last_out = None
         self.timing = TickRecorder.from_environment(self.get_name())   # benchmark only
@@ -130,7 +141,25 @@ class ForceSensorNode(Node):
         self.raw['wrist'] = msg
         self.try_publish()
 
+    def on_callback_error(self, err: Exception) -> None:
+        """Request the hold after an exception in a callback (guarded)."""
+        self.holds.request(f'exception in a callback: {err!r}')
+
+    def bad_sample(self, tick, problem: str) -> None:
+        """Drop a bad input and count it once per tick; several in a row: hold."""
+        self.get_logger().warning(f'sample dropped: {problem}', throttle_duration_sec=1.0)
+        if tick is not None and tick == self.bad_tick:
+            return      # the same sample re-sent
+        self.bad_tick = tick
+        self.status.report(Status.WARN, f'bad sample dropped ({self.monitor.total + 1} so '
+                           f'far): {problem}')
+        if self.monitor.bad(problem):
+            self.holds.request(self.monitor.describe())
+
     def on_joint_state(self, msg: JointState) -> None:
+        problem = joint_state_problem(msg, self.joint_msg)
+        if problem is not None:
+            return self.bad_sample(None, f'/joint_states: {problem}')
         self.joint_msg = msg
         self.try_publish(resend=True)
 
@@ -150,7 +179,14 @@ class ForceSensorNode(Node):
             return
         reading = wrench_to_array(raw.wrench)
         if not np.isfinite(reading).all():
-            raise ValueError(f'{source}_sensor/raw = {reading.tolist()}: not finite')
+            return self.bad_sample(tick, f'{source}_sensor/raw = {reading.tolist()}: not '
+                                   'finite')
+        peak_force, peak_moment = np.abs(reading[:3]).max(), np.abs(reading[3:]).max()
+        if peak_force > self.params['range_n'] or peak_moment > self.params['range_nm']:
+            return self.bad_sample(
+                tick, f'{source}_sensor/raw = {reading.round(3).tolist()}: beyond the sensor '
+                f'range {self.params["range_n"]} N / {self.params["range_nm"]} N m')
+        self.monitor.good()
         reading = self.bias.update(reading)
         q = joint_vector(self.joint_msg, 'position', JOINT_NAMES, self.joint_msg.position)
         p_sensor, R_sensor = self.frames[source].contact_pose(q)

@@ -22,6 +22,16 @@ The desired pose moves with the specification's twist_d from the tick it took ef
 stamp of the first coefficients that carry it): x_d(t) = pose_d + twist_d t
 (cosmos_control.moving_reference), so one specification describes a constant-velocity motion.
 
+Safety (README 'Safety'): every input is checked on arrival (names, sizes, finite values,
+stamps going backwards); a bad sample is dropped and counted. In lockstep the servo waits for
+the inputs of the exact tick; when the simulator has re-sent the tick missing_input_resends
+times and an input is still missing, the tick is answered with the latest one and the sample
+counts as missing: with the wrench as long as it is at most max_input_age_ticks old, with the
+coefficients for coefficient_timeout_s (the high-level processor may be lost). max_bad_samples
+bad or missing samples in a row, an input older than its limit, or an exception in a callback
+make the servo request the safe hold on /safety/hold_request (the simulator latches it; only
+/safety/reset leaves it).
+
 Subscribes: /joint_states, /dynamics/coefficients, /force_sensor/wrench,
             /force_sensor/wrench_rate (only while the rate gain k_fdot / k_mdot is not 0).
 Publishes:  /<node>/torque (sensor_msgs/JointState, effort = joint torque contribution, N m,
@@ -32,10 +42,11 @@ from __future__ import annotations
 
 from cosmos_control import control_laws as laws
 from cosmos_control import (ImpactTransition, load_model, moving_reference,
-                            OperationalSpaceModel)
+                            OperationalSpaceModel, SampleMonitor)
 from cosmos_interfaces.msg import DynamicCoefficients
 from cosmos_nodes.common import (check_rates, CONTROL_QOS, decimation, declare_parameters,
-                                 guarded, JOINT_NAMES, model_specs, non_negative, one_of,
+                                 guarded, HoldRequester, in_range, JOINT_NAMES,
+                                 joint_state_problem, model_specs, non_negative, one_of,
                                  ParamSpec, period_ns, positive, run_node, shared_rate_specs,
                                  stamp_to_ns, Status, tick_of)
 from cosmos_nodes.conversions import (coefficients_from_msg, decode_task, joint_vector,
@@ -77,6 +88,24 @@ def gain_specs(block: str) -> list:
     ]
 
 
+def input_safety_specs() -> list:
+    """Parameters of the input checks (module docstring)."""
+    return [
+        ParamSpec('max_bad_samples', 5, 'Bad or missing samples of one input in a row that '
+                  'mean hold.', in_range(1, 1000)),
+        ParamSpec('max_input_age_ticks', 4, 'Oldest wrench a tick may be answered with, '
+                  'control ticks.', in_range(0, 1000)),
+        ParamSpec('coefficient_timeout_s', 0.1, 'How long the last dynamic coefficients may '
+                  'be used after the high-level processor stops, s (sim time).', positive),
+        ParamSpec('missing_input_resends', 5, 'Lockstep: re-sends of a tick (resend_period_s '
+                  'apart, wall time) after which a missing input is taken as lost.',
+                  in_range(1, 1000)),
+        ParamSpec('fault_injection_exception_tick', -1, 'Fault-injection tests only: raise '
+                  'an exception in the joint-state callback at this tick (-1: never).',
+                  in_range(-1, 2**62)),
+    ]
+
+
 class ServoNode(Node):
     """One low-level processor: the translation or the rotation rows of eq. 17."""
 
@@ -104,7 +133,7 @@ class ServoNode(Node):
             ParamSpec('add_dynamics_compensation', block == 'translation',
                       'Add b_tilde + g (eq. 11, 14) to this contribution (exactly one servo).',
                       None, True),
-        ]
+        ] + input_safety_specs()
         self.params = declare_parameters(self, specs, on_change=self._on_params,
                                          cross_check=check_rates)
         model = load_model(self.params['urdf_path'], locked_joints=LOCKED_JOINTS)
@@ -120,6 +149,10 @@ class ServoNode(Node):
         self.coeff_msg = None
         self.coeffs = None
         self.wrench_msg = None
+        self.holds = HoldRequester(self, self.status)
+        self.monitors = {k: SampleMonitor(k, self.params['max_bad_samples']) for k in (
+            '/joint_states', '/dynamics/coefficients', '/force_sensor/wrench')}
+        self.resends = (None, 0)      # (tick, re-sends of it seen)
         self.wrench_rate = np.zeros(6)
         self.last_answered = None     # (tick, torque msg)
         self.timing = TickRecorder.from_environment(name)   # benchmark only
@@ -163,7 +196,32 @@ class ServoNode(Node):
             self.transition.end_speed = self.params['transition_end_speed_mps']
 
     # ------------------------------------------------------------------ inputs
+    def bad_sample(self, topic: str, problem: str) -> None:
+        """Drop a bad sample and count it; several in a row: request the hold."""
+        monitor = self.monitors[topic]
+        self.get_logger().warning(f'{topic}: sample dropped: {problem}',
+                                  throttle_duration_sec=1.0)
+        self.status.report(Status.WARN, f'{topic}: bad sample dropped ({monitor.total} so '
+                           f'far): {problem}')
+        if monitor.bad(problem):
+            self.holds.request(monitor.describe())
+
+    def on_callback_error(self, err: Exception) -> None:
+        """Request the hold after an exception in a callback (guarded): the graph holds."""
+        self.holds.request(f'exception in a callback: {err!r}')
+
+    def on_shutdown(self) -> None:
+        self.holds.request('shutting down')
+
     def on_joint_state(self, msg: JointState) -> None:
+        problem = joint_state_problem(msg, self.joint_msg)
+        if problem is not None:
+            return self.bad_sample('/joint_states', problem)
+        self.monitors['/joint_states'].good()
+        tick = tick_of(msg.header.stamp, self.period_ns)
+        if tick == self.params['fault_injection_exception_tick']:
+            raise RuntimeError(f'fault injection: exception at tick {tick}')
+        self.resends = (tick, self.resends[1] + 1 if self.resends[0] == tick else 0)
         self.joint_msg = msg
         self.try_answer(resend=True)
 
@@ -171,11 +229,25 @@ class ServoNode(Node):
         """Take coefficients: serialized bytes (the subscription) or a DynamicCoefficients."""
         if isinstance(msg, (bytes, bytearray, memoryview)):
             msg = SerializedCoefficients(msg)
-        self.coeffs = coefficients_from_msg(msg, self.n)
+        try:
+            coeffs = coefficients_from_msg(msg, self.n)
+        except ValueError as err:
+            return self.bad_sample('/dynamics/coefficients', str(err))
+        if self.coeff_msg is not None and stamp_to_ns(msg.header.stamp) < stamp_to_ns(
+                self.coeff_msg.header.stamp) and msg.task_revision <= self.coeff_msg.task_revision:
+            return self.bad_sample('/dynamics/coefficients', 'stamp goes backwards')
+        self.coeffs = coeffs
         self.coeff_msg = msg
         self.try_answer()
 
     def on_wrench(self, msg: WrenchStamped) -> None:
+        values = wrench_to_array(msg.wrench)
+        if not np.isfinite(values).all():
+            return self.bad_sample('/force_sensor/wrench', f'wrench = {values.tolist()}: not '
+                                   'finite')
+        if self.wrench_msg is not None and stamp_to_ns(msg.header.stamp) < stamp_to_ns(
+                self.wrench_msg.header.stamp):
+            return self.bad_sample('/force_sensor/wrench', 'stamp goes backwards')
         self.wrench_msg = msg
         self.try_answer()
 
@@ -202,17 +274,47 @@ class ServoNode(Node):
                 self.pub.publish(self.last_answered[1])  # a re-sent tick: same answer
             return
         wrench_tick = tick_of(self.wrench_msg.header.stamp, self.period_ns)
+        coeff_tick = tick_of(self.coeff_msg.header.stamp, self.period_ns)
+        coeff_due = tick - tick % self.decimation
         if self.params['lockstep']:
-            coeff_tick = tick_of(self.coeff_msg.header.stamp, self.period_ns)
-            if coeff_tick != tick - tick % self.decimation or wrench_tick != tick:
-                return
+            if coeff_tick != coeff_due or wrench_tick != tick:
+                # Wait for the exact inputs, unless the simulator has re-sent the tick often
+                # enough that they count as lost (module docstring).
+                if (self.resends[0] != tick or wrench_tick > tick or coeff_tick > coeff_due
+                        or self.resends[1] < self.params['missing_input_resends']):
+                    return
         elif wrench_tick == tick - 1:
+            return
+        if not self.inputs_usable(tick, wrench_tick, coeff_tick, coeff_due):
             return
         out = self.compute(tick)
         self.last_answered = (tick, out)
         self.pub.publish(out)
         if self.timing is not None:
             self.timing.mark(TickRecorder.ANSWER, tick, wrench_tick)
+
+    def inputs_usable(self, tick: int, wrench_tick: int, coeff_tick: int, coeff_due: int
+                      ) -> bool:
+        """Count missing inputs of this tick; False (and the hold requested) when too old."""
+        # A missing wrench counts (max_bad_samples in a row mean hold); old coefficients
+        # are used for coefficient_timeout_s (the high-level processor runs at a lower rate).
+        topic = '/force_sensor/wrench'
+        if wrench_tick >= tick:
+            self.monitors[topic].good()
+        elif self.monitors[topic].bad(f'tick {tick} answered with the sample of tick '
+                                      f'{wrench_tick}'):
+            self.holds.request(self.monitors[topic].describe())
+        age_ticks = tick - wrench_tick
+        if age_ticks > self.params['max_input_age_ticks']:
+            self.holds.request(f'/force_sensor/wrench: newest sample is {age_ticks} ticks old '
+                               f'(limit {self.params["max_input_age_ticks"]})')
+            return False
+        age_s = (tick - coeff_tick) * self.period_ns * 1e-9
+        if age_s > self.params['coefficient_timeout_s'] + 1e-12:
+            self.holds.request(f'/dynamics/coefficients: newest are {age_s:.3f} s old (limit '
+                               f'{self.params["coefficient_timeout_s"]} s)')
+            return False
+        return True
 
     def compute(self, tick: int) -> JointState:
         js = self.joint_msg

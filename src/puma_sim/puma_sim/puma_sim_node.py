@@ -12,6 +12,23 @@ Modes (shared parameter 'lockstep'):
             in the log (naming the missing contributions) while the simulation stays frozen.
   real time wall-clock paced at servo_rate_hz; the latest contributions are applied.
 
+Safety (the drive side; cosmos_control.safety): every applied torque is finite, within the
+joint's peak torque and within torque_rate_limit of the last one (TorqueGuard). The safe
+hold, g(q) - M(q) qd / hold_time_constant_s (joint damping plus gravity compensation), replaces
+the commanded torque, rate limited, when any of these happens, and stays latched until the
+service /safety/reset succeeds:
+  - a hold request on /safety/hold_request from any node (its name and reason are kept);
+  - max_bad_samples bad contributions in a row from one topic (wrong names or length,
+    non-finite, stamp going backwards, ahead of the simulator or older than
+    contribution_timeout_ticks): each bad one is dropped and counted;
+  - a contribution missing: in real time, none newer than contribution_timeout_ticks ticks;
+    in lockstep, no complete tick for lockstep_timeout_s of wall time (a stalled process);
+  - the commanded torque saturated for saturation_hold_ticks ticks in a row;
+  - a joint inside joint_limit_margin_rad of its limit and moving outward.
+In the hold the simulator keeps stepping (in lockstep at the servo rate of the wall clock:
+there is no contribution to wait for). Reset succeeds only when every contribution is fresh
+and valid again; the torque then moves from the hold to the command within the rate limit.
+
 Publishes (stamp = simulated time t_k = k / servo_rate_hz):
   /joint_states        sensor_msgs/JointState (rad, rad/s, applied N m)
   /finger_sensor/raw   geometry_msgs/WrenchStamped, frame 'finger': load-cell forces
@@ -22,30 +39,51 @@ Publishes (stamp = simulated time t_k = k / servo_rate_hz):
                        back to the controller)
   /clock               rosgraph_msgs/Clock
   /diagnostics
+  /safety/state        diagnostic_msgs/DiagnosticStatus (reliable, transient local): OK
+                       running / ERROR hold, message = the reason, values: state, tick, holds,
+                       bad samples per contribution, saturated and rate-limited ticks
+Services:
+  /safety/reset        std_srvs/Trigger: leave the hold (refused, with the reason, while a
+                       contribution is missing, stale or bad)
 Subscribes:
   contributions        sensor_msgs/JointState, effort = joint torques (N m)
   /puma_sim/external_force  geometry_msgs/WrenchStamped (frame base_link): a force applied
                        to the finger tip until replaced (zero-force experiment pushes).
+  /safety/hold_request diagnostic_msgs/DiagnosticStatus: name = requesting node, message =
+                       the reason; latches the hold
 """
 
 from __future__ import annotations
 
 import time
+from typing import Optional
 
+from cosmos_control import HoldController, HoldLatch, load_model, SampleMonitor, TorqueGuard
 from cosmos_nodes.common import (check_rates, CONTROL_QOS, declare_parameters,
                                  default_urdf_path, existing_file, finite_list, guarded,
-                                 JOINT_NAMES, non_negative, ns_to_stamp, one_of, ParamSpec,
-                                 period_ns,
-                                 positive, run_node, shared_rate_specs, stamp_to_ns, Status)
+                                 HOLD_REQUEST_TOPIC, in_range, JOINT_NAMES, non_negative,
+                                 ns_to_stamp, one_of, ParameterError, ParamSpec, period_ns,
+                                 positive, run_node, SAFETY_RESET_SERVICE, SAFETY_STATE_QOS,
+                                 SAFETY_STATE_TOPIC, shared_rate_specs,
+                                 stamp_to_ns, Status, STATUS_QOS)
 from cosmos_nodes.conversions import array_to_wrench, vector3
 from cosmos_nodes.timing import TickRecorder
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 from puma_sim.simulation import default_environment, PumaSimulation, SimulationConfig
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
 
+LOCKED_JOINTS = ('finger_load_cell_x', 'finger_load_cell_y', 'finger_load_cell_z')
+PEAK_TORQUE = [97.6, 186.4, 89.4, 24.2, 20.1, 21.3]     # N m (PUMA560.md)
+# Default torque-rate limit: the peak torque reached in no less than two 200 Hz ticks
+# (10 ms), N m/s. A 7 cm free-motion step asks up to 14000 N m/s of joint 1 on its first
+# tick (measured): the limit spreads that over two ticks.
+TORQUE_RATE_LIMIT = [t / 0.01 for t in PEAK_TORQUE]
+RESET_MAX_SPEED = 0.1      # rad/s: the arm must be (nearly) at rest to leave the hold
 ENV_OBJECTS = ('table', 'incline', 'cylinder')
 CONTACT_KEYS = ('stiffness', 'damping', 'friction')
 
@@ -87,6 +125,36 @@ def environment_specs() -> list:
     return specs
 
 
+def safety_specs() -> list:
+    """Parameters of the drive-side safety (module docstring)."""
+    return [
+        ParamSpec('torque_rate_limit', TORQUE_RATE_LIMIT, 'Largest change of each applied '
+                  'joint torque, N m/s (default: the peak torque in 10 ms).', positive_list(6)),
+        ParamSpec('hold_time_constant_s', 0.05, 'T_d of the safe hold g(q) - M(q) qd / T_d, s '
+                  '(at least two control periods).', positive),
+        ParamSpec('contribution_timeout_ticks', 4, 'A contribution older than this many ticks '
+                  'is stale; in real time, none newer means hold.', in_range(1, 1000)),
+        ParamSpec('max_bad_samples', 5, 'Bad contributions in a row from one topic that mean '
+                  'hold.', in_range(1, 1000)),
+        ParamSpec('saturation_hold_ticks', 10, 'Ticks in a row with the commanded torque '
+                  'saturated that mean hold.', in_range(1, 100000)),
+        ParamSpec('joint_limit_margin_rad', 0.1, 'Hold when a joint moving outward is this '
+                  'close to its limit, rad (the hold stops a joint at 1 rad/s within '
+                  'hold_time_constant_s x 1 rad/s = 0.05 rad).', non_negative),
+    ]
+
+
+def positive_list(length: int):
+    base = finite_list(length)
+
+    def check(value):
+        problem = base(value)
+        if problem is None and not all(float(v) > 0.0 for v in value):
+            problem = f'must be a list of {length} finite numbers > 0'
+        return problem
+    return check
+
+
 class PumaSimNode(Node):
     """The simulated PUMA 560: lockstep or real-time torque-controlled plant."""
 
@@ -113,7 +181,7 @@ class PumaSimNode(Node):
                       'friction (PUMA560.md).', one_of(True, False), True),
             ParamSpec('finger_stiffness', 5.0e4, 'k_s of each finger load cell, N/m.',
                       positive, True),
-        ] + environment_specs()
+        ] + safety_specs() + environment_specs()
         self.params = declare_parameters(self, specs, cross_check=check_rates)
         self.period_ns = period_ns(self.params)
         self.sim = PumaSimulation(self._sim_config())
@@ -126,6 +194,24 @@ class PumaSimNode(Node):
         self.last_progress = time.monotonic()
         self.last_sent = 0.0
         self.fault = False
+        # Drive-side safety (module docstring).
+        period = self.period_ns * 1e-9
+        if self.params['hold_time_constant_s'] < 2.0 * period:
+            raise ParameterError(
+                f"parameter 'hold_time_constant_s' = {self.params['hold_time_constant_s']!r}: "
+                f'must be at least two control periods ({2.0 * period} s)')
+        self.guard = TorqueGuard(self.sim.torque_limits, self.params['torque_rate_limit'],
+                                 period)
+        self.holder = HoldController(
+            load_model(self.params['urdf_path'], locked_joints=LOCKED_JOINTS),
+            self.params['hold_time_constant_s'])
+        self.latch = HoldLatch()
+        self.monitors = {t: SampleMonitor(t, self.params['max_bad_samples'])
+                         for t in self.sources}
+        self.saturated_run = 0
+        self.last_request = None    # (tick, who: reason) of the last hold request
+        self.counts = {'saturated_ticks': 0, 'rate_limited_ticks': 0}
+        self.hold_timer = None
         self.timing = TickRecorder.from_environment(self.get_name())   # benchmark only
         # One message object per published topic, refilled every tick: publish() serializes
         # at once, and building nested messages costs more than filling them.
@@ -147,6 +233,12 @@ class PumaSimNode(Node):
                 CONTROL_QOS)
         self.create_subscription(WrenchStamped, '/puma_sim/external_force',
                                  guarded(self, self.status, self.on_external_force), 10)
+        self.pub_safety = self.create_publisher(DiagnosticStatus, SAFETY_STATE_TOPIC,
+                                                SAFETY_STATE_QOS)
+        self.create_subscription(DiagnosticStatus, HOLD_REQUEST_TOPIC,
+                                 guarded(self, self.status, self.on_hold_request), STATUS_QOS)
+        self.create_service(Trigger, SAFETY_RESET_SERVICE, self.on_reset)
+        self.publish_safety()
         if self.params['lockstep']:
             self.create_timer(0.01, guarded(self, self.status, self.watchdog))
             self.publish_state()
@@ -212,18 +304,154 @@ class PumaSimNode(Node):
 
     def on_contribution(self, topic: str, msg: JointState) -> None:
         effort = np.asarray(msg.effort, dtype=float)
-        if list(msg.name) != list(JOINT_NAMES) or effort.shape != (6,) or not np.isfinite(
-                effort).all():
-            self.get_logger().error(f'{topic}: bad contribution dropped (names {list(msg.name)}'
-                                    f', {effort.size} efforts, finite: '
-                                    f'{bool(np.all(np.isfinite(effort)))})')
-            return
         tick = int(round(stamp_to_ns(msg.header.stamp) / self.period_ns))
+        latest = self.latest[topic]
+        problem = self.contribution_problem(msg, effort, tick, latest)
+        if problem is None and latest is not None and tick == latest[0] and self.params[
+                'lockstep']:
+            return      # the answer to a re-sent tick, already taken
+        if problem is not None:
+            self.bad_sample(topic, problem)
+            return
+        self.monitors[topic].good()
         if self.timing is not None:
             self.timing.mark(TickRecorder.RECEIVE, tick, self.sources.index(topic))
         self.latest[topic] = (tick, effort)
-        if self.params['lockstep']:
+        if self.params['lockstep'] and not self.latch.holding:
             self.try_advance()
+
+    def contribution_problem(self, msg: JointState, effort: np.ndarray, tick: int, latest):
+        """Return why a contribution is unacceptable (names, size, values, stamp), or None."""
+        if list(msg.name) != list(JOINT_NAMES):
+            return f'name = {list(msg.name)}: expected {list(JOINT_NAMES)}'
+        if effort.shape != (6,):
+            return f'effort has {effort.size} values: expected 6'
+        if not np.isfinite(effort).all():
+            return f'effort = {effort.tolist()}: not finite'
+        if latest is not None and tick == latest[0]:
+            return None     # a repeat of the accepted tick
+            return f'stamp of tick {tick} goes backwards (last accepted tick {latest[0]})'
+        if tick > self.tick:
+            return f'stamp of tick {tick} is ahead of the simulator (tick {self.tick})'
+        age = self.params['contribution_timeout_ticks']
+        if tick < self.tick - age:
+            return f'stamp of tick {tick} is stale: more than {age} ticks before {self.tick}'
+        return None
+
+    def bad_sample(self, topic: str, problem: str) -> None:
+        monitor = self.monitors[topic]
+        too_many = monitor.bad(problem)
+        self.get_logger().warning(f'{topic}: bad contribution dropped ({monitor.total} so '
+                                  f'far): {problem}', throttle_duration_sec=1.0)
+        if not self.latch.holding:
+            self.status.report(Status.WARN, f'{topic}: bad contribution dropped '
+                               f'({monitor.total} so far): {problem}', tick=self.tick)
+        if too_many:
+            self.hold(monitor.describe())
+
+    # ------------------------------------------------------------------ safety
+    def hold(self, reason: str) -> None:
+        """Latch the safe hold with its reason; see the module docstring."""
+        if not self.latch.trip(reason):
+            return
+        self.get_logger().error(f'safe hold at tick {self.tick}: {reason}')
+        self.status.report(Status.ERROR, f'hold: {reason}', tick=self.tick)
+        self.publish_safety()
+        if self.params['lockstep'] and self.hold_timer is None:
+            # Nothing to wait for in the hold: step at the servo rate of the wall clock.
+            self.hold_timer = self.create_timer(self.period_ns * 1e-9,
+                                                guarded(self, self.status, self.hold_tick))
+
+    def hold_tick(self) -> None:
+        if self.latch.holding:
+            self.advance(None)
+
+    def on_hold_request(self, msg: DiagnosticStatus) -> None:
+        self.last_request = (self.tick, f'{msg.name}: {msg.message}')
+        self.hold(f'{msg.name}: {msg.message}')
+
+    def reset_problem(self):
+        """Return why the hold cannot be left now, or None."""
+        age = self.params['contribution_timeout_ticks']
+        if self.last_request is not None and self.last_request[0] >= self.tick - age:
+            return (f'hold requested at tick {self.last_request[0]} (within {age} ticks): '
+                    f'{self.last_request[1]}')
+        q, qd = self.sim.joint_state()
+        outward = self.outward_at_limit(q, qd)
+        if outward is not None:
+            return outward
+        if np.abs(qd).max() > RESET_MAX_SPEED:
+            return (f'joint speeds up to {np.abs(qd).max():.3f} rad/s (limit '
+                    f'{RESET_MAX_SPEED} rad/s): the hold has not stopped the arm yet')
+        for topic, latest in self.latest.items():
+            monitor = self.monitors[topic]
+            if latest is None or latest[0] < self.tick - age:
+                last = 'none' if latest is None else f'tick {latest[0]}'
+                return (f'{topic}: no contribution within {age} ticks of tick {self.tick} '
+                        f'(last: {last})')
+            if monitor.consecutive > 0:
+                return monitor.describe()
+        return None
+
+    def on_reset(self, request, response):
+        if not self.latch.holding:
+            response.success, response.message = True, 'not holding'
+            return response
+        problem = self.reset_problem()
+        if problem is not None:
+            response.success = False
+            response.message = f'reset refused, still holding ({self.latch.reason}): {problem}'
+            self.get_logger().warning(response.message)
+            return response
+        reason = self.latch.reason
+        self.latch.reset()
+        self.saturated_run = 0
+        if self.hold_timer is not None:
+            self.destroy_timer(self.hold_timer)
+            self.hold_timer = None
+        self.last_progress = time.monotonic()
+        response.success = True
+        response.message = f'hold left at tick {self.tick} (it was: {reason})'
+        self.get_logger().info(response.message)
+        self.status.report(Status.OK, 'running', tick=self.tick)
+        self.publish_safety()
+        if self.params['lockstep']:
+            self.publish_state()    # the servos answer this tick; then lockstep goes on
+            self.try_advance()      # ... or have answered it already, during the hold
+        return response
+
+    def publish_safety(self) -> None:
+        holding = self.latch.holding
+        values = {'state': 'hold' if holding else 'running', 'tick': self.tick,
+                  'holds': self.latch.count, **self.counts}
+        values.update({f'bad_samples {t}': m.total for t, m in self.monitors.items()})
+        self.pub_safety.publish(DiagnosticStatus(
+            level=DiagnosticStatus.ERROR if holding else DiagnosticStatus.OK,
+            name=self.get_name(), message=self.latch.reason if holding else 'running',
+            hardware_id='puma560',
+            values=[KeyValue(key=k, value=str(v)) for k, v in values.items()]))
+
+    def outward_at_limit(self, q: np.ndarray, qd: np.ndarray) -> Optional[str]:
+        """Name a joint inside the limit margin moving outward (faster than 0.05 rad/s)."""
+        margin = self.params['joint_limit_margin_rad']
+        lower, upper = self.sim.joint_lower + margin, self.sim.joint_upper - margin
+        outward = ((q < lower) & (qd < -0.05)) | ((q > upper) & (qd > 0.05))
+        if not outward.any():
+            return None
+        i = int(np.argmax(outward))
+        limit = self.sim.joint_lower[i] if q[i] < lower[i] else self.sim.joint_upper[i]
+        return (f'{JOINT_NAMES[i]} = {q[i]:.4f} rad moving outward ({qd[i]:.3f} rad/s) within '
+                f'{margin} rad of its limit {limit:.4f} rad')
+
+    def check_joint_limits(self, q: np.ndarray, qd: np.ndarray) -> None:
+        outward = self.outward_at_limit(q, qd)
+        if outward is not None:
+            self.hold(outward)
+
+    def on_shutdown(self) -> None:
+        """Ctrl-C: the last command is the hold; say so before the process exits."""
+        self.hold('shutting down')
+        time.sleep(0.1)     # let the reliable state message leave before the process ends
 
     def on_external_force(self, msg: WrenchStamped) -> None:
         force = vector3(msg.wrench.force)
@@ -238,18 +466,50 @@ class PumaSimNode(Node):
             return
         self.advance(sum(v[1] for v in self.latest.values()))
 
-    def advance(self, tau: np.ndarray) -> None:
+    def advance(self, tau: Optional[np.ndarray]) -> None:
+        """Step one tick with the commanded torque tau, or the hold (tau None or holding)."""
         if self.timing is not None:
             missing = sum(1 << i for i, v in enumerate(self.latest.values())
                           if v is None or v[0] != self.tick)
             self.timing.mark(TickRecorder.STEP, self.tick, missing)
-        self.applied = self.sim.step(tau)
+        if tau is not None and not self.latch.holding:
+            previous = self.guard.last.copy()
+            try:
+                applied = self.guard.limit(tau)
+            except ValueError as err:
+                self.hold(f'commanded torque rejected: {err}')
+            else:
+                self.watch_saturation()
+            if self.latch.holding:
+                self.guard.last = previous   # this tick's torque is the hold's, limited once
+        if tau is None or self.latch.holding:
+            q, qd = self.sim.joint_state()
+            applied = self.guard.limit(self.holder.torque(q, qd))
+        if self.guard.rate_limited.any():
+            self.counts['rate_limited_ticks'] += 1
+        self.applied = self.sim.step(applied)
         self.tick += 1
         self.last_progress = time.monotonic()
         if self.fault:
             self.fault = False
             self.status.report(Status.OK, 'running', tick=self.tick)
         self.publish_state()
+        self.check_joint_limits(*self.sim.joint_state())
+
+    def watch_saturation(self) -> None:
+        if not self.guard.clipped.any():
+            self.saturated_run = 0
+            return
+        self.counts['saturated_ticks'] += 1
+        self.saturated_run += 1
+        if self.saturated_run == 1:
+            joints = [JOINT_NAMES[i] for i in np.flatnonzero(self.guard.clipped)]
+            self.status.report(Status.WARN, f'commanded torque saturated at {joints}',
+                               tick=self.tick)
+        if self.saturated_run >= self.params['saturation_hold_ticks']:
+            joints = [JOINT_NAMES[i] for i in np.flatnonzero(self.guard.clipped)]
+            self.hold(f'commanded torque saturated for {self.saturated_run} ticks in a row '
+                      f'(joints {joints} at their peak torques)')
 
     def watchdog(self) -> None:
         now = time.monotonic()
@@ -259,21 +519,26 @@ class PumaSimNode(Node):
                 missing = [s for s, v in self.latest.items() if v is None]
                 self.status.report(Status.WARN, f'waiting for first contributions: {missing}')
                 self.last_progress = now
-        elif now - self.last_progress > self.params['lockstep_timeout_s'] and not self.fault:
+        elif (now - self.last_progress > self.params['lockstep_timeout_s']
+              and not self.latch.holding):
             missing = [s for s, v in self.latest.items() if v is None or v[0] != self.tick]
-            self.fault = True
-            reason = (f'lockstep fault at tick {self.tick}: no contribution from {missing} for '
-                      f'{now - self.last_progress:.1f} s; simulation frozen')
-            self.get_logger().error(reason)
-            self.status.report(Status.ERROR, reason, tick=self.tick)
-        if now - self.last_sent > self.params['resend_period_s']:
+            self.hold(f'lockstep: no contribution from {missing} for tick {self.tick} within '
+                      f'{now - self.last_progress:.1f} s')
+        if now - self.last_sent > self.params['resend_period_s'] and not self.latch.holding:
             self.publish_state()
 
     def realtime_tick(self) -> None:
         tau = np.zeros(6)
-        for v in self.latest.values():
-            if v is not None:
-                tau = tau + v[1]
+        age = self.params['contribution_timeout_ticks']
+        for topic, v in self.latest.items():
+            if v is None:
+                if self.tick > 0:
+                    self.hold(f'{topic}: no contribution yet at tick {self.tick}')
+                continue
+            if v[0] < self.tick - age:
+                self.hold(f'{topic}: no contribution for {self.tick - v[0]} ticks (limit '
+                          f'{age})')
+            tau = tau + v[1]
         self.advance(tau)
 
 

@@ -1,0 +1,613 @@
+"""
+Whole-specification validation of a COSMOS task specification (Khatib & Burdick, section 2).
+
+A task specification arrives as plain Python/numpy values (``validate_task``'s ``fields``;
+``cosmos_nodes.conversions.decode_task`` builds them from a TaskSpec message). It is
+checked as a whole before any part of it is returned, so a rejected specification never
+takes effect: the caller keeps its previous task. Every rejection is a ValueError whose
+message names the field as ``task_spec.<field>`` (the TaskSpec message path, e.g.
+``task_spec.pose_d.orientation``), the offending value and the limit.
+
+Frames and units: every vector and orientation is in R0 = base_link (mounting surface,
+z up); quaternions are ROS order (x, y, z, w); SI units (m, rad, N, N m, s). wrench_d is
+the wrench the finger APPLIES TO THE ENVIRONMENT (as in eq. 22 and TaskSpec.msg).
+
+Checks, in order
+----------------
+1. Shape and type: every field present, numbers where numbers are expected, the right
+   lengths; no unknown field.
+2. ``mode`` is one of ``MODES``; quaternions of unit norm within
+   ``task_specification.QUATERNION_NORM_TOLERANCE``; selection flags exactly 0 or 1
+   (eq. 1); every number finite; kp, kv of eq. 9 finite and > 0, the force gains of
+   eq. 22 finite and >= 0.
+3. With ``TaskLimits``: the magnitudes of the desired force and moment and of the desired
+   linear and angular speed.
+4. With ``TaskLimits``, an ``OperationalSpaceModel`` and the current joint positions q:
+   the first target is reachable within the joint limits (``inverse_kinematics``) and
+   close enough to the current pose that the eq. 9 servo's response to it stays within
+   the speed limits (``peak_speed``).
+
+Motion directions
+-----------------
+Only the motion-controlled directions of the first target count in step 4: Omega of
+eq. 3 (Omega = I in free motion, whatever the flags). With p, R the current pose of the
+operational frame (R0) and
+
+    delta_p   = Omega_pos (p_d - p)                    (m, R0)
+    delta_phi = Omega_rot log3(R_d R^T)                (rad, R0: rotation vector R -> R_d)
+
+the target is p_t = p + delta_p, R_t = exp([delta_phi]) R. Along force (moment)
+directions the environment holds the end effector where it is, so the current position
+(orientation) is kept there. With all rotation directions motion-controlled R_t = R_d;
+with none R_t = R.
+
+The speed check assumes the arm at rest when the specification takes effect and perfect
+decoupling (eq. 14: the end effector is a unit mass driven by F* of eq. 9), and ignores
+the twist_d feed-forward, which twist_d's own limit bounds. With scalar gains the error
+then stays along delta_p (a fixed-axis rotation about delta_phi), so each block moves as
+the scalar system of ``peak_speed`` with d = |delta_p| (m) or |delta_phi| (rad).
+"""
+
+import dataclasses
+import math
+import numbers
+from typing import Mapping, NamedTuple, Optional
+
+import numpy as np
+import pinocchio as pin
+
+from .operational_space import OperationalSpaceModel
+from .task_specification import (
+    rotation_from_quaternion,
+    sigma_from_flags,
+    TaskSpecification,
+)
+
+#: TaskSpec.MODE_FREE_MOTION, MODE_IMPACT_TRANSITION, MODE_CONTACT -> library mode name.
+MODES = {
+    0: 'free_motion',
+    1: 'impact_transition',
+    2: 'contact',
+}
+#: Stiffness and damping of eq. 9: must be > 0.
+POSITIVE_GAINS = ('kp_position', 'kv_position', 'kp_orientation', 'kv_orientation')
+#: Gains.msg, in message order; the force gains of eq. 22 (the last four) may be 0.
+GAIN_FIELDS = POSITIVE_GAINS + ('k_f', 'k_vf', 'k_m', 'k_vm')
+
+#: fields key -> (message path named in errors, expected length or None).
+FIELD_PATHS = {
+    'mode': ('task_spec.mode', None),
+    'force_frame': ('task_spec.force_frame', 4),
+    'sigma_f': ('task_spec.sigma_f', 3),
+    'moment_frame': ('task_spec.moment_frame', 4),
+    'sigma_r': ('task_spec.sigma_r', 3),
+    'position_d': ('task_spec.pose_d.position', 3),
+    'orientation_d': ('task_spec.pose_d.orientation', 4),
+    'twist_d': ('task_spec.twist_d', 6),
+    'accel_d': ('task_spec.accel_d', 6),
+    'wrench_d': ('task_spec.wrench_d', 6),
+    'use_gains': ('task_spec.use_gains', None),
+    'gains': ('task_spec.gains', None),
+}
+
+#: Inverse kinematics acceptance: position residual (m) and rotation residual (rad).
+IK_POSITION_TOLERANCE = 1e-3
+IK_ORIENTATION_TOLERANCE = 1e-2
+#: Damped least squares: damping lambda^2 (m^2, rad^2 mixed), iterations and seeds.
+IK_DAMPING = 1e-3
+IK_MAX_ITERATIONS = 60
+IK_FIRST_ITERATIONS = 15
+IK_KEPT_SEEDS = 2
+IK_STALL_ITERATIONS = 10
+IK_EXTRA_RANDOM_SEEDS = 4
+#: Largest Cartesian step per iteration (m, rad): keeps the linearisation meaningful.
+IK_MAX_STEP = (0.2, 0.5)
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@dataclasses.dataclass(frozen=True)
+class DecodedTask:
+    """
+    A validated task specification in library terms (section 2 and 5, 'program decoding').
+
+    All quantities in R0, SI units.
+    """
+
+    mode: str
+    spec: TaskSpecification          # Omega, Omega_tilde (eq. 3, 4)
+    position_d: np.ndarray           # (3,) m
+    rotation_d: np.ndarray           # (3, 3)
+    twist_d: np.ndarray              # (6,) [v; omega], m/s, rad/s
+    accel_d: np.ndarray              # (6,) m/s^2, rad/s^2
+    wrench_d: np.ndarray             # (6,) N, N m, applied by the finger on the environment
+    gains: Optional[dict]            # None: the servo's configured gains
+
+
+@dataclasses.dataclass(frozen=True)
+class TaskLimits:
+    """
+    Limits a task specification must respect, and the servo gains it is judged with.
+
+    - ``max_force_n`` (N), ``max_moment_nm`` (N m): largest |f_d|, |m_d| of wrench_d. The
+      WHOLE force and moment vectors are limited, not only their parts along Omega_tilde
+      (eq. 4): the projection would let a nonsense value along a motion direction (a
+      unit or frame bug upstream) through unnoticed, and would make the limit depend on
+      the flags.
+    - ``max_speed_mps`` (m/s), ``max_angular_speed_rps`` (rad/s): largest |v_d|, |omega_d|
+      of twist_d, and largest predicted peak speed of the eq. 9 servo moving to the first
+      target (``peak_speed``).
+    - ``kp_position`` (1/s^2), ``kv_position`` (1/s), ``kp_orientation``,
+      ``kv_orientation``: the servo's configured eq. 9 gains, used for the peak speed when
+      the specification does not bring its own (use_gains false). Defaults: the servo
+      node's defaults (critically damped, natural frequency 20 rad/s).
+
+    Every value must be a finite number > 0 (ValueError naming the field otherwise).
+    """
+
+    max_force_n: float = 50.0
+    max_moment_nm: float = 5.0
+    max_speed_mps: float = 1.0
+    max_angular_speed_rps: float = 3.0
+    kp_position: float = 400.0
+    kv_position: float = 40.0
+    kp_orientation: float = 400.0
+    kv_orientation: float = 40.0
+
+    def __post_init__(self) -> None:
+        """Check every limit: a finite number > 0."""
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            if not _is_real(value) or not math.isfinite(value) or value <= 0.0:
+                raise ValueError(
+                    f'TaskLimits.{field.name} = {value!r}: must be a finite number > 0')
+            object.__setattr__(self, field.name, float(value))
+
+
+class IKResult(NamedTuple):
+    """
+    Outcome of ``inverse_kinematics``.
+
+    ``q`` (nq,) rad: the best configuration found, within the joint limits;
+    ``converged``: residuals below the tolerances; ``position_error`` (m) and
+    ``orientation_error`` (rad): the residuals |p_t - p(q)| and |log3(R_t R(q)^T)|.
+    """
+
+    q: np.ndarray
+    converged: bool
+    position_error: float
+    orientation_error: float
+
+
+def _is_real(value) -> bool:
+    """Tell whether ``value`` is a real number (bools are not)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
+def _numeric_array(path: str, value) -> np.ndarray:
+    """Return ``value`` as a float array if it holds numbers only; ValueError otherwise."""
+    try:
+        raw = np.asarray(value)
+        if raw.dtype.kind not in 'biuf':
+            raise TypeError
+        return raw.astype(float)
+    except (TypeError, ValueError, OverflowError):
+        raise ValueError(f'{path} = {value!r}: expected numbers') from None
+
+
+def _vector(path: str, value, size: int) -> np.ndarray:
+    """Return a finite float vector of ``size`` numbers; ValueError naming ``path``."""
+    array = _numeric_array(path, value)
+    if array.shape != (size,):
+        raise ValueError(f'{path} = {value!r}: expected {size} numbers, got shape '
+                         f'{array.shape}')
+    if not np.isfinite(array).all():
+        raise ValueError(f'{path} = {array.tolist()}: every value must be finite')
+    return array
+
+
+def _mode(value) -> str:
+    """Return the mode name of a TaskSpec mode code."""
+    integral = isinstance(value, (numbers.Integral, np.integer)) and not isinstance(
+        value, (bool, np.bool_))
+    if not integral or int(value) not in MODES:
+        shown = int(value) if integral else repr(value)
+        raise ValueError(f'task_spec.mode = {shown}: must be one of '
+                         f'{sorted(MODES)} ({", ".join(MODES.values())})')
+    return MODES[int(value)]
+
+
+def _gains(value) -> dict:
+    """Check the eq. 9 and eq. 22 gains of Gains.msg; return them as floats."""
+    if not isinstance(value, Mapping):
+        raise ValueError(f'task_spec.gains = {value!r}: expected a mapping of the gains '
+                         f'{list(GAIN_FIELDS)}')
+    unknown = sorted(str(name) for name in value if name not in GAIN_FIELDS)
+    if unknown:
+        raise ValueError(f'task_spec.gains: unknown gain(s) {unknown}; expected '
+                         f'{list(GAIN_FIELDS)}')
+    gains = {}
+    for name in GAIN_FIELDS:
+        if name not in value:
+            raise ValueError(f'task_spec.gains.{name}: missing (use_gains is true)')
+        raw = value[name]
+        # Stiffness and damping of eq. 9 must be positive; the force gains of eq. 22
+        # may be zero (as the servos' own parameters allow).
+        bound = '> 0' if name in POSITIVE_GAINS else '>= 0'
+        if not _is_real(raw):
+            raise ValueError(f'task_spec.gains.{name} = {raw!r}: must be a finite number '
+                             f'{bound}')
+        gain = float(raw)
+        if not math.isfinite(gain) or gain < 0.0 or (name in POSITIVE_GAINS and gain == 0.0):
+            raise ValueError(f'task_spec.gains.{name} = {gain}: must be a finite number '
+                             f'{bound}')
+        gains[name] = gain
+    return gains
+
+
+def _check_fields(fields) -> None:
+    """Check that ``fields`` is a mapping with exactly the known keys."""
+    if not isinstance(fields, Mapping):
+        raise ValueError(f'task_spec: expected a mapping of fields, got {fields!r}')
+    unknown = sorted(str(key) for key in fields if key not in FIELD_PATHS)
+    if unknown:
+        raise ValueError(f'task_spec.{unknown[0]}: not a task specification field '
+                         f'(unknown {unknown}; expected {sorted(FIELD_PATHS)})')
+    for key, (path, _) in FIELD_PATHS.items():
+        if key == 'gains':
+            continue        # needed only with use_gains
+        if key not in fields:
+            raise ValueError(f'{path}: missing')
+
+
+def _magnitude_limit(path: str, vector: np.ndarray, limit: float, limit_name: str,
+                     unit: str) -> None:
+    """Refuse |vector| > limit, naming ``path``, the vector, its norm and the limit."""
+    magnitude = float(np.linalg.norm(vector))
+    if magnitude > limit:
+        raise ValueError(f'{path} = {vector.tolist()}: magnitude {magnitude:.6g} {unit} '
+                         f'exceeds the limit {limit_name} = {limit:g} {unit}')
+
+
+def peak_speed(distance: float, kp: float, kv: float) -> float:
+    """
+    Return the peak speed of the eq. 9 servo moving a unit mass by a step ``distance``.
+
+    Eq. 9 with the decoupled unit-mass end effector (xddot = F*, eq. 14) and a target x_d
+    stepped by d at rest (xdot_d = xddot_d = 0) is, along the step direction,
+
+        xddot = -kv xdot - kp (x - d),    x(0) = 0, xdot(0) = 0,
+
+    with omega_n = sqrt(kp), zeta = kv / (2 sqrt(kp)). Its speed v(t) rises from 0 and
+    reaches its largest value where dv/dt = 0 for the first time:
+
+    - under-damped, zeta < 1: v = d omega_n / s e^(-zeta omega_n t) sin(s omega_n t),
+      s = sqrt(1 - zeta^2); the peak is at s omega_n t = arccos(zeta) and
+      v_peak = d omega_n exp(-zeta arccos(zeta) / s)  (= d omega_n for zeta = 0);
+    - critically damped, zeta = 1: v = d omega_n^2 t e^(-omega_n t), the peak is at
+      t = 1/omega_n and v_peak = d omega_n / e = d sqrt(kp) / e;
+    - over-damped, zeta > 1: v = d omega_n / s e^(-zeta omega_n t) sinh(s omega_n t),
+      s = sqrt(zeta^2 - 1); the peak is at s omega_n t = arccosh(zeta) and
+      v_peak = d omega_n exp(-zeta arccosh(zeta) / s)  (-> d kp / kv for zeta >> 1).
+
+    Both exponents tend to -1 as zeta -> 1, so v_peak is continuous in the gains.
+
+    :param distance: |d| (m for translation, rad for a fixed-axis rotation); >= 0.
+    :param kp: 1/s^2, ``kv``: 1/s, both > 0 (eq. 9).
+    :returns: the peak speed (m/s or rad/s), >= 0.
+    """
+    distance, kp, kv = float(distance), float(kp), float(kv)
+    if not (math.isfinite(distance) and distance >= 0.0):
+        raise ValueError(f'distance = {distance!r}: must be a finite number >= 0')
+    for name, value in (('kp', kp), ('kv', kv)):
+        if not (math.isfinite(value) and value > 0.0):
+            raise ValueError(f'{name} = {value!r}: must be a finite number > 0')
+    omega_n = math.sqrt(kp)
+    zeta = kv / (2.0 * omega_n)
+    if abs(zeta - 1.0) < 1e-7:   # the closed forms lose digits there; error O(|zeta - 1|)
+        exponent = -1.0
+    elif zeta < 1.0:
+        exponent = -zeta * math.acos(zeta) / math.sqrt(1.0 - zeta * zeta)
+    else:
+        exponent = -zeta * math.acosh(zeta) / math.sqrt(zeta * zeta - 1.0)
+    return distance * omega_n * math.exp(exponent)
+
+
+def _seeds(q: np.ndarray, lower: np.ndarray, upper: np.ndarray):
+    """Yield IK seeds: q clamped to the limits, mid-range, then fixed pseudo-random ones."""
+    yield np.clip(q, lower, upper)
+    yield 0.5 * (lower + upper)
+    rng = np.random.default_rng(0)   # fixed: the same seeds, so the same verdict, each call
+    for _ in range(IK_EXTRA_RANDOM_SEEDS):
+        yield rng.uniform(lower, upper)
+
+
+class _DampedLeastSquares:
+    """One damped-least-squares descent from one seed (``inverse_kinematics``)."""
+
+    def __init__(self, model, data, frame_id: int, seed: np.ndarray, position: np.ndarray,
+                 rotation: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
+        """Start at ``seed`` (within the limits) towards the pose (position, rotation)."""
+        self.model, self.data, self.frame_id = model, data, frame_id
+        self.position, self.rotation, self.lower, self.upper = position, rotation, lower, upper
+        self.q = seed.copy()
+        self.costs = []
+        self.best = None
+        self.done = False
+        self.damping = IK_DAMPING * np.eye(6)
+
+    def run(self, iterations: int) -> IKResult:
+        """Take up to ``iterations`` steps; return the best result so far."""
+        model, data, frame_id = self.model, self.data, self.frame_id
+        lower, upper = self.lower, self.upper
+        q = self.q
+        for _ in range(iterations):
+            if self.done:
+                break
+            pin.computeJointJacobians(model, data, q)
+            placement = pin.updateFramePlacement(model, data, frame_id)
+            error = np.concatenate((self.position - placement.translation,
+                                    pin.log3(self.rotation @ placement.rotation.T)))
+            e_pos = math.sqrt(error[:3] @ error[:3])
+            e_rot = math.sqrt(error[3:] @ error[3:])
+            cost = e_pos / IK_POSITION_TOLERANCE + e_rot / IK_ORIENTATION_TOLERANCE
+            if self.best is None or cost < self.cost:
+                self.best = IKResult(q.copy(), False, e_pos, e_rot)
+            if e_pos < IK_POSITION_TOLERANCE and e_rot < IK_ORIENTATION_TOLERANCE:
+                self.best = IKResult(q.copy(), True, e_pos, e_rot)
+                self.done = True
+                break
+            self.costs.append(cost)
+            # stalled: less than 5 % better than IK_STALL_ITERATIONS steps ago
+            if (len(self.costs) > IK_STALL_ITERATIONS
+                    and cost > 0.95 * self.costs[-1 - IK_STALL_ITERATIONS]):
+                self.done = True
+                break
+            scale = min(1.0, IK_MAX_STEP[0] / max(e_pos, 1e-12),
+                        IK_MAX_STEP[1] / max(e_rot, 1e-12))
+            J = pin.getFrameJacobian(model, data, frame_id, _LWA)
+            target = scale * error
+            J_free = J
+            free = np.ones(q.shape[0], dtype=bool)
+            for _ in range(3):
+                # joints that would cross a limit go to it and are frozen; the others are
+                # solved again for what is left of the step
+                dq = J_free.T @ np.linalg.solve(J_free @ J_free.T + self.damping, target)
+                q_next = q + dq
+                crossing = free & ((q_next > upper) | (q_next < lower))
+                if not crossing.any():
+                    break
+                to_limit = np.where(crossing, np.clip(q_next, lower, upper) - q, 0.0)
+                target = target - J @ to_limit
+                free &= ~crossing
+                J_free = J * free
+                q = q + to_limit
+            q = np.clip(q_next, lower, upper)
+        self.q = q
+        if len(self.costs) >= IK_MAX_ITERATIONS:
+            self.done = True
+        return self.best
+
+    @property
+    def cost(self) -> float:
+        """Return the weighted residual of the best configuration so far."""
+        return (self.best.position_error / IK_POSITION_TOLERANCE
+                + self.best.orientation_error / IK_ORIENTATION_TOLERANCE)
+
+
+def reach_bound(model: OperationalSpaceModel) -> Optional[float]:
+    """
+    Return an upper bound (m) on the distance from joint 1's origin to the operational point.
+
+    For a serial chain of revolute joints the distance between consecutive joint origins
+    is constant, so by the triangle inequality the operational point stays within the sum
+    of those distances plus its offset from the last joint (R0, any q). None when the
+    model is not such a chain (a prismatic joint, a branch): no bound is then used.
+    """
+    pin_model = model.model
+    n = pin_model.njoints
+    revolute = all(pin_model.joints[i].shortname().startswith('JointModelR')
+                   for i in range(1, n))
+    chain = all(pin_model.parents[i] == i - 1 for i in range(1, n))
+    frame = pin_model.frames[model.frame_id]
+    parent = frame.parentJoint if hasattr(frame, 'parentJoint') else frame.parent
+    if not (n > 1 and revolute and chain and parent == n - 1):
+        return None
+    return float(sum(np.linalg.norm(pin_model.jointPlacements[i].translation)
+                     for i in range(2, n)) + np.linalg.norm(frame.placement.translation))
+
+
+def inverse_kinematics(model: OperationalSpaceModel, q: np.ndarray, position: np.ndarray,
+                       rotation: np.ndarray) -> IKResult:
+    """
+    Find a configuration within the joint limits placing the operational frame at a pose.
+
+    Damped least squares on J0 (eq. 12, [v; omega] in R0): each step
+    dq = J0^T (J0 J0^T + lambda^2 I)^-1 e with e = [p_t - p(q); log3(R_t R(q)^T)] (R0; m,
+    rad), the Cartesian step capped at ``IK_MAX_STEP``; joints that would cross a limit
+    are moved to it and frozen for the step, the others solved again for the rest, so q
+    stays within [model.lowerPositionLimit, upperPositionLimit]. Converged when
+    |p_t - p(q)| < IK_POSITION_TOLERANCE (1 mm) and |log3(R_t R(q)^T)| <
+    IK_ORIENTATION_TOLERANCE (0.01 rad).
+
+    Seeds: q clamped to the limits, the middle of the joint ranges and
+    IK_EXTRA_RANDOM_SEEDS fixed pseudo-random in-limit configurations (the same every
+    call, so the verdict is deterministic). Each gets IK_FIRST_ITERATIONS steps, then the
+    IK_KEPT_SEEDS best continue up to IK_MAX_ITERATIONS more; a descent stops early when
+    its residual improved by less than 5 % in IK_STALL_ITERATIONS steps. So a reachable
+    target is not refused because of one local minimum. A target farther from joint 1
+    than ``reach_bound`` is refused without iterating. Cost: typically well under 1 ms for
+    a reachable target near q, about 5 ms for an unreachable one within the reach bound.
+    Uses its own Pinocchio Data, not the model's scratch (thread-safe with the model's
+    own computations).
+
+    :param model: the arm; its ``model`` (pin.Model) gives the joint limits (rad) and
+        ``frame_id`` the operational frame.
+    :param q: (nq,) rad, the configuration to start from (may lie outside the limits).
+    :param position: (3,) m in R0; ``rotation``: (3, 3), the target frame's axes in R0.
+    :returns: the converged solution of the first seed that converges, else the best
+        (smallest residual) configuration over all seeds.
+    """
+    pin_model = model.model
+    lower = np.asarray(pin_model.lowerPositionLimit, dtype=float)
+    upper = np.asarray(pin_model.upperPositionLimit, dtype=float)
+    q = np.asarray(q, dtype=float)
+    if q.shape != (pin_model.nq,) or not np.isfinite(q).all():
+        raise ValueError(f'q = {q.tolist()}: expected {pin_model.nq} finite joint positions '
+                         f'(rad)')
+    position = np.asarray(position, dtype=float)
+    rotation = np.asarray(rotation, dtype=float)
+    data = pin_model.createData()
+    bound = reach_bound(model)
+    if bound is not None:
+        origin = pin_model.jointPlacements[1].translation
+        distance = float(np.linalg.norm(position - origin))
+        if distance > bound + IK_POSITION_TOLERANCE:
+            # Out of reach for every configuration: no seed can converge.
+            pin.framesForwardKinematics(pin_model, data, np.clip(q, lower, upper))
+            current = data.oMf[model.frame_id]
+            return IKResult(np.clip(q, lower, upper), False,
+                            float(np.linalg.norm(position - current.translation)),
+                            float(np.linalg.norm(pin.log3(rotation @ current.rotation.T))))
+    # Every seed gets IK_FIRST_ITERATIONS steps (a reachable target near a seed converges
+    # in fewer); the IK_KEPT_SEEDS best then continue up to IK_MAX_ITERATIONS steps.
+    runs = []
+    for seed in _seeds(q, lower, upper):
+        run = _DampedLeastSquares(pin_model, data, model.frame_id, seed, position, rotation,
+                                  lower, upper)
+        if run.run(IK_FIRST_ITERATIONS).converged:
+            return run.best
+        runs.append(run)
+    runs.sort(key=lambda run: run.cost)
+    for run in runs[:IK_KEPT_SEEDS]:
+        if run.run(IK_MAX_ITERATIONS).converged:
+            return run.best
+    return min(runs, key=lambda run: run.cost).best
+
+
+def _servo_gains(gains: Optional[dict], limits: TaskLimits):
+    """Return (kp_pos, kv_pos, kp_rot, kv_rot) of eq. 9: the task's own, else the limits'."""
+    source = gains if gains is not None else dataclasses.asdict(limits)
+    return (source['kp_position'], source['kv_position'], source['kp_orientation'],
+            source['kv_orientation'])
+
+
+def _check_first_target(task: DecodedTask, limits: TaskLimits, model: OperationalSpaceModel,
+                        q) -> None:
+    """Refuse a first target out of reach or too far for the speed limits (module doc)."""
+    q_array = _numeric_array('q', q)
+    nq = model.model.nq
+    if q_array.shape != (nq,) or not np.isfinite(q_array).all():
+        raise ValueError(f'q = {q_array.tolist()}: expected {nq} finite joint positions '
+                         f'(rad)')
+    Omega = np.eye(6) if task.mode == 'free_motion' else task.spec.Omega
+    position, rotation = model.contact_pose(q_array)
+    delta_p = Omega[:3, :3] @ (task.position_d - position)
+    delta_phi = Omega[3:, 3:] @ pin.log3(task.rotation_d @ rotation.T)
+    target_p = position + delta_p
+    target_R = pin.exp3(delta_phi) @ rotation
+
+    # (a) reachable within the joint limits
+    result = inverse_kinematics(model, q_array, target_p, target_R)
+    if not result.converged:
+        lower = model.model.lowerPositionLimit.tolist()
+        upper = model.model.upperPositionLimit.tolist()
+        why = (f'inverse kinematics from q and {IK_EXTRA_RANDOM_SEEDS + 1} other seeds found '
+               f'no configuration within the joint limits (lower {lower}, upper {upper} '
+               f'rad) reaching it: best residual {result.position_error:.4g} m '
+               f'(limit {IK_POSITION_TOLERANCE:g} m) and {result.orientation_error:.4g} rad '
+               f'(limit {IK_ORIENTATION_TOLERANCE:g} rad)')
+        if result.position_error >= IK_POSITION_TOLERANCE:
+            raise ValueError(f'task_spec.pose_d.position = {task.position_d.tolist()}: '
+                             f'target {target_p.tolist()} (motion directions) is out of '
+                             f'the workspace: {why}')
+        raise ValueError(f'task_spec.pose_d.orientation: target rotation vector '
+                         f'{delta_phi.tolist()} rad from the current orientation is out '
+                         f'of reach: {why}')
+
+    # (b) the servo of eq. 9 moving to it stays within the speed limits
+    kp_pos, kv_pos, kp_rot, kv_rot = _servo_gains(task.gains, limits)
+    for path, step, kp, kv, limit, limit_name, unit, sunit in (
+            ('task_spec.pose_d.position', delta_p, kp_pos, kv_pos, limits.max_speed_mps,
+             'max_speed_mps', 'm', 'm/s'),
+            ('task_spec.pose_d.orientation', delta_phi, kp_rot, kv_rot,
+             limits.max_angular_speed_rps, 'max_angular_speed_rps', 'rad', 'rad/s')):
+        distance = float(np.linalg.norm(step))
+        v_peak = peak_speed(distance, kp, kv)
+        if v_peak > limit:
+            raise ValueError(
+                f'{path}: first target {distance:.6g} {unit} from the current pose (motion '
+                f'directions) gives a predicted peak speed {v_peak:.6g} {sunit} of the '
+                f'eq. 9 servo (kp = {kp:g} 1/s^2, kv = {kv:g} 1/s), above the limit '
+                f'{limit_name} = {limit:g} {sunit}; at most '
+                f'{distance * limit / v_peak:.4g} {unit} per step')
+
+
+def validate_task(fields: Mapping, limits: Optional[TaskLimits] = None,
+                  model: Optional[OperationalSpaceModel] = None, q=None) -> DecodedTask:
+    """
+    Check a whole task specification and decode it (module docstring: checks, frames).
+
+    :param fields: mapping with the keys 'mode' (int, a key of ``MODES``), 'force_frame'
+        and 'moment_frame' (quaternions x, y, z, w: orientation of R_f, R_r in R0),
+        'sigma_f' and 'sigma_r' (3 flags each, eq. 1), 'position_d' (3, m),
+        'orientation_d' (quaternion x, y, z, w), 'twist_d' ([v; omega], m/s, rad/s),
+        'accel_d' (m/s^2, rad/s^2), 'wrench_d' ([f; m], N, N m), 'use_gains' (bool) and,
+        when use_gains is true, 'gains' (mapping of the 8 ``GAIN_FIELDS``).
+    :param limits: if given, the magnitude limits of wrench_d and twist_d are enforced
+        (the whole force and moment vectors, see ``TaskLimits``).
+    :param model: with ``q`` (current joint positions, rad) and ``limits``: the first
+        target must be reachable within the joint limits and reachable by the eq. 9
+        servo without exceeding the speed limits (module docstring, ``peak_speed``).
+    :returns: the DecodedTask; nothing is returned unless every check passed.
+    :raises ValueError: naming the field (``task_spec.<field>``), value and limit.
+    """
+    if (model is None) != (q is None):
+        raise ValueError('model, q: the reachability and speed checks need both the model '
+                         'and the current joint positions q')
+    if model is not None and limits is None:
+        raise ValueError('limits: the reachability and speed checks need TaskLimits')
+    if limits is not None and not isinstance(limits, TaskLimits):
+        raise ValueError(f'limits = {limits!r}: expected a TaskLimits')
+    _check_fields(fields)
+    mode = _mode(fields['mode'])
+    frames = {}
+    for key in ('force_frame', 'moment_frame', 'orientation_d'):
+        path = FIELD_PATHS[key][0]
+        frames[key] = rotation_from_quaternion(_numeric_array(path, fields[key]), field=path)
+    flags = {}
+    for key in ('sigma_f', 'sigma_r'):
+        path = FIELD_PATHS[key][0]
+        _numeric_array(path, fields[key])
+        flags[key] = np.diag(sigma_from_flags(fields[key], field=path))
+    spec = TaskSpecification.from_flags(R_f=frames['force_frame'], sigma_f=flags['sigma_f'],
+                                        R_r=frames['moment_frame'], sigma_r=flags['sigma_r'])
+    vectors = {key: _vector(FIELD_PATHS[key][0], fields[key], FIELD_PATHS[key][1])
+               for key in ('position_d', 'twist_d', 'accel_d', 'wrench_d')}
+    use_gains = fields['use_gains']
+    if not isinstance(use_gains, (bool, np.bool_)):
+        raise ValueError(f'task_spec.use_gains = {use_gains!r}: must be true or false')
+    gains = _gains(fields.get('gains')) if use_gains else None
+    task = DecodedTask(mode, spec, vectors['position_d'], frames['orientation_d'],
+                       vectors['twist_d'], vectors['accel_d'], vectors['wrench_d'], gains)
+    if limits is None:
+        return task
+
+    _magnitude_limit('task_spec.wrench_d.force', task.wrench_d[:3], limits.max_force_n,
+                     'max_force_n', 'N')
+    _magnitude_limit('task_spec.wrench_d.torque', task.wrench_d[3:], limits.max_moment_nm,
+                     'max_moment_nm', 'N m')
+    _magnitude_limit('task_spec.twist_d.linear', task.twist_d[:3], limits.max_speed_mps,
+                     'max_speed_mps', 'm/s')
+    _magnitude_limit('task_spec.twist_d.angular', task.twist_d[3:],
+                     limits.max_angular_speed_rps, 'max_angular_speed_rps', 'rad/s')
+    if model is not None:
+        _check_first_target(task, limits, model, q)
+    return task
+
+
+__all__ = [
+    'DecodedTask', 'FIELD_PATHS', 'GAIN_FIELDS', 'IK_ORIENTATION_TOLERANCE',
+    'IK_POSITION_TOLERANCE', 'IKResult', 'inverse_kinematics', 'MODES', 'peak_speed',
+    'POSITIVE_GAINS', 'TaskLimits', 'validate_task',
+]
