@@ -16,7 +16,8 @@ from cosmos_bringup.fault_injection import (BadSample, compose, drop_random, dro
                                             joint_state, longest_run, spike, torque,
                                             wrench, WrenchRelay)
 from cosmos_interfaces.msg import DynamicCoefficients
-from cosmos_nodes.common import CONTROL_QOS, JOINT_NAMES, stamp_to_ns, tick_of
+from cosmos_nodes.common import (CONTROL_QOS, JOINT_NAMES, joint_state_problem, stamp_to_ns,
+                                 tick_of)
 import numpy as np
 import pytest
 
@@ -190,6 +191,16 @@ def test_bad_joint_states_are_really_bad():
     assert tick_of(BadSample.backwards(template, 100).header.stamp, PERIOD_NS) == 99
 
 
+def test_bad_joint_states_are_refused_by_the_nodes_check():
+    template = joint_state(0, position=[0.1 * i for i in range(6)])
+    last = joint_state(100, position=template.position)
+    assert joint_state_problem(BadSample.stale(template, 101, 1), last) is None
+    for bad in (BadSample.nan(template, 101), BadSample.inf(template, 101, field='velocity'),
+                BadSample.wrong_length(template, 101), BadSample.wrong_names(template, 101),
+                BadSample.stale(template, 101, 10), BadSample.backwards(template, 100)):
+        assert joint_state_problem(bad, last) is not None
+
+
 def test_bad_torque_contributions_are_really_bad():
     template = torque(0, effort=[1.0] * 6, frame_id='translation')
     assert joint_state_is_valid(template, 'effort')
@@ -256,7 +267,9 @@ def subscription_gids(obs, topic: str, node_name: str) -> set:
 
 
 def test_restart_brings_a_killed_node_back(make_graph):
-    graph, obs = make_graph()
+    # The simulator waits in lockstep for the restarted servo (after lockstep_timeout_s it
+    # would latch its safe hold and step on its own, until /safety/reset).
+    graph, obs = make_graph(overrides={'puma_sim': {'lockstep_timeout_s': 60.0}})
     obs.run_for(0.2, graph)
     old = next(p for p in graph.processes if p.name == 'orientation_servo')
     old_gids = subscription_gids(obs, '/dynamics/coefficients', 'orientation_servo')
@@ -309,5 +322,6 @@ def test_restart_brings_a_killed_node_back(make_graph):
     assert tick_of(torques[n_before].header.stamp, PERIOD_NS) >= frozen_tick
     obs.run_for(0.5, graph, timeout=30.0)                   # lockstep resumed
     assert obs.sim_time > frozen + 0.5
+    assert not any('hold' in d.message for d in obs.diagnostics if d.name == 'puma_sim')
     with open(os.path.join(graph.log_dir, 'orientation_servo.log')) as f:
         assert "CosmosGraph.restart('orientation_servo')" in f.read()
