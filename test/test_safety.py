@@ -11,6 +11,7 @@ Tolerances: 1e-9 N m of rounding on the limits.
 
 from __future__ import annotations
 
+import copy
 import math
 import random
 import time
@@ -18,14 +19,12 @@ import time
 from cosmos_bringup.fault_injection import BadSample, drop_random, drop_ticks, longest_run
 from cosmos_bringup.fault_injection import spike, WrenchRelay
 from cosmos_bringup.specs import force_spec, motion_spec
-from cosmos_nodes.common import (SAFETY_RESET_SERVICE, SAFETY_STATE_QOS, SAFETY_STATE_TOPIC,
-                                 stamp_to_ns, STATUS_QOS)
+from cosmos_nodes.common import stamp_to_ns
 from cosmos_nodes.conversions import wrench_to_array
-from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
-from std_srvs.srv import Trigger
 
 PEAK_TORQUE = np.array([97.6, 186.4, 89.4, 24.2, 20.1, 21.3])   # N m, PUMA560.md
 RATE_LIMIT = PEAK_TORQUE / 0.01                                 # N m/s, puma_sim default
@@ -35,22 +34,18 @@ INJECTED = 'fault_injection'    # frame_id of the samples a test publishes itsel
 
 
 class Safety:
-    """The test side of the safety interface: state records, diagnostics, reset."""
+    """The test side of the safety interface (Observer: /safety/state and /safety/reset)."""
 
     def __init__(self, obs, graph):
         self.obs, self.graph = obs, graph
-        self.states = []
-        self.task_status = []
-        node = obs.node
-        node.create_subscription(DiagnosticStatus, SAFETY_STATE_TOPIC, self.states.append,
-                                 SAFETY_STATE_QOS)
-        node.create_subscription(DiagnosticStatus, '/dynamics/task_status',
-                                 self.task_status.append, STATUS_QOS)
-        self.reset_client = node.create_client(Trigger, SAFETY_RESET_SERVICE)
+
+    @property
+    def states(self) -> list:
+        return self.obs.safety_states
 
     @property
     def holding(self) -> bool:
-        return bool(self.states) and self.state(self.states[-1]) == 'hold'
+        return self.obs.holding
 
     @staticmethod
     def state(msg) -> str:
@@ -59,25 +54,11 @@ class Safety:
     def wait_hold(self, timeout: float = 30.0) -> str:
         """Spin until the simulator holds; return the reason."""
         self.obs.spin_until(lambda: self.holding, timeout, 'safe hold', self.graph)
-        return self.states[-1].message
+        return self.obs.hold_reason
 
     def reset(self, timeout: float = 30.0) -> str:
         """Call /safety/reset until it succeeds (the fault must be gone); return its message."""
-        obs = self.obs
-        obs.spin_until(lambda: self.reset_client.service_is_ready(), timeout,
-                       'reset service', self.graph)
-        deadline = time.monotonic() + timeout
-        refusals = []
-        while True:
-            future = self.reset_client.call_async(Trigger.Request())
-            obs.spin_until(future.done, timeout, 'reset answer', self.graph)
-            answer = future.result()
-            if answer.success:
-                obs.spin_until(lambda: not self.holding, timeout, 'running again', self.graph)
-                return answer.message
-            refusals.append(answer.message)
-            assert time.monotonic() < deadline, refusals[-3:]
-            obs.run_for(0.05, self.graph)
+        return self.obs.reset_hold(timeout=timeout, graph=self.graph)
 
     def diagnostics_since(self, n: int, text: str) -> list:
         return [s.message for s in self.obs.diagnostics[n:] if text in s.message]
@@ -259,6 +240,68 @@ def test_bad_samples_are_dropped_counted_and_named(make_graph, topic, reader, wo
     assert assert_torques_safe(obs) > 100
 
 
+def spoil(template, kind: str, tick: int):
+    """Return a bad copy of a WrenchStamped or DynamicCoefficients sample (kind of BAD_KINDS)."""
+    from cosmos_bringup.fault_injection import stamp_tick
+    if isinstance(template, WrenchStamped):
+        if kind == 'stale':
+            return BadSample.stale(template, tick)
+        return getattr(BadSample, kind)(template, tick)
+    msg = copy.deepcopy(template)           # DynamicCoefficients
+    j0 = list(msg.j0)
+    if kind == 'stale':
+        return stamp_tick(msg, tick - 10)
+    if kind == 'wrong_length':
+        msg.j0 = j0[:-1]
+    else:
+        j0[0] = float('nan') if kind == 'nan' else float('inf')
+        msg.j0 = j0
+    return msg
+
+
+@pytest.mark.parametrize('topic,reader,words', [
+    ('/force_sensor/wrench', 'position_servo',
+     {'nan': 'not finite', 'inf': 'not finite', 'stale': 'backwards'}),
+    ('/finger_sensor/raw', 'force_sensor',
+     {'nan': 'not finite', 'inf': 'not finite', 'stale': 'backwards'}),
+    ('/dynamics/coefficients', 'position_servo',
+     {'nan': 'must be finite', 'inf': 'must be finite', 'wrong_length': 'values: expected',
+      'stale': 'backwards'}),
+])
+def test_bad_sensor_and_coefficient_samples_are_named(make_graph, topic, reader, words):
+    from cosmos_bringup.fault_injection import wrench
+    from cosmos_interfaces.msg import DynamicCoefficients
+    graph, obs = make_graph()
+    safety = Safety(obs, graph)
+    is_wrench = topic != '/dynamics/coefficients'
+    pub = obs.node.create_publisher(WrenchStamped if is_wrench else DynamicCoefficients,
+                                    topic, 10)
+
+    def template():
+        if topic == '/finger_sensor/raw':
+            return wrench(tick_now(obs))      # an ordinary load-cell reading, frame finger
+        return obs.wrench[-1] if is_wrench else obs.coefficients[-1]
+    for kind, word in words.items():
+        obs.run_for(0.1, graph)
+        n_diag = len(obs.diagnostics)
+
+        def named():
+            return [s for s in obs.diagnostics[n_diag:] if s.name == reader
+                    and topic.lstrip('/') in s.message and word in s.message]
+        for _ in range(40):     # depth 1: sent again (50 ms apart) until it is read
+            bad = spoil(template(), kind, tick_now(obs))
+            bad.header.frame_id = INJECTED
+            pub.publish(bad)
+            obs.run_for(0.05, graph)
+            if named():
+                break
+        assert named(), f'{reader} did not name the bad {kind} sample on {topic}'
+    obs.run_for(0.2, graph)
+    assert not safety.holding, safety.states[-1].message   # single bad samples: no hold
+    assert_under_control(obs, graph)
+    assert assert_torques_safe(obs) > 100
+
+
 def rotate_about_joint5(obs, graph, speed: float, seconds: float) -> None:
     """Turn the finger about joint 5's axis (J0's angular column 5, R0) at `speed` rad/s."""
     q = np.asarray(obs.joint_states[-1].position)
@@ -375,10 +418,8 @@ def test_ctrl_c_on_bringup_ends_with_a_hold(ros, tmp_path):
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             start_new_session=True, text=True)
     obs = Observer('ctrl_c_observer')
+    states = obs.safety_states
     try:
-        states = []
-        obs.node.create_subscription(DiagnosticStatus, SAFETY_STATE_TOPIC, states.append,
-                                     SAFETY_STATE_QOS)
         obs.spin_until(lambda: len(obs.coefficients) > 10 and states, 120.0, 'graph running')
         os.killpg(proc.pid, signal.SIGINT)
         deadline = time.monotonic() + 30.0

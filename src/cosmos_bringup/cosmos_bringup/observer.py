@@ -14,14 +14,16 @@ from typing import Callable, Dict, List, Optional
 from cosmos_bringup.graph import CosmosGraph, share_dir
 from cosmos_control import load_puma_model, OperationalSpaceModel
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
-from cosmos_nodes.common import stamp_to_ns, STATUS_QOS, TASK_QOS
-from diagnostic_msgs.msg import DiagnosticArray
+from cosmos_nodes.common import (SAFETY_RESET_SERVICE, SAFETY_STATE_QOS, SAFETY_STATE_TOPIC,
+                                 stamp_to_ns, STATUS_QOS, TASK_QOS)
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import rclpy
 import rclpy.executors
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
 
 # The control topics' QoS (best effort, volatile: compatible with their writers) but a deep
 # queue: a control node wants only the newest sample, an observer wants every one, and a
@@ -63,6 +65,15 @@ class Observer:
         n.create_subscription(DiagnosticArray, '/diagnostics',
                               lambda m: self.diagnostics.extend(m.status), STATUS_QOS)
         self.task_pub = n.create_publisher(TaskSpec, '/task_spec', TASK_QOS)
+        # The safe hold (README 'Safety'): the simulator's state and its reset service.
+        self.safety_states: List[DiagnosticStatus] = []
+        n.create_subscription(DiagnosticStatus, SAFETY_STATE_TOPIC, self.safety_states.append,
+                              SAFETY_STATE_QOS)
+        self.reset_client = n.create_client(Trigger, SAFETY_RESET_SERVICE)
+        # The dynamics node's decision on every specification (accepted / rejected, why).
+        self.task_status: List[DiagnosticStatus] = []
+        n.create_subscription(DiagnosticStatus, '/dynamics/task_status', self.task_status.append,
+                              STATUS_QOS)
 
     # ------------------------------------------------------------------ time
     @property
@@ -93,15 +104,73 @@ class Observer:
     def revision(self) -> int:
         return self.coefficients[-1].task_revision if self.coefficients else -1
 
+    def decision(self, revision_before: int, n_status: int) -> Optional[str]:
+        """
+        Return the dynamics node's decision on a specification published after a mark.
+
+        'accepted' once the coefficients carry a newer revision, the rejection (its reason)
+        once /dynamics/task_status reports one, else None (undecided).
+        """
+        if self.revision() > revision_before:
+            return 'accepted'
+        for status in self.task_status[n_status:]:
+            if status.level != DiagnosticStatus.OK:
+                return status.message
+        return None
+
     def send_task(self, spec: TaskSpec, graph: CosmosGraph, expect_accept: bool = True,
                   timeout: float = 30.0) -> None:
-        before = self.revision()
+        """Publish a specification; with expect_accept wait for it, ValueError if rejected."""
+        before, n_status = self.revision(), len(self.task_status)
         self.spin_until(lambda: self.task_pub.get_subscription_count() > 0, timeout,
                         'dynamics subscribed to /task_spec', graph)
         self.task_pub.publish(spec)
         if expect_accept:
-            self.spin_until(lambda: self.revision() > before, timeout,
-                            'task specification accepted', graph)
+            self.spin_until(lambda: self.decision(before, n_status) is not None, timeout,
+                            'task specification decided', graph)
+            decision = self.decision(before, n_status)
+            if decision != 'accepted':
+                raise ValueError(decision)
+
+    # ------------------------------------------------------------------ safe hold
+    @property
+    def holding(self) -> bool:
+        """Return True while the simulator's latest /safety/state says hold."""
+        if not self.safety_states:
+            return False
+        values = {kv.key: kv.value for kv in self.safety_states[-1].values}
+        return values.get('state') == 'hold'
+
+    @property
+    def hold_reason(self) -> str:
+        return self.safety_states[-1].message if self.holding else ''
+
+    def reset_hold(self, wait: Optional[Callable[[Callable[[], bool], str], None]] = None,
+                   timeout: float = 30.0, graph: Optional[CosmosGraph] = None) -> str:
+        """
+        Call /safety/reset until it succeeds (the fault must be gone); return its message.
+
+        wait(predicate, what) spins until predicate holds (default: spin_until with
+        ``timeout``); an experiment passes its Session's run_until. Raises TimeoutError
+        with the last refusals when no reset succeeds within ``timeout`` s of wall time.
+        """
+        if wait is None:
+            def wait(predicate, what):
+                self.spin_until(predicate, timeout, what, graph)
+        wait(self.reset_client.service_is_ready, 'reset service')
+        deadline = time.monotonic() + timeout
+        refusals = []
+        while time.monotonic() < deadline:
+            future = self.reset_client.call_async(Trigger.Request())
+            wait(future.done, 'reset answer')
+            answer = future.result()
+            if answer.success:
+                wait(lambda: not self.holding, 'running again')
+                return answer.message
+            refusals.append(answer.message)
+            target = self.sim_time + 0.05     # the hold steps on: let it stop the arm
+            wait(lambda: self.sim_time >= target, 'the hold stopping the arm')
+        raise TimeoutError(f'/safety/reset refused for {timeout} s: {refusals[-3:]}')
 
     # ------------------------------------------------------------------ readings
     def tip_pose(self, js: Optional[JointState] = None):

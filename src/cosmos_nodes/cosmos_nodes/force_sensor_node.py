@@ -17,8 +17,9 @@ Subscribes: /finger_sensor/raw or /wrist_sensor/raw (geometry_msgs/WrenchStamped
 Publishes:  /force_sensor/wrench, /force_sensor/wrench_rate (geometry_msgs/WrenchStamped,
             frame base_link, N and N m; rate in N/s and N m/s; the rate only while it has a
             subscriber), /diagnostics.
-Safety: a raw reading that is not finite or beyond the sensor's range (range_n, range_nm)
-and a bad joint state are dropped and counted (a re-sent tick once); max_bad_samples in a
+Safety: a raw reading that is not finite, beyond the sensor's range (range_n, range_nm) or
+stamped before the last one, and a bad joint state, are dropped on arrival and counted (a
+re-sent tick once); max_bad_samples in a
 row or an exception in a callback request the safe hold (/safety/hold_request).
 Services:   ~/tare (std_srvs/Trigger): average the next tare_samples readings as the bias.
 """
@@ -30,7 +31,7 @@ from cosmos_control.sensing import BiasEstimator, ForceRateEstimator, LowPassFil
 from cosmos_nodes.common import (check_rates, CONTROL_QOS, declare_parameters, guarded,
                                  HoldRequester, in_range, JOINT_NAMES, joint_state_problem,
                                  model_specs, one_of, ParamSpec, period_ns, positive, run_node,
-                                 shared_rate_specs, Status, tick_of)
+                                 shared_rate_specs, stamp_to_ns, Status, tick_of)
 from cosmos_nodes.conversions import array_to_wrench, joint_vector, wrench_to_array
 from cosmos_nodes.timing import TickRecorder
 from geometry_msgs.msg import WrenchStamped
@@ -74,6 +75,7 @@ class ForceSensorNode(Node):
         self._on_params({})
 
         self.raw = {'finger': None, 'wrist': None}
+        self.readings = {'finger': None, 'wrist': None}    # checked raw[source] as arrays
         self.joint_msg = None
         self.holds = HoldRequester(self, self.status)
         self.monitor = SampleMonitor('force_sensor inputs', self.params['max_bad_samples'])
@@ -134,11 +136,29 @@ class ForceSensorNode(Node):
         return response
 
     def on_finger(self, msg: WrenchStamped) -> None:
-        self.raw['finger'] = msg
-        self.try_publish()
+        self.on_raw('finger', msg)
 
     def on_wrist(self, msg: WrenchStamped) -> None:
-        self.raw['wrist'] = msg
+        self.on_raw('wrist', msg)
+
+    def on_raw(self, source: str, msg: WrenchStamped) -> None:
+        last = self.raw[source]
+        if last is not None and stamp_to_ns(msg.header.stamp) < stamp_to_ns(last.header.stamp):
+            return self.bad_sample(None, f'{source}_sensor/raw: stamp goes backwards (tick '
+                                   f'{tick_of(msg.header.stamp, self.period_ns)} after '
+                                   f'{tick_of(last.header.stamp, self.period_ns)})')
+        reading = wrench_to_array(msg.wrench)
+        tick = tick_of(msg.header.stamp, self.period_ns)
+        if not np.isfinite(reading).all():
+            return self.bad_sample(tick, f'{source}_sensor/raw = {reading.tolist()}: not '
+                                   'finite')
+        peak_force, peak_moment = np.abs(reading[:3]).max(), np.abs(reading[3:]).max()
+        if peak_force > self.params['range_n'] or peak_moment > self.params['range_nm']:
+            return self.bad_sample(
+                tick, f'{source}_sensor/raw = {reading.round(3).tolist()}: beyond the sensor '
+                f'range {self.params["range_n"]} N / {self.params["range_nm"]} N m')
+        self.monitor.good()
+        self.raw[source], self.readings[source] = msg, reading
         self.try_publish()
 
     def on_callback_error(self, err: Exception) -> None:
@@ -177,17 +197,7 @@ class ForceSensorNode(Node):
             return
         if self.params['lockstep'] and tick_of(raw.header.stamp, self.period_ns) != tick:
             return
-        reading = wrench_to_array(raw.wrench)
-        if not np.isfinite(reading).all():
-            return self.bad_sample(tick, f'{source}_sensor/raw = {reading.tolist()}: not '
-                                   'finite')
-        peak_force, peak_moment = np.abs(reading[:3]).max(), np.abs(reading[3:]).max()
-        if peak_force > self.params['range_n'] or peak_moment > self.params['range_nm']:
-            return self.bad_sample(
-                tick, f'{source}_sensor/raw = {reading.round(3).tolist()}: beyond the sensor '
-                f'range {self.params["range_n"]} N / {self.params["range_nm"]} N m')
-        self.monitor.good()
-        reading = self.bias.update(reading)
+        reading = self.bias.update(self.readings[source])
         q = joint_vector(self.joint_msg, 'position', JOINT_NAMES, self.joint_msg.position)
         p_sensor, R_sensor = self.frames[source].contact_pose(q)
         p_contact, _ = self.contact.contact_pose(q)

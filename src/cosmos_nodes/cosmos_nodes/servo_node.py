@@ -101,7 +101,8 @@ def input_safety_specs() -> list:
                   'apart, wall time) after which a missing input is taken as lost.',
                   in_range(1, 1000)),
         ParamSpec('fault_injection_exception_tick', -1, 'Fault-injection tests only: raise '
-                  'an exception in the joint-state callback at this tick (-1: never).',
+                  'one exception in the joint-state callback at the first tick at or after '
+                  'this one (-1: never).',
                   in_range(-1, 2**62)),
     ]
 
@@ -153,6 +154,7 @@ class ServoNode(Node):
         self.monitors = {k: SampleMonitor(k, self.params['max_bad_samples']) for k in (
             '/joint_states', '/dynamics/coefficients', '/force_sensor/wrench')}
         self.resends = (None, 0)      # (tick, re-sends of it seen)
+        self.injected = -1            # fault_injection_exception_tick already raised for
         self.wrench_rate = np.zeros(6)
         self.last_answered = None     # (tick, torque msg)
         self.timing = TickRecorder.from_environment(name)   # benchmark only
@@ -219,7 +221,9 @@ class ServoNode(Node):
             return self.bad_sample('/joint_states', problem)
         self.monitors['/joint_states'].good()
         tick = tick_of(msg.header.stamp, self.period_ns)
-        if tick == self.params['fault_injection_exception_tick']:
+        inject = self.params['fault_injection_exception_tick']
+        if 0 <= inject <= tick and inject != self.injected:
+            self.injected = inject      # once per value set
             raise RuntimeError(f'fault injection: exception at tick {tick}')
         self.resends = (tick, self.resends[1] + 1 if self.resends[0] == tick else 0)
         self.joint_msg = msg
@@ -236,6 +240,7 @@ class ServoNode(Node):
         if self.coeff_msg is not None and stamp_to_ns(msg.header.stamp) < stamp_to_ns(
                 self.coeff_msg.header.stamp) and msg.task_revision <= self.coeff_msg.task_revision:
             return self.bad_sample('/dynamics/coefficients', 'stamp goes backwards')
+        self.monitors['/dynamics/coefficients'].good()
         self.coeffs = coeffs
         self.coeff_msg = msg
         self.try_answer()

@@ -23,8 +23,9 @@ service /safety/reset succeeds:
     contribution_timeout_ticks): each bad one is dropped and counted;
   - a contribution missing: in real time, none newer than contribution_timeout_ticks ticks;
     in lockstep, no complete tick for lockstep_timeout_s of wall time (a stalled process);
-  - the commanded torque saturated for saturation_hold_ticks ticks in a row;
-  - a joint inside joint_limit_margin_rad of its limit and moving outward.
+  - the commanded torque saturated for saturation_hold_s in a row;
+  - a joint moving outward that the hold (q + qd T_d) would not stop before
+    joint_limit_margin_rad of its limit.
 In the hold the simulator keeps stepping (in lockstep at the servo rate of the wall clock:
 there is no contribution to wait for). Reset succeeds only when every contribution is fresh
 and valid again; the torque then moves from the hold to the command within the rate limit.
@@ -136,11 +137,11 @@ def safety_specs() -> list:
                   'is stale; in real time, none newer means hold.', in_range(1, 1000)),
         ParamSpec('max_bad_samples', 5, 'Bad contributions in a row from one topic that mean '
                   'hold.', in_range(1, 1000)),
-        ParamSpec('saturation_hold_ticks', 10, 'Ticks in a row with the commanded torque '
-                  'saturated that mean hold.', in_range(1, 100000)),
-        ParamSpec('joint_limit_margin_rad', 0.1, 'Hold when a joint moving outward is this '
-                  'close to its limit, rad (the hold stops a joint at 1 rad/s within '
-                  'hold_time_constant_s x 1 rad/s = 0.05 rad).', non_negative),
+        ParamSpec('saturation_hold_s', 0.2, 'Time in a row with the commanded torque '
+                  'saturated that means hold, s (simulated; the experiments saturate for up '
+                  'to 50 ms when a fast motion starts).', positive),
+        ParamSpec('joint_limit_margin_rad', 0.1, 'Hold when a joint moving outward would stop '
+                  'this close to its limit (or past it) under the hold, rad.', non_negative),
     ]
 
 
@@ -432,16 +433,23 @@ class PumaSimNode(Node):
             values=[KeyValue(key=k, value=str(v)) for k, v in values.items()]))
 
     def outward_at_limit(self, q: np.ndarray, qd: np.ndarray) -> Optional[str]:
-        """Name a joint inside the limit margin moving outward (faster than 0.05 rad/s)."""
+        """
+        Name a joint that the hold could not stop before its limit margin, or None.
+
+        A joint moving outward (faster than 0.05 rad/s) whose stopping point under the hold,
+        q + qd T_d, lies inside joint_limit_margin_rad of its limit (or beyond it).
+        """
         margin = self.params['joint_limit_margin_rad']
         lower, upper = self.sim.joint_lower + margin, self.sim.joint_upper - margin
-        outward = ((q < lower) & (qd < -0.05)) | ((q > upper) & (qd > 0.05))
+        stop = q + qd * self.params['hold_time_constant_s']
+        outward = ((stop < lower) & (qd < -0.05)) | ((stop > upper) & (qd > 0.05))
         if not outward.any():
             return None
         i = int(np.argmax(outward))
-        limit = self.sim.joint_lower[i] if q[i] < lower[i] else self.sim.joint_upper[i]
-        return (f'{JOINT_NAMES[i]} = {q[i]:.4f} rad moving outward ({qd[i]:.3f} rad/s) within '
-                f'{margin} rad of its limit {limit:.4f} rad')
+        limit = self.sim.joint_lower[i] if stop[i] < lower[i] else self.sim.joint_upper[i]
+        return (f'{JOINT_NAMES[i]} = {q[i]:.4f} rad moving outward at {qd[i]:.3f} rad/s '
+                f'(the hold stops it near {stop[i]:.4f} rad): within {margin} rad of its limit '
+                f'{limit:.4f} rad')
 
     def check_joint_limits(self, q: np.ndarray, qd: np.ndarray) -> None:
         outward = self.outward_at_limit(q, qd)
@@ -506,7 +514,7 @@ class PumaSimNode(Node):
             joints = [JOINT_NAMES[i] for i in np.flatnonzero(self.guard.clipped)]
             self.status.report(Status.WARN, f'commanded torque saturated at {joints}',
                                tick=self.tick)
-        if self.saturated_run >= self.params['saturation_hold_ticks']:
+        if self.saturated_run * self.period_ns * 1e-9 >= self.params['saturation_hold_s'] - 1e-12:
             joints = [JOINT_NAMES[i] for i in np.flatnonzero(self.guard.clipped)]
             self.hold(f'commanded torque saturated for {self.saturated_run} ticks in a row '
                       f'(joints {joints} at their peak torques)')

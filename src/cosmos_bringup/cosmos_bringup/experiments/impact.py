@@ -32,6 +32,7 @@ from cosmos_bringup.experiments import tasks
 from cosmos_bringup.experiments.design import design_force_gains, transition_damping_ratio
 from cosmos_bringup.experiments.metrics import bounces, max_bounce_free_speed, window
 from cosmos_bringup.experiments.report import pyplot, save
+from cosmos_bringup.experiments.runner import SafeHold
 import numpy as np
 
 NAME = 'impact'
@@ -85,21 +86,39 @@ def run_mode(ctx, cfg: Config, label: str, transition: bool, end_speed: float,
             ctx.progress(f'{DESCRIPTIONS[label]}: {speed:g} m/s ({i}/{len(cfg.speeds_mps)})')
             start = np.array([p0[0], p0[1], tasks.table_top() + start_height(speed)])
             tasks.move_to(session, start, R0, gains, settle_s=0.6)
-            revision = tasks.touch(session, tasks.DOWN, FORCE_N, gains, approach_speed=speed,
-                                   settle_s=cfg.after_contact_s, position=start, rotation=R0)
-            marks.append((speed, revision, session.sim_time))
+            revision = session.obs.revision() + 1
+            try:
+                revision = tasks.touch(session, tasks.DOWN, FORCE_N, gains,
+                                       approach_speed=speed, settle_s=cfg.after_contact_s,
+                                       position=start, rotation=R0)
+                hold = ''
+            except SafeHold:
+                # The impact threw the arm into a safety limit (README 'Safety'): the
+                # trial's outcome; the drive held the arm, and the next trial starts over.
+                hold = session.obs.hold_reason
+                ctx.progress(f'{DESCRIPTIONS[label]}: {speed:g} m/s: safe hold ({hold})')
+                t_hold = session.sim_time
+                session.reset_hold()
+                marks.append((speed, revision, t_hold, hold))
+                continue
+            marks.append((speed, revision, session.sim_time, hold))
         times = session.revision_times()
         t, w = session.wrench_series('/puma_sim/contact')
         force = tasks.applied_force(w, tasks.DOWN)
-    for speed, revision, t_end in marks:
+    for speed, revision, t_end, hold in marks:
         mask = window(t, times[revision], t_end)
         tt, ff = t[mask], force[mask]
         touched = np.flatnonzero(ff > CONTACT_THRESHOLD_N)
         t_touch = float(tt[touched[0]]) if touched.size else float('nan')
         trials.append({'speed_mps': speed, 'peak_force_n': float(ff.max()),
-                       'bounces': bounces(tt, ff, CONTACT_THRESHOLD_N),
+                       'bounces': bounces(tt, ff, CONTACT_THRESHOLD_N), 'safe_hold': hold,
                        't': tt - t_touch, 'force': ff})
     return trials
+
+
+def bounce_free(trial: Dict) -> int:
+    """Return the bounces that count for 'bounce free': a trial ended by a hold is not."""
+    return max(trial['bounces'], 1) if trial['safe_hold'] else trial['bounces']
 
 
 def run(ctx) -> None:
@@ -119,20 +138,23 @@ def run(ctx) -> None:
         r.add(f'{label}_transition_peak_force_n', [x['peak_force_n'] for x in trials],
               table=False)
         r.add(f'{label}_transition_bounces', [x['bounces'] for x in trials], table=False)
+        r.add(f'{label}_transition_safe_holds', [x['speed_mps'] for x in trials
+                                                 if x['safe_hold']], table=False)
     r.add('speeds_mps', speeds, table=False)
     for i, speed in enumerate(speeds):
         cells = [f'{results[label][i]["peak_force_n"]:.0f} N {results[label][i]["bounces"]}b'
-                 for label in results]
+                 + (' hold' if results[label][i]['safe_hold'] else '') for label in results]
+        legend = ' | '.join(DESCRIPTIONS[label] for label in results)
         r.add(f'peak_n_bounces_{speed:.2f}_mps', ' | '.join(cells),
-              note='' if i else 'per speed: ' + ' | '.join(
-                  DESCRIPTIONS[label] for label in results) + ' (peak force, bounces)')
+              note='' if i else f'per speed: {legend} (peak force, bounces; hold: the drive '
+              'held the arm, README Safety)')
     if 'speed_end' in results:
         r.add('speed_end_max_bounce_free_speed_mps', max_bounce_free_speed(
-            speeds, [x['bounces'] for x in results['speed_end']]),
+            speeds, [bounce_free(x) for x in results['speed_end']]),
             note='eq. 18 until the speed along the normal is below 1 cm/s (at least 50 ms): '
             'the duration as a function of the impact velocity, as the paper says')
-    with_free = max_bounce_free_speed(speeds, [x['bounces'] for x in results['with']])
-    without_free = max_bounce_free_speed(speeds, [x['bounces'] for x in results['without']])
+    with_free = max_bounce_free_speed(speeds, [bounce_free(x) for x in results['with']])
+    without_free = max_bounce_free_speed(speeds, [bounce_free(x) for x in results['without']])
     r.add('max_bounce_free_speed_mps', with_free, PAPER_BOUNCE_FREE_SPEED_MPS, ('>=', 0.5),
           note='with transition control (eq. 18); tested speeds only, so a lower bound '
           'when the fastest did not bounce')
@@ -140,6 +162,9 @@ def run(ctx) -> None:
           note='eq. 17 / 22 from the first sensed contact')
     r.add('no_transition_bounces_total', sum(x['bounces'] for x in results['without']),
           target=('>=', 1), note='the issue asks to show that it bounces without eq. 18')
+    r.add('no_transition_safe_holds', sum(bool(x['safe_hold']) for x in results['without']),
+          note='impacts after which the drive held the arm (a safety limit reached: README '
+          'Safety); with eq. 18: ' + str(sum(bool(x['safe_hold']) for x in results['with'])))
     r.add('transition_damping_ratio', ctx.result.parameters['transition_damping_ratio'],
           note='eq. 18 on the contact spring with the designed k_vf (> 1: no overshoot '
           'in the linear model)')

@@ -128,6 +128,10 @@ PACE_TOPIC = '/experiment/pace'
 DEFAULT_CONTRIBUTIONS = ('/position_servo/torque', '/orientation_servo/torque')
 
 
+class SafeHold(RuntimeError):
+    """The simulator latched the safe hold during a session (README 'Safety')."""
+
+
 class Session:
     """One graph run: processes, Observer, TopicRecorder; always stopped on exit."""
 
@@ -157,6 +161,7 @@ class Session:
         self.recorder: Optional[TopicRecorder] = None
         self.servo_hz = float(self.overrides.get('/**', {}).get('servo_rate_hz', 200.0))
         self._ext_pub = None
+        self._resetting = False
 
     # ------------------------------------------------------------------ life cycle
     def __enter__(self) -> 'Session':
@@ -220,6 +225,9 @@ class Session:
         start = self.sim_time
         last_t, last_progress = start, time.monotonic()
         while not predicate():
+            if obs.holding and not self._resetting:
+                raise SafeHold(f'{self.label}: {what}: safe hold at sim time {obs.sim_time:.3f}'
+                               f' s: {obs.hold_reason}')
             executor.spin_once(timeout_sec=0.005)
             self._drain()
             now = time.monotonic()
@@ -290,6 +298,15 @@ class Session:
         raise TimeoutError(f'{self.label}: the recorder did not catch up with sim time '
                            f'{target:.3f} s within {timeout} s')
 
+    def reset_hold(self, timeout: float = 30.0) -> str:
+        """Leave the safe hold through /safety/reset (Observer.reset_hold); return its message."""
+        self._resetting = True
+        try:
+            return self.obs.reset_hold(lambda predicate, what: self.run_until(predicate, what),
+                                       timeout=timeout)
+        finally:
+            self._resetting = False
+
     def run_for(self, sim_seconds: float, action: Optional[Callable[[float], None]] = None
                 ) -> None:
         """Run the simulation for sim_seconds (calling action on each new simulated time)."""
@@ -299,12 +316,16 @@ class Session:
 
     # ------------------------------------------------------------------ commands
     def send(self, spec) -> int:
-        """Publish a TaskSpec on /task_spec; wait until accepted; return its revision."""
-        before = self.obs.revision()
+        """Publish a TaskSpec; wait until accepted (ValueError: rejected); return its revision."""
+        before, n_status = self.obs.revision(), len(self.obs.task_status)
         self.run_until(lambda: self.obs.task_pub.get_subscription_count() > 0,
                        'dynamics subscribed to /task_spec')
         self.obs.task_pub.publish(spec)
-        self.run_until(lambda: self.obs.revision() > before, 'task specification accepted')
+        self.run_until(lambda: self.obs.decision(before, n_status) is not None,
+                       'task specification decided')
+        decision = self.obs.decision(before, n_status)
+        if decision != 'accepted':
+            raise ValueError(f'{self.label}: {decision}')
         return self.obs.revision()
 
     def publish(self, spec) -> None:

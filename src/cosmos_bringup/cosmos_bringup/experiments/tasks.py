@@ -118,9 +118,34 @@ def hold_force(session, direction, newtons: float, gains: Dict[str, float],
     return session.send(with_gains(spec, gains))
 
 
+#: Longest free-motion step move_to sends at once, m and rad: with k_p = 400 1/s^2
+#: (critically damped) the servo of eq. 9 peaks at 0.08 * 20 / e = 0.59 m/s and
+#: 0.3 * 20 / e = 2.2 rad/s, inside the dynamics node's max_speed_mps (1 m/s) and
+#: max_angular_speed_rps (3 rad/s), which refuse a first target whose step would pass them.
+MAX_STEP_M = 0.08
+MAX_STEP_RAD = 0.3
+
+
 def move_to(session, position, rotation, gains: Dict[str, float], settle_s: float = 0.5,
             twist=None) -> int:
-    """Free motion to a pose (eq. 9, 14); run settle_s; return the revision."""
+    """
+    Free motion to a pose (eq. 9, 14); run settle_s; return the revision.
+
+    A move longer than MAX_STEP_M or MAX_STEP_RAD goes through evenly spaced waypoints (a
+    straight line, a rotation about one axis), each given 0.2 s, so no step is refused for
+    its speed.
+    """
+    import pinocchio as pin
+    p0, R0 = session.tip_pose()
+    position = np.asarray(position, dtype=float)
+    turn = pin.log3(R0.T @ np.asarray(rotation, dtype=float))      # in the tip frame, rad
+    steps = 1 if twist is not None else int(max(
+        np.ceil(np.linalg.norm(position - p0) / MAX_STEP_M),
+        np.ceil(np.linalg.norm(turn) / MAX_STEP_RAD), 1))
+    for k in range(1, steps):
+        waypoint = motion_spec(p0 + (position - p0) * k / steps, R0 @ pin.exp3(turn * k / steps))
+        session.send(with_gains(waypoint, gains))
+        session.run_for(0.2)
     revision = session.send(with_gains(motion_spec(position, rotation, twist=twist), gains))
     session.run_for(settle_s)
     return revision
