@@ -244,8 +244,6 @@ def spoil(template, kind: str, tick: int):
     """Return a bad copy of a WrenchStamped or DynamicCoefficients sample (kind of BAD_KINDS)."""
     from cosmos_bringup.fault_injection import stamp_tick
     if isinstance(template, WrenchStamped):
-        if kind == 'stale':
-            return BadSample.stale(template, tick)
         return getattr(BadSample, kind)(template, tick)
     msg = copy.deepcopy(template)           # DynamicCoefficients
     j0 = list(msg.j0)

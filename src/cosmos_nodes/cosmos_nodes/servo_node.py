@@ -150,6 +150,7 @@ class ServoNode(Node):
         self.coeff_msg = None
         self.coeffs = None
         self.wrench_msg = None
+        self.wrench_values = None     # wrench_msg as a (6,) array
         self.holds = HoldRequester(self, self.status)
         self.monitors = {k: SampleMonitor(k, self.params['max_bad_samples']) for k in (
             '/joint_states', '/dynamics/coefficients', '/force_sensor/wrench')}
@@ -253,7 +254,7 @@ class ServoNode(Node):
         if self.wrench_msg is not None and stamp_to_ns(msg.header.stamp) < stamp_to_ns(
                 self.wrench_msg.header.stamp):
             return self.bad_sample('/force_sensor/wrench', 'stamp goes backwards')
-        self.wrench_msg = msg
+        self.wrench_msg, self.wrench_values = msg, values
         self.try_answer()
 
     def on_wrench_rate(self, msg: WrenchStamped) -> None:
@@ -343,7 +344,7 @@ class ServoNode(Node):
             self._subscribe_rate()      # the rate gain was changed from 0
         position, rotation = self.kinematics.contact_pose(q)
         twist = c.J0 @ qd
-        F_s = wrench_to_array(self.wrench_msg.wrench)
+        F_s = self.wrench_values      # checked on arrival (on_wrench)
         mode = t.mode
         if mode == 'impact_transition':
             mode = self.transition.update(F_s, c.Omega_tilde, self.period_ns * 1e-9, twist)
