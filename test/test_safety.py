@@ -196,13 +196,19 @@ def test_force_stream_drops_gaps_nan_and_spike(make_graph):
 BAD_KINDS = ('nan', 'inf', 'wrong_length', 'stale')
 
 
-@pytest.mark.parametrize('topic,reader,word', [
+@pytest.mark.parametrize('topic,reader,word,holds', [
     ('/joint_states', 'position_servo', {'nan': 'not finite', 'inf': 'not finite',
-                                         'wrong_length': 'expected 6', 'stale': 'backwards'}),
+                                         'wrong_length': 'expected 6', 'stale': 'backwards'},
+     ()),
+    # At the drive a non-finite torque or a stale stamp means hold at once.
     ('/position_servo/torque', 'puma_sim', {'nan': 'not finite', 'inf': 'not finite',
-                                            'wrong_length': 'expected 6', 'stale': 'stale'}),
+                                            'wrong_length': 'expected 6', 'stale': 'tick'},
+     ('nan', 'inf', 'stale')),
+    ('/orientation_servo/torque', 'puma_sim', {'nan': 'not finite', 'inf': 'not finite',
+                                               'wrong_length': 'expected 6', 'stale': 'tick'},
+     ('nan', 'inf', 'stale')),
 ])
-def test_bad_samples_are_dropped_counted_and_named(make_graph, topic, reader, word):
+def test_bad_samples_are_dropped_counted_and_named(make_graph, topic, reader, word, holds):
     graph, obs = make_graph()
     safety = Safety(obs, graph)
     store = obs.joint_states if topic == '/joint_states' else obs.torques[topic]
@@ -224,8 +230,13 @@ def test_bad_samples_are_dropped_counted_and_named(make_graph, topic, reader, wo
             if named():
                 break
         assert named(), f'{reader} did not name the bad {kind} sample on {topic}'
-    obs.run_for(0.2, graph)
-    assert not safety.holding, safety.states[-1].message   # single bad samples: no hold
+        if kind in holds:
+            reason = safety.wait_hold()
+            assert topic in reason and word[kind] in reason, reason
+            safety.reset()
+        else:
+            obs.run_for(0.2, graph)
+            assert not safety.holding, safety.states[-1].message   # counted, no hold
     # Wrong joint names in the simulator's own stream are refused the same way.
     n_diag = len(obs.diagnostics)
     for _ in range(40):

@@ -153,7 +153,8 @@ class ServoNode(Node):
         self.wrench_values = None     # wrench_msg as a (6,) array
         self.holds = HoldRequester(self, self.status)
         self.monitors = {k: SampleMonitor(k, self.params['max_bad_samples']) for k in (
-            '/joint_states', '/dynamics/coefficients', '/force_sensor/wrench')}
+            '/joint_states', '/dynamics/coefficients', '/force_sensor/wrench',
+            '/force_sensor/wrench_rate')}
         self.resends = (None, 0)      # (tick, re-sends of it seen)
         self.injected = -1            # fault_injection_exception_tick already raised for
         self.wrench_rate = np.zeros(6)
@@ -258,7 +259,12 @@ class ServoNode(Node):
         self.try_answer()
 
     def on_wrench_rate(self, msg: WrenchStamped) -> None:
-        self.wrench_rate = wrench_to_array(msg.wrench)
+        values = wrench_to_array(msg.wrench)
+        if not np.isfinite(values).all():
+            return self.bad_sample('/force_sensor/wrench_rate', f'wrench rate = '
+                                   f'{values.tolist()}: not finite')
+        self.monitors['/force_sensor/wrench_rate'].good()
+        self.wrench_rate = values
 
     # ------------------------------------------------------------------ servo
     def try_answer(self, resend: bool = False) -> None:

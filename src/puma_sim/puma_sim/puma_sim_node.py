@@ -18,9 +18,9 @@ hold, g(q) - M(q) qd / hold_time_constant_s (joint damping plus gravity compensa
 the commanded torque, rate limited, when any of these happens, and stays latched until the
 service /safety/reset succeeds:
   - a hold request on /safety/hold_request from any node (its name and reason are kept);
-  - max_bad_samples bad contributions in a row from one topic (wrong names or length,
-    non-finite, stamp going backwards, ahead of the simulator or older than
-    contribution_timeout_ticks): each bad one is dropped and counted;
+  - a contribution whose torque is not finite or whose stamp is stale (going backwards,
+    or older than contribution_timeout_ticks); max_bad_samples in a row with wrong names
+    or length or a stamp ahead of the simulator; each bad one is dropped and counted;
   - a contribution missing: in real time, none newer than contribution_timeout_ticks ticks;
     in lockstep, no complete tick for lockstep_timeout_s of wall time (a stalled process);
   - the commanded torque saturated for saturation_hold_s in a row;
@@ -312,7 +312,7 @@ class PumaSimNode(Node):
                 'lockstep']:
             return      # the answer to a re-sent tick, already taken
         if problem is not None:
-            self.bad_sample(topic, problem)
+            self.bad_sample(topic, *problem)
             return
         self.monitors[topic].good()
         if self.timing is not None:
@@ -322,24 +322,33 @@ class PumaSimNode(Node):
             self.try_advance()
 
     def contribution_problem(self, msg: JointState, effort: np.ndarray, tick: int, latest):
-        """Return why a contribution is unacceptable (names, size, values, stamp), or None."""
+        """
+        Return (why a contribution is unacceptable, whether it means hold at once), or None.
+
+        A torque that is not finite or a stale stamp (backwards, or older than
+        contribution_timeout_ticks) means hold at once, as at a robot's drive; wrong names,
+        a wrong size or a stamp ahead of the simulator count towards max_bad_samples.
+        """
         if list(msg.name) != list(JOINT_NAMES):
-            return f'name = {list(msg.name)}: expected {list(JOINT_NAMES)}'
+            return f'name = {list(msg.name)}: expected {list(JOINT_NAMES)}', False
         if effort.shape != (6,):
-            return f'effort has {effort.size} values: expected 6'
+            return f'effort has {effort.size} values: expected 6', False
         if not np.isfinite(effort).all():
-            return f'effort = {effort.tolist()}: not finite'
+            return f'effort = {effort.tolist()}: not finite', True
         if latest is not None and tick == latest[0]:
             return None     # a repeat of the accepted tick
-            return f'stamp of tick {tick} goes backwards (last accepted tick {latest[0]})'
+        if latest is not None and tick < latest[0]:
+            return (f'stamp of tick {tick} goes backwards (last accepted tick {latest[0]})',
+                    True)
         if tick > self.tick:
-            return f'stamp of tick {tick} is ahead of the simulator (tick {self.tick})'
+            return f'stamp of tick {tick} is ahead of the simulator (tick {self.tick})', False
         age = self.params['contribution_timeout_ticks']
         if tick < self.tick - age:
-            return f'stamp of tick {tick} is stale: more than {age} ticks before {self.tick}'
+            return (f'stamp of tick {tick} is stale: more than {age} ticks before {self.tick}',
+                    True)
         return None
 
-    def bad_sample(self, topic: str, problem: str) -> None:
+    def bad_sample(self, topic: str, problem: str, hold_now: bool = False) -> None:
         monitor = self.monitors[topic]
         too_many = monitor.bad(problem)
         self.get_logger().warning(f'{topic}: bad contribution dropped ({monitor.total} so '
@@ -347,7 +356,9 @@ class PumaSimNode(Node):
         if not self.latch.holding:
             self.status.report(Status.WARN, f'{topic}: bad contribution dropped '
                                f'({monitor.total} so far): {problem}', tick=self.tick)
-        if too_many:
+        if hold_now:
+            self.hold(f'{topic}: {problem}')
+        elif too_many:
             self.hold(monitor.describe())
 
     # ------------------------------------------------------------------ safety
