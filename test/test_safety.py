@@ -352,18 +352,28 @@ def test_singularity_joint_limit_gains_and_exception(make_graph):
     obs.run_for(0.5, graph)
     assert not safety.holding, safety.states[-1].message
 
-    # Gains 100 x too high: the sampled servo is unstable; the torque saturates (named) and
-    # the drive holds (sustained saturation, or a joint thrown towards its limit).
-    n_diag = len(obs.diagnostics)
+    # Gains 100 x too high: the sampled servo would be unstable. Refused at both entrances,
+    # the specification (named field and limit, the previous one stays in force) and the
+    # servo's parameters, so the arm never runs them.
     p, R = obs.tip_pose()
     gains = {'kp_position': 40000.0, 'kv_position': 4000.0, 'kp_orientation': 40000.0,
              'kv_orientation': 4000.0, 'k_f': 1.0, 'k_vf': 60.0, 'k_m': 1.0, 'k_vm': 40.0}
-    obs.send_task(with_gains(motion_spec(p, R), gains), graph)
-    reason = safety.wait_hold(timeout=60.0)
-    assert 'saturated' in reason or 'limit' in reason, reason
-    assert safety.diagnostics_since(n_diag, 'commanded torque saturated')
-    assert all(abs(js.position[4]) < math.radians(100.0) for js in obs.joint_states)
-    safety.reset()
+    revision = obs.revision()
+    with pytest.raises(ValueError, match='task_spec.gains.kp_position = 40000, kv_position '
+                       '= 4000: .*unstable'):
+        obs.send_task(with_gains(motion_spec(p, R), gains), graph)
+    obs.run_for(0.2, graph)
+    assert obs.revision() == revision and not safety.holding
+    client = obs.node.create_client(SetParameters, '/position_servo/set_parameters')
+    obs.spin_until(client.service_is_ready, 20.0, 'parameter service', graph)
+    future = client.call_async(SetParameters.Request(parameters=[
+        Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
+                                                  double_value=gains[name]))
+        for name in ('kp_position', 'kv_position')]))
+    obs.spin_until(future.done, 20.0, 'parameters answered', graph)
+    results = future.result().results
+    assert not any(r.successful for r in results)
+    assert any('unstable' in r.reason and 'kp_position' in r.reason for r in results), results
     assert_under_control(obs, graph)
 
     # An exception inside a servo callback: logged with its cause, hold, process stays up.

@@ -67,6 +67,7 @@ from .task_specification import (
     validate_rotation,
 )
 from .task_validation import (
+    check_sampled_gains,
     DecodedTask,
     GAIN_FIELDS,
     IKResult,
@@ -74,6 +75,7 @@ from .task_validation import (
     MODES,
     peak_speed,
     POSITIVE_GAINS,
+    sampled_servo_radius,
     TaskLimits,
     validate_task,
 )
@@ -97,6 +99,7 @@ __all__ = [
     'TaskLimits',
     'TaskSpecification', 'unified_torque', 'HoldController', 'hold_torque', 'HoldLatch',
     'PUMA_PEAK_TORQUE',
-    'SampleMonitor', 'stamp_problem', 'TorqueGuard', 'validate_rotation', 'validate_task',
+    'SampleMonitor', 'sampled_servo_radius', 'check_sampled_gains', 'stamp_problem',
+    'TorqueGuard', 'validate_rotation', 'validate_task',
     'wrench_to_base',
 ]

@@ -141,6 +141,8 @@ class TaskLimits:
       ``kv_orientation``: the servo's configured eq. 9 gains, used for the peak speed when
       the specification does not bring its own (use_gains false). Defaults: the servo
       node's defaults (critically damped, natural frequency 20 rad/s).
+    - ``servo_period_s`` (s): the servo's sampling period T; a specification's own gains
+      must give a stable sampled servo at it (``sampled_servo_radius``).
 
     Every value must be a finite number > 0 (ValueError naming the field otherwise).
     """
@@ -153,6 +155,7 @@ class TaskLimits:
     kv_position: float = 40.0
     kp_orientation: float = 400.0
     kv_orientation: float = 40.0
+    servo_period_s: float = 0.005
 
     def __post_init__(self) -> None:
         """Check every limit: a finite number > 0."""
@@ -601,13 +604,60 @@ def validate_task(fields: Mapping, limits: Optional[TaskLimits] = None,
                      'max_speed_mps', 'm/s')
     _magnitude_limit('task_spec.twist_d.angular', task.twist_d[3:],
                      limits.max_angular_speed_rps, 'max_angular_speed_rps', 'rad/s')
+    if gains is not None:
+        check_sampled_gains(gains, limits.servo_period_s, 'task_spec.gains')
     if model is not None:
         _check_first_target(task, limits, model, q)
     return task
 
 
+def sampled_servo_radius(kp: float, kv: float, period: float) -> float:
+    """
+    Return the spectral radius of the eq. 9 servo on the decoupled unit mass, sampled.
+
+    xdd = F* = -kp x - kv xd, computed from the state at t_k and held over one period T
+    (zero-order hold): x_{k+1} = x_k + T xd_k + T^2 / 2 F*_k, xd_{k+1} = xd_k + T F*_k.
+    Stable (every error decays) when the radius is < 1. kp = 0 is a pure damping loop
+    (the force directions' K_vf of eq. 18 / 22): stable when kv T < 2.
+    """
+    T = float(period)
+    A = np.array([[1.0 - 0.5 * T * T * kp, T - 0.5 * T * T * kv],
+                  [-T * kp, 1.0 - T * kv]])
+    if kp == 0.0:
+        return abs(1.0 - T * kv)
+    return float(np.max(np.abs(np.linalg.eigvals(A))))
+
+
+#: Gain pairs of Gains.msg checked for a stable sampled servo: (stiffness, damping).
+SAMPLED_PAIRS = (('kp_position', 'kv_position'), ('kp_orientation', 'kv_orientation'),
+                 (None, 'k_vf'), (None, 'k_vm'))
+
+
+def check_sampled_gains(gains: Mapping, period: float, field: str) -> None:
+    """
+    Raise ValueError unless every gain pair gives a stable sampled servo at ``period``.
+
+    ``gains``: any of the Gains.msg names (missing pairs are skipped); ``field`` names the
+    input in the message, e.g. 'task_spec.gains' or 'parameter'.
+    """
+    for kp_name, kv_name in SAMPLED_PAIRS:
+        if kv_name not in gains or (kp_name is not None and kp_name not in gains):
+            continue
+        kp = 0.0 if kp_name is None else float(gains[kp_name])
+        kv = float(gains[kv_name])
+        radius = sampled_servo_radius(kp, kv, period)
+        # A damping-only loop without damping (kv = 0, radius 1) is not unstable: eq. 22's
+        # force feedback acts alone there.
+        if radius >= 1.0 and (kp_name is not None or kv > 0.0):
+            names = f'{kp_name} = {kp:g}, {kv_name}' if kp_name else kv_name
+            raise ValueError(
+                f'{field}.{names} = {kv:g}: the eq. 9 servo sampled every {period:g} s is '
+                f'unstable (spectral radius {radius:.3g}, limit < 1)')
+
+
 __all__ = [
     'DecodedTask', 'FIELD_PATHS', 'GAIN_FIELDS', 'IK_ORIENTATION_TOLERANCE',
     'IK_POSITION_TOLERANCE', 'IKResult', 'inverse_kinematics', 'MODES', 'peak_speed',
-    'POSITIVE_GAINS', 'TaskLimits', 'validate_task',
+    'POSITIVE_GAINS', 'check_sampled_gains', 'sampled_servo_radius', 'TaskLimits',
+    'validate_task',
 ]

@@ -580,6 +580,18 @@ def over(values, limit):
     return magnitude > limit
 
 
+def sampled_growth(kp, kv, T, steps=2000):
+    """Return how much the unit-mass eq. 9 loop, sampled with a held command, grows."""
+    x, v, size = (0.0, 1.0, 1.0) if kp is None else (1.0, 0.0, 1.0)
+    for _ in range(steps):
+        u = -(kp or 0.0) * x - kv * v
+        x, v = x + T * v + 0.5 * T * T * u, v + T * u
+        size = abs(v) if kp is None else math.hypot(x, v * T)   # damping only: the speed
+        if size > 1e6:
+            break
+    return size
+
+
 def oracle(fields, limits):
     """
     Return (invalid paths, borderline) for a fields dict, from the specification alone.
@@ -628,6 +640,15 @@ def oracle(fields, limits):
                 if (type(gain) is not float or not math.isfinite(gain) or gain < 0.0
                         or (positive and gain == 0.0)):
                     bad.add(f'task_spec.gains.{name}')
+            if limits is not None and not any(p.startswith('task_spec.gains') for p in bad):
+                for kp, kv in (('kp_position', 'kv_position'),
+                               ('kp_orientation', 'kv_orientation'), (None, 'k_vf'),
+                               (None, 'k_vm')):
+                    growth = sampled_growth(None if kp is None else gains[kp], gains[kv],
+                                            limits.servo_period_s)
+                    borderline |= 0.05 < growth < 20.0
+                    if growth >= 20.0 and not (kp is None and gains[kv] == 0.0):
+                        bad.add(f'task_spec.gains.{kp or kv}')
     if limits is not None:
         for key, part, path, limit in (
                 ('wrench_d', slice(0, 3), 'task_spec.wrench_d.force', limits.max_force_n),
@@ -737,3 +758,27 @@ def test_property_first_target_reachability_and_speed(osm, seed, dq, mode, force
     event('accepted')
     assert not too_fast, f'accepted with v {speed:.3g} m/s, w {angular_speed:.3g} rad/s'
     assert not (far and distance > 2.0), 'accepted a target 3 m above the workspace'
+
+
+@pytest.mark.parametrize('kp,kv,period', [(400.0, 40.0, 0.005), (40000.0, 4000.0, 0.005),
+                                          (4000.0, 126.0, 0.001), (1e4, 100.0, 0.005),
+                                          (100.0, 300.0, 0.005), (100.0, 420.0, 0.005)])
+def test_sampled_servo_radius_predicts_the_simulated_loop(kp, kv, period):
+    from cosmos_control import sampled_servo_radius
+    radius = sampled_servo_radius(kp, kv, period)
+    growth = sampled_growth(kp, kv, period, steps=400)
+    assert (radius < 1.0) == (growth < 1.0), (radius, growth)
+    # after 400 steps the state has the size radius^400 up to a constant factor
+    if 1e-12 < growth < 1e6:
+        assert abs(math.log(growth) / 400 - math.log(radius)) < 0.02
+
+
+def test_gains_the_sampled_servo_cannot_stabilise_are_refused():
+    gains = dict.fromkeys(GAIN_FIELDS, 2.0)
+    gains.update(kp_position=40000.0, kv_position=4000.0)   # 100 x the servo's defaults
+    text = rejection(contact_fields(use_gains=True, gains=gains), DEFAULTS)
+    assert 'task_spec.gains.kp_position = 40000, kv_position = 4000' in text, text
+    assert 'unstable' in text and 'limit < 1' in text
+    gains.update(kp_position=400.0, kv_position=40.0, k_vf=500.0)     # k_vf T = 2.5
+    text = rejection(contact_fields(use_gains=True, gains=gains), DEFAULTS)
+    assert 'task_spec.gains.k_vf = 500' in text, text

@@ -133,9 +133,10 @@ class DynamicsNode(Node):
     def on_task_spec(self, msg: TaskSpec) -> None:
         if self.holding:
             return self.reject(msg, 'the safe hold is latched; call /safety/reset first')
-        limits = TaskLimits(**{name: self.params[name] for name in (
-            'max_force_n', 'max_moment_nm', 'max_speed_mps', 'max_angular_speed_rps',
-            'kp_position', 'kv_position', 'kp_orientation', 'kv_orientation')})
+        limits = TaskLimits(servo_period_s=self.period_ns * 1e-9, **{
+            name: self.params[name] for name in (
+                'max_force_n', 'max_moment_nm', 'max_speed_mps', 'max_angular_speed_rps',
+                'kp_position', 'kv_position', 'kp_orientation', 'kv_orientation')})
         q = None
         if self.joint_msg is not None:
             q = np.asarray(self.joint_msg.position, dtype=float)

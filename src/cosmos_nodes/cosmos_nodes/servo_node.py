@@ -40,15 +40,15 @@ Publishes:  /<node>/torque (sensor_msgs/JointState, effort = joint torque contri
 
 from __future__ import annotations
 
+from cosmos_control import (check_sampled_gains, ImpactTransition, load_model,
+                            moving_reference, OperationalSpaceModel, SampleMonitor)
 from cosmos_control import control_laws as laws
-from cosmos_control import (ImpactTransition, load_model, moving_reference,
-                            OperationalSpaceModel, SampleMonitor)
 from cosmos_interfaces.msg import DynamicCoefficients
 from cosmos_nodes.common import (check_rates, CONTROL_QOS, decimation, declare_parameters,
                                  guarded, HoldRequester, in_range, JOINT_NAMES,
                                  joint_state_problem, model_specs, non_negative, one_of,
-                                 ParamSpec, period_ns, positive, run_node, shared_rate_specs,
-                                 stamp_to_ns, Status, tick_of)
+                                 ParameterError, ParamSpec, period_ns, positive, run_node,
+                                 shared_rate_specs, stamp_to_ns, Status, tick_of)
 from cosmos_nodes.conversions import (coefficients_from_msg, decode_task, joint_vector,
                                       SerializedCoefficients, wrench_to_array)
 from cosmos_nodes.timing import TickRecorder
@@ -136,7 +136,7 @@ class ServoNode(Node):
                       None, True),
         ] + input_safety_specs()
         self.params = declare_parameters(self, specs, on_change=self._on_params,
-                                         cross_check=check_rates)
+                                         cross_check=self._cross_check)
         model = load_model(self.params['urdf_path'], locked_joints=LOCKED_JOINTS)
         self.kinematics = OperationalSpaceModel(model, frame=self.params['contact_frame'])
         self.n = model.nv
@@ -184,6 +184,15 @@ class ServoNode(Node):
         if self.params[self.gain_names[4]] != 0.0:
             self._subscribe_rate()
         self.status.report(Status.OK, 'waiting for coefficients')
+
+    def _cross_check(self, values) -> None:
+        """Shared rates, and gains that give a stable sampled servo (eq. 9)."""
+        check_rates(values)
+        try:
+            check_sampled_gains({n: values[n] for n in self.gain_names[:4]},
+                                1.0 / values['servo_rate_hz'], 'parameter')
+        except ValueError as err:
+            raise ParameterError(str(err)) from None
 
     def _subscribe_rate(self) -> None:
         self.rate_subscription = self.create_subscription(
