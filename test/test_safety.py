@@ -438,7 +438,13 @@ def test_ctrl_c_on_bringup_ends_with_a_hold(ros, tmp_path):
                             start_new_session=True, text=True)
     obs = Observer('ctrl_c_observer')
     states = obs.safety_states
+    lines = []
     try:
+        # Ctrl-C once the bring-up says every node is up (and this observer sees them).
+        deadline = time.monotonic() + 120.0
+        while not any('every node is up' in line for line in lines):
+            assert proc.poll() is None and time.monotonic() < deadline, lines
+            lines.append(proc.stdout.readline())
         obs.spin_until(lambda: len(obs.coefficients) > 10 and states, 120.0, 'graph running')
         os.killpg(proc.pid, signal.SIGINT)
         deadline = time.monotonic() + 30.0
@@ -446,7 +452,7 @@ def test_ctrl_c_on_bringup_ends_with_a_hold(ros, tmp_path):
             obs.executor.spin_once(timeout_sec=0.05)
         for _ in range(20):
             obs.executor.spin_once(timeout_sec=0.05)
-        output = proc.communicate(timeout=30.0)[0]
+        output = ''.join(lines) + proc.communicate(timeout=30.0)[0]
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)

@@ -145,8 +145,11 @@ class CosmosGraph:
         for _, exe, topic in NODES:
             if exe not in [p.name for p in self.processes]:
                 continue
+            # raw: only the arrival matters, so nothing is deserialized (a sample the
+            # message type cannot take, e.g. left by a killed process, cannot stop the wait)
             subs.append(node.create_subscription(
-                TOPIC_TYPES[topic], topic, lambda _m, t=topic: seen.add(t), control_qos()))
+                TOPIC_TYPES[topic], topic, lambda _m, t=topic: seen.add(t), control_qos(),
+                raw=True))
         wanted = {t for _, exe, t in NODES if exe in [p.name for p in self.processes]}
         deadline = time.monotonic() + timeout
         try:
@@ -301,7 +304,10 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     graph = CosmosGraph(params_files=args.params_file or (), log_dir=args.log_dir)
-    rclpy.init()
+    # Without rclpy's signal handlers: theirs chain to the Python one through pybind11,
+    # which failed ('Unable to convert call argument') when Ctrl-C came during the wait.
+    from rclpy.signals import SignalHandlerOptions
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node('cosmos_bringup')
     status = 0
     try:
