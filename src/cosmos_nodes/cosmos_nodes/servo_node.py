@@ -214,9 +214,10 @@ class ServoNode(Node):
         monitor = self.monitors[topic]
         self.get_logger().warning(f'{topic}: sample dropped: {problem}',
                                   throttle_duration_sec=1.0)
+        too_many = monitor.bad(problem)
         self.status.report(Status.WARN, f'{topic}: bad sample dropped ({monitor.total} so '
                            f'far): {problem}')
-        if monitor.bad(problem):
+        if too_many:
             self.holds.request(monitor.describe())
 
     def on_callback_error(self, err: Exception) -> None:
