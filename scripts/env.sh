@@ -29,8 +29,16 @@ source "$_cosmos_root/.venv/bin/activate"
 # shellcheck disable=SC1091
 source "$_cosmos_root/install/setup.bash"
 
-# Discover only nodes on this machine (no multicast off the host) unless told otherwise.
-export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+# Only nodes on this machine talk to each other (nothing leaves the host), over UDP on the
+# loopback interface without Fast DDS's shared-memory transport, unless told otherwise:
+# after a node process was killed, publishing to it over shared memory blocked the
+# simulator for 1 s and more (README 'Safety'). rmw_fastrtps replaces the profile's
+# transports when ROS_AUTOMATIC_DISCOVERY_RANGE is LOCALHOST, hence SUBNET with a profile
+# that only has the loopback interface.
+if [ -z "${FASTRTPS_DEFAULT_PROFILES_FILE:-}" ] && [ -z "${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" ]; then
+  export FASTRTPS_DEFAULT_PROFILES_FILE="$_cosmos_root/config/fastdds_udp_localhost.xml"
+  export ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET
+fi
 
 if [ "$_cosmos_had_u" = 1 ]; then set -u; fi
 unset _cosmos_root _cosmos_had_u

@@ -235,7 +235,8 @@ def test_graph_runs_in_lockstep_through_a_relay(make_graph):
         'cosmos_nodes', 'force_sensor')[5:7]
     relay = WrenchRelay(obs.node, FAULT_TOPIC, '/force_sensor/wrench')
     graph.wait_until_publishing(obs.node, timeout=90.0, executor=obs.executor)
-    obs.spin_until(lambda: len(obs.coefficients) > 0, 30.0, 'first coefficients', graph)
+    obs.spin_until(lambda: obs.coefficients and obs.joint_states, 30.0,
+                   'first coefficients and joint states', graph)
 
     t0 = int(round(obs.sim_time * 200)) + 2                 # first tick of the window
     t1 = t0 + 200                                           # 1 s of simulated time

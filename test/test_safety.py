@@ -141,7 +141,8 @@ def test_force_stream_drops_gaps_nan_and_spike(make_graph):
     WrenchRelay(obs.node, '/fault/force_sensor/wrench', '/force_sensor/wrench', via('wrench'))
     WrenchRelay(obs.node, '/finger_sensor/raw', '/fault/finger_sensor/raw', via('raw'))
     graph.wait_until_publishing(obs.node, timeout=90.0, executor=obs.executor)
-    obs.spin_until(lambda: obs.coefficients, 30.0, 'first coefficients', graph)
+    obs.spin_until(lambda: obs.coefficients and obs.joint_states, 30.0,
+                   'first coefficients and joint states', graph)
     safety = Safety(obs, graph)
     touch_table(obs, graph)
 

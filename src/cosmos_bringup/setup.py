@@ -38,7 +38,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
     ]
-    + tree('config', 'share/' + package_name + '/config', suffixes=('.yaml', '.yml'))
+    + tree('config', 'share/' + package_name + '/config', suffixes=('.yaml', '.yml', '.xml'))
     + tree('urdf', 'share/' + package_name + '/urdf'),
     install_requires=['setuptools'],
     zip_safe=True,

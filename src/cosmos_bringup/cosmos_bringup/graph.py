@@ -38,6 +38,26 @@ def default_params_file() -> str:
     return os.path.join(share_dir(), 'config', 'cosmos.yaml')
 
 
+def node_environment(base: Optional[Dict[str, str]] = None) -> Dict[str, str]:
+    """
+    Return the environment of a node process: `base` (default os.environ) with defaults.
+
+    Unbuffered Python output (the logs); and, when the environment chooses neither a Fast
+    DDS profile nor a discovery range, what scripts/env.sh chooses: UDP on the loopback
+    interface only (config/fastdds_udp_localhost.xml), no shared-memory transport, which
+    blocked the simulator for 1 s and more after a node process was killed (README
+    'Safety').
+    """
+    env = dict(os.environ if base is None else base)
+    env.setdefault('PYTHONUNBUFFERED', '1')
+    if not env.get('FASTRTPS_DEFAULT_PROFILES_FILE') and not env.get(
+            'ROS_AUTOMATIC_DISCOVERY_RANGE'):
+        env['FASTRTPS_DEFAULT_PROFILES_FILE'] = os.path.join(
+            share_dir(), 'config', 'fastdds_udp_localhost.xml')
+        env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SUBNET'
+    return env
+
+
 @dataclass
 class GraphProcess:
     name: str
@@ -114,8 +134,7 @@ class CosmosGraph:
             package, executable, _ = by_exe[exe]
             log_path = os.path.join(self.log_dir, f'{executable}.log')
             log = open(log_path, 'w')
-            env = dict(os.environ if self.env is None else self.env)
-            env.setdefault('PYTHONUNBUFFERED', '1')
+            env = node_environment(self.env)
             popen = subprocess.Popen(self.command(package, executable), stdout=log,
                                      stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                      start_new_session=True, env=env)
@@ -251,8 +270,7 @@ class CosmosGraph:
         log = open(log_path, 'a')
         log.write(f'\n--- CosmosGraph.restart({executable!r}) ---\n')
         log.flush()
-        env = dict(os.environ if self.env is None else self.env)
-        env.setdefault('PYTHONUNBUFFERED', '1')
+        env = node_environment(self.env)
         try:
             popen = subprocess.Popen(self.command(package, executable), stdout=log,
                                      stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,

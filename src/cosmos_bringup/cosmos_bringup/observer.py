@@ -9,13 +9,13 @@ conditions on simulated time. Used by the experiments and the whole-graph tests.
 from __future__ import annotations
 
 import time
-from typing import Callable, Dict, List, Optional
+from typing import Callable, Dict, List, Optional, Tuple
 
 from cosmos_bringup.graph import CosmosGraph, share_dir
 from cosmos_control import load_puma_model, OperationalSpaceModel
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
-from cosmos_nodes.common import (SAFETY_RESET_SERVICE, SAFETY_STATE_QOS, SAFETY_STATE_TOPIC,
-                                 stamp_to_ns, STATUS_QOS, TASK_QOS)
+from cosmos_nodes.common import (ns_to_stamp, SAFETY_RESET_SERVICE, SAFETY_STATE_QOS,
+                                 SAFETY_STATE_TOPIC, stamp_to_ns, STATUS_QOS, TASK_QOS)
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
@@ -65,6 +65,8 @@ class Observer:
         n.create_subscription(DiagnosticArray, '/diagnostics',
                               lambda m: self.diagnostics.extend(m.status), STATUS_QOS)
         self.task_pub = n.create_publisher(TaskSpec, '/task_spec', TASK_QOS)
+        self._last_task_stamp = 0
+        self._coefficients_at: Dict[int, int] = {}   # stamp -> coefficients seen before
         # The safe hold (README 'Safety'): the simulator's state and its reset service.
         self.safety_states: List[DiagnosticStatus] = []
         n.create_subscription(DiagnosticStatus, SAFETY_STATE_TOPIC, self.safety_states.append,
@@ -104,33 +106,83 @@ class Observer:
     def revision(self) -> int:
         return self.coefficients[-1].task_revision if self.coefficients else -1
 
-    def decision(self, revision_before: int, n_status: int) -> Optional[str]:
+    def publish_task(self, spec: TaskSpec) -> int:
         """
-        Return the dynamics node's decision on a specification published after a mark.
+        Publish a specification stamped uniquely (wall clock, ns); return the stamp.
 
-        'accepted' once the coefficients carry a newer revision, the rejection (its reason)
-        once /dynamics/task_status reports one, else None (undecided).
+        The dynamics node's decision on /dynamics/task_status carries the stamp of the
+        specification it decided, so the decision is found by stamp: a restarted dynamics
+        node counts its revisions from 1 again, so a revision is no mark to wait past.
         """
-        if self.revision() > revision_before:
-            return 'accepted'
-        for status in self.task_status[n_status:]:
-            if status.level != DiagnosticStatus.OK:
-                return status.message
+        stamp = max(time.time_ns(), self._last_task_stamp + 1)
+        self._last_task_stamp = stamp
+        self._coefficients_at[stamp] = len(self.coefficients)
+        ns_to_stamp(stamp, spec.header.stamp)
+        self.task_pub.publish(spec)
+        return stamp
+
+    def decision(self, stamp_ns: int) -> Optional[Tuple[bool, str, int]]:
+        """
+        Return the dynamics node's decision on the specification stamped stamp_ns.
+
+        (accepted, message, revision) once /dynamics/task_status reports it, else None.
+        """
+        for status in self.task_status:
+            values = {kv.key: kv.value for kv in status.values}
+            if values.get('stamp') == str(stamp_ns):
+                return (status.level == DiagnosticStatus.OK, status.message,
+                        int(values.get('revision', -1)))
         return None
 
     def send_task(self, spec: TaskSpec, graph: CosmosGraph, expect_accept: bool = True,
-                  timeout: float = 30.0) -> None:
-        """Publish a specification; with expect_accept wait for it, ValueError if rejected."""
-        before, n_status = self.revision(), len(self.task_status)
+                  timeout: float = 30.0) -> int:
+        """
+        Publish a specification; with expect_accept wait for it, ValueError if rejected.
+
+        Waiting means: the decision, then the first coefficients that carry the accepted
+        revision. Returns the revision (-1 without expect_accept).
+        """
         self.spin_until(lambda: self.task_pub.get_subscription_count() > 0, timeout,
                         'dynamics subscribed to /task_spec', graph)
-        self.task_pub.publish(spec)
-        if expect_accept:
-            self.spin_until(lambda: self.decision(before, n_status) is not None, timeout,
-                            'task specification decided', graph)
-            decision = self.decision(before, n_status)
-            if decision != 'accepted':
-                raise ValueError(decision)
+        stamp = self.publish_task(spec)
+        if not expect_accept:
+            return -1
+
+        def wait(predicate, what):
+            self.spin_until(predicate, timeout, what, graph)
+        return self.await_decision(stamp, wait, spec)
+
+    def await_decision(self, stamp_ns: int, wait: Callable[[Callable[[], bool], str], None],
+                       spec: Optional[TaskSpec] = None, republish_s: float = 1.0) -> int:
+        """
+        Wait for the decision on a published specification (send_task); its revision.
+
+        With `spec` (the published one), it is published again every republish_s of wall
+        time until a decision comes: the dynamics node reads /task_spec volatile, so what
+        reaches it before its reader has matched is lost, and a long-lived publisher may
+        count as matched the reader of a dynamics node that was killed (until its
+        participant's lease ends). The node decides a stamp once and answers a repeat with
+        the same decision.
+        """
+        last = [time.monotonic()]
+
+        def decided() -> bool:
+            if self.decision(stamp_ns) is not None:
+                return True
+            if spec is not None and time.monotonic() - last[0] > republish_s:
+                self.task_pub.publish(spec)
+                last[0] = time.monotonic()
+            return False
+        wait(decided, 'task specification decided')
+        accepted, message, revision = self.decision(stamp_ns)
+        if not accepted:
+            raise ValueError(message)
+        # Only coefficients received after the publication count: those of a killed
+        # dynamics node, with their larger revisions, were all received before it.
+        first = self._coefficients_at.pop(stamp_ns, 0)
+        wait(lambda: any(c.task_revision >= revision for c in self.coefficients[first:]),
+             f'coefficients carrying task specification {revision}')
+        return revision
 
     # ------------------------------------------------------------------ safe hold
     @property
@@ -205,8 +257,10 @@ def start_observed_graph(log_dir: str, overrides=None, order=None, wait: bool = 
         if wait:
             graph.wait_until_publishing(observer.node, timeout=90.0,
                                         executor=observer.executor)
-            observer.spin_until(lambda: len(observer.coefficients) > 0, 30.0,
-                                'first coefficients', graph)
+            # Each topic is matched on its own: coefficients seen do not mean joint states
+            # reach this observer yet.
+            observer.spin_until(lambda: observer.coefficients and observer.joint_states, 30.0,
+                                'first coefficients and joint states', graph)
     except BaseException:
         if observer is not None:
             observer.destroy()

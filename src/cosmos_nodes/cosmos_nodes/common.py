@@ -38,13 +38,25 @@ CONTROL_QOS = QoSProfile(
     depth=1,
     durability=DurabilityPolicy.VOLATILE,
 )
-# Task specifications: RELIABLE, TRANSIENT_LOCAL, depth 1 — a script may publish once and
-# exit, and a node started later still receives the specification in force.
+# Task specifications: RELIABLE, depth 1. Publishers are TRANSIENT_LOCAL (readers that
+# want the last one, e.g. a recorder, get it). The dynamics node reads them VOLATILE
+# (compatible; DDS then delivers nothing published before the reader matched), so a
+# publisher waits for the match (get_subscription_count) before it publishes, as task_spec
+# and the Observer do. A transient-local reader in the dynamics node would take, after a
+# restart, the last specification of a publisher still up and resume that motion by itself
+# (seen: a killed and restarted dynamics node accepted the replayed impact-transition task
+# before it knew of the hold, and the arm pressed on after the reset).
 TASK_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     history=HistoryPolicy.KEEP_LAST,
     depth=1,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+TASK_READER_QOS = QoSProfile(
+    reliability=ReliabilityPolicy.RELIABLE,
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    durability=DurabilityPolicy.VOLATILE,
 )
 STATUS_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,

@@ -24,10 +24,14 @@ Subscribes: /joint_states (sensor_msgs/JointState), /task_spec (cosmos_interface
             /safety/state (diagnostic_msgs/DiagnosticStatus).
 Publishes:  /dynamics/coefficients (cosmos_interfaces/DynamicCoefficients),
             /dynamics/task_status (diagnostic_msgs/DiagnosticStatus: OK accepted / WARN
-            rejected; values: revision, stamp of the specification), /diagnostics.
+            rejected; values: revision, stamp of the specification; a specification sent
+            again with the same non-zero stamp gets the same decision again and is not
+            re-applied), /diagnostics.
 """
 
 from __future__ import annotations
+
+from collections import OrderedDict
 
 from cosmos_control import load_model, OperationalSpaceModel, SampleMonitor, TaskLimits
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
@@ -35,7 +39,7 @@ from cosmos_nodes.common import (check_rates, CONTROL_QOS, decimation, declare_p
                                  guarded, HoldRequester, in_range, JOINT_NAMES,
                                  joint_state_problem, model_specs, ParamSpec, period_ns, positive,
                                  SAFETY_STATE_QOS, SAFETY_STATE_TOPIC, shared_rate_specs,
-                                 stamp_to_ns, Status, STATUS_QOS, TASK_QOS, tick_of)
+                                 stamp_to_ns, Status, STATUS_QOS, TASK_READER_QOS, tick_of)
 from cosmos_nodes.conversions import (coefficients_to_msg, decode_task, hold_task_msg,
                                       joint_vector)
 from cosmos_nodes.timing import TickRecorder
@@ -83,7 +87,9 @@ class DynamicsNode(Node):
         self.task_msg = None          # TaskSpec in force (validated)
         self.task = None              # its DecodedTask
         self.revision = 0
-        self.last_tick = None
+        self.decided = OrderedDict()  # stamp (ns, not 0) -> its decision (DiagnosticStatus)
+        self.last_tick = None         # tick of the latest coefficients
+        self.last_seen_tick = None    # tick of the latest joint state
         self.last_msg = None
         self.timing = TickRecorder.from_environment(self.get_name())   # benchmark only
         self.holding = False
@@ -101,7 +107,8 @@ class DynamicsNode(Node):
         self.create_subscription(JointState, '/joint_states',
                                  guarded(self, self.status, self.on_joint_state), CONTROL_QOS)
         self.create_subscription(TaskSpec, '/task_spec',
-                                 guarded(self, self.status, self.on_task_spec), TASK_QOS)
+                                 guarded(self, self.status, self.on_task_spec),
+                                 TASK_READER_QOS)
         self.status.report(Status.OK, 'waiting for joint states')
         self.get_logger().info(
             f'dynamics: coefficients every {self.decimation} control ticks '
@@ -126,11 +133,21 @@ class DynamicsNode(Node):
         status = DiagnosticStatus(
             level=DiagnosticStatus.OK if accepted else DiagnosticStatus.WARN,
             name=self.get_name(), message=text, hardware_id='puma560')
+        stamp = stamp_to_ns(msg.header.stamp)
         status.values = [KeyValue(key='revision', value=str(self.revision)),
-                         KeyValue(key='stamp', value=str(stamp_to_ns(msg.header.stamp)))]
+                         KeyValue(key='stamp', value=str(stamp))]
         self.pub_task_status.publish(status)
+        if stamp != 0:
+            self.decided[stamp] = status
+            while len(self.decided) > 32:
+                self.decided.popitem(last=False)
 
     def on_task_spec(self, msg: TaskSpec) -> None:
+        # A publisher that saw no decision sends the same specification again (same stamp):
+        # it is decided once; a repeat gets the same decision again, nothing is re-applied.
+        repeat = self.decided.get(stamp_to_ns(msg.header.stamp))
+        if repeat is not None:
+            return self.pub_task_status.publish(repeat)
         if self.holding:
             return self.reject(msg, 'the safe hold is latched; call /safety/reset first')
         limits = TaskLimits(servo_period_s=self.period_ns * 1e-9, **{
@@ -177,9 +194,12 @@ class DynamicsNode(Node):
         tick = tick_of(msg.header.stamp, self.period_ns)
         due = tick % self.decimation == 0 if self.params['lockstep'] else (
             self.last_tick is None or tick - self.last_tick >= self.decimation)
-        if tick == self.last_tick:
-            # The simulator re-sent a tick nobody answered: a subscriber may have missed our
-            # coefficients (e.g. it started late), so send them again.
+        resent = tick == self.last_seen_tick
+        self.last_seen_tick = tick
+        if resent:
+            # The simulator re-sent a tick nobody answered (it may be a tick between two
+            # updates): a subscriber may have missed our coefficients (e.g. it started
+            # late), so send the latest again.
             if self.last_msg is not None:
                 self.pub.publish(self.last_msg)
             return

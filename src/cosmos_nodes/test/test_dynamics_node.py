@@ -12,7 +12,7 @@ from cosmos_control import load_puma_model, OperationalSpaceModel
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 from cosmos_nodes.common import (CONTROL_QOS, JOINT_NAMES, ns_to_stamp, stamp_to_ns,
                                  STATUS_QOS, TASK_QOS)
-from cosmos_nodes.conversions import decode_task, quaternion_xyzw, vector3
+from cosmos_nodes.conversions import decode_task, hold_task_msg, quaternion_xyzw, vector3
 from cosmos_nodes.dynamics_node import DynamicsNode
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Quaternion
@@ -115,16 +115,66 @@ def test_coefficients_and_task_revisions(harness, urdf_path):
     np.testing.assert_allclose(matrix(msg.omega_tilde, 6)[2, 2], 1.0)
 
 
-def test_only_every_decimation_tick_gets_coefficients(harness):
+def test_only_every_decimation_tick_gets_coefficients_and_resent_ticks_the_latest(harness):
     harness.add(DynamicsNode())
     coefficients = harness.record(DynamicCoefficients, '/dynamics/coefficients', CONTROL_QOS)
     joints = harness.node.create_publisher(JointState, '/joint_states', CONTROL_QOS)
     harness.spin_until(lambda: coefficients, action=lambda: joints.publish(joint_state(0, Q0)),
                        what='the first coefficients')
-    # tick 1 is not a dynamics tick (decimation 2): no answer; tick 2 is
-    harness.spin_for(0.3, action=lambda: joints.publish(joint_state(TICK_NS, Q0)))
+    harness.spin_for(0.2)
+    first_seen = len(coefficients)
+    # tick 1 is not a dynamics tick (decimation 2): no new coefficients the first time
+    joints.publish(joint_state(TICK_NS, Q0))
+    harness.spin_for(0.2)
+    assert len(coefficients) == first_seen
+    # The simulator re-sends a tick nobody answered (lockstep). On a tick between two
+    # updates a servo that missed the coefficients of the tick before needs them again, or
+    # the graph stays frozen there: the latest (tick 0's) are sent again.
+    harness.spin_until(lambda: len(coefficients) > first_seen,
+                       action=lambda: joints.publish(joint_state(TICK_NS, Q0)),
+                       what='the coefficients of tick 0 again for the re-sent tick 1')
     assert {stamp_to_ns(m.header.stamp) for m in coefficients} == {0}
+    # tick 2 is a dynamics tick
     harness.spin_until(lambda: any(stamp_to_ns(m.header.stamp) == 2 * TICK_NS
                                    for m in coefficients),
                        action=lambda: joints.publish(joint_state(2 * TICK_NS, Q0)),
                        what='coefficients of tick 2')
+
+
+def test_a_specification_published_before_the_node_started_is_not_taken(harness, urdf_path):
+    # A restarted dynamics node must not resume the motion of the specification published
+    # before it (README 'Safety'): its reader is volatile, so the publisher's transient-local
+    # history is not replayed to it.
+    expected = OperationalSpaceModel(load_puma_model(urdf_path)).compute(Q0)
+    tasks = harness.node.create_publisher(TaskSpec, '/task_spec', TASK_QOS)
+    old = hold_task_msg(expected.position + np.array([0.0, 0.0, 0.02]), expected.rotation)
+    tasks.publish(old)
+    statuses = harness.record(DiagnosticStatus, '/dynamics/task_status', STATUS_QOS)
+    coefficients = harness.record(DynamicCoefficients, '/dynamics/coefficients', CONTROL_QOS)
+    joints = harness.node.create_publisher(JointState, '/joint_states', CONTROL_QOS)
+    harness.add(DynamicsNode())
+    harness.spin_until(lambda: tasks.get_subscription_count() > 0, what='the node matched')
+    ticks = iter(range(0, 10**6, 2))
+    harness.spin_for(1.0, action=lambda: joints.publish(joint_state(next(ticks) * TICK_NS, Q0)))
+    assert coefficients, 'no coefficients'
+    assert {m.task_revision for m in coefficients} == {1}      # its own hold of the pose
+    assert [s.message for s in statuses] == ['task specification 1 accepted: free_motion']
+    held = decode_task(coefficients[-1].task)
+    np.testing.assert_allclose(held.position_d, expected.position, rtol=0, atol=1e-12)
+    # What is published once it has matched is taken.
+    new = hold_task_msg(expected.position + np.array([0.0, 0.0, 0.01]), expected.rotation)
+    ns_to_stamp(1_234_567_890, new.header.stamp)
+    tasks.publish(new)
+    harness.spin_until(lambda: any(m.task_revision == 2 for m in coefficients),
+                       action=lambda: joints.publish(joint_state(next(ticks) * TICK_NS, Q0)),
+                       what='revision 2')
+    # The same specification again (same stamp: a publisher that saw no decision): the same
+    # decision is published again, and nothing is re-applied (the revision stays 2).
+    harness.spin_until(lambda: len(statuses) == 2, what='the decision on it')
+    tasks.publish(new)
+    harness.spin_until(lambda: len(statuses) == 3, what='the repeated decision')
+    assert statuses[2].message == statuses[1].message == 'task specification 2 accepted: ' \
+        'free_motion'
+    assert [kv.value for kv in statuses[2].values] == [kv.value for kv in statuses[1].values]
+    harness.spin_for(0.3, action=lambda: joints.publish(joint_state(next(ticks) * TICK_NS, Q0)))
+    assert coefficients[-1].task_revision == 2

@@ -317,16 +317,13 @@ class Session:
     # ------------------------------------------------------------------ commands
     def send(self, spec) -> int:
         """Publish a TaskSpec; wait until accepted (ValueError: rejected); return its revision."""
-        before, n_status = self.obs.revision(), len(self.obs.task_status)
         self.run_until(lambda: self.obs.task_pub.get_subscription_count() > 0,
                        'dynamics subscribed to /task_spec')
-        self.obs.task_pub.publish(spec)
-        self.run_until(lambda: self.obs.decision(before, n_status) is not None,
-                       'task specification decided')
-        decision = self.obs.decision(before, n_status)
-        if decision != 'accepted':
-            raise ValueError(f'{self.label}: {decision}')
-        return self.obs.revision()
+        stamp = self.obs.publish_task(spec)
+        try:
+            return self.obs.await_decision(stamp, self.run_until, spec)
+        except ValueError as err:
+            raise ValueError(f'{self.label}: {err}') from None
 
     def publish(self, spec) -> None:
         """Publish a TaskSpec without waiting (time-varying specifications)."""
