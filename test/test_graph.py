@@ -104,3 +104,32 @@ def test_bad_task_spec_is_rejected_and_previous_stays(free_graph):
     assert abs(p[2] - p0[2]) < 1e-3      # the arm did not go for the rejected target
     log = open(f'{graph.log_dir}/dynamics.log').read()
     assert 'task_spec.force_frame' in log
+
+
+def task_spec_cli(*args: str):
+    """Run `task_spec` (python -m cosmos_bringup.task_cli) against the graph; the result."""
+    import subprocess
+    import sys
+    return subprocess.run([sys.executable, '-m', 'cosmos_bringup.task_cli', *args,
+                           '--timeout', '30'], capture_output=True, text=True, timeout=120)
+
+
+def test_task_spec_command_line(free_graph):
+    # What a user runs (scripts/task_spec): accepted -> status 0 and the arm goes there;
+    # rejected by the dynamics node (out of reach) -> status 2 with its reason, arm stays.
+    graph, obs = free_graph
+    obs.run_for(0.1, graph)
+    p0, _ = obs.tip_pose()
+    target = p0 + np.array([0.0, -0.02, 0.02])
+    done = task_spec_cli('move', '--position', *(f'{v:.6f}' for v in target))
+    assert done.returncode == 0, done.stderr
+    assert 'accepted: free_motion' in done.stdout, done.stdout
+    obs.run_for(2.0, graph)
+    p, _ = obs.tip_pose()
+    assert np.linalg.norm(p - target) < 1e-3, p - target
+    far = task_spec_cli('move', '--position', '3.0', '0.0', '0.5')
+    assert far.returncode == 2, (far.returncode, far.stdout, far.stderr)
+    assert 'rejected' in far.stderr and 'task_spec.pose_d' in far.stderr, far.stderr
+    obs.run_for(0.5, graph)
+    p_after, _ = obs.tip_pose()
+    assert np.linalg.norm(p_after - p) < 1e-3

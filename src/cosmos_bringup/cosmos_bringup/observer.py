@@ -97,7 +97,19 @@ class Observer:
             for _ in range(50):         # drain what is ready: one callback per spin_once
                 self.executor.spin_once(timeout_sec=0.0)
 
+    def drain(self, limit: int = 100) -> None:
+        """Take what has queued up while this observer was not spinning (no waiting)."""
+        for _ in range(limit):
+            before = len(self.joint_states)
+            for _ in range(50):
+                self.executor.spin_once(timeout_sec=0.0)
+            # A backlog gives a state on nearly every callback; a running graph, a few.
+            if len(self.joint_states) - before < 10:
+                return
+
     def run_for(self, sim_seconds: float, graph: CosmosGraph, timeout: float = 120.0) -> None:
+        """Spin until sim_seconds of simulated time have passed from the newest state."""
+        self.drain()    # else "now" is the last state taken, maybe seconds old
         target = self.sim_time + sim_seconds
         self.spin_until(lambda: self.sim_time >= target, timeout,
                         f'sim time {target:.3f} s', graph)

@@ -9,6 +9,10 @@ Frames: R0 (base_link), metres, radians, newtons. The specification is checked w
 validation the dynamics node applies before anything is published; a bad one is refused
 with the field, the value and the limit, and nothing is sent. 'force' and 'mode' start from
 the specification in force (read from /dynamics/coefficients) so the rest of it is kept.
+
+Exit status: 0 accepted by the dynamics node (its decision on /dynamics/task_status is
+printed); 2 refused here or rejected by the node (the reason is printed); 1 no graph or no
+decision within --timeout.
 """
 
 from __future__ import annotations
@@ -43,7 +47,9 @@ def force_frame_from_direction(direction) -> np.ndarray:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog='task_spec', description='Publish a COSMOS task specification on /task_spec '
-        '(frames: R0 = base_link; SI units). The specification is validated before it is sent.')
+        '(frames: R0 = base_link; SI units). The specification is validated before it is sent.',
+        epilog='Exit status: 0 accepted; 2 refused or rejected (the reason is printed); 1 no '
+        'graph or no decision within --timeout.')
     sub = parser.add_subparsers(dest='command', required=True)
 
     move = sub.add_parser('move', help='free motion to a finger-tip pose')
@@ -98,6 +104,39 @@ def current_task(node, timeout: float):
     return got[-1]
 
 
+def publish_until_decided(node, spec, timeout: float, republish_s: float = 1.0):
+    """
+    Publish `spec` until the dynamics node decides it; return (accepted, message) or None.
+
+    The decision is the /dynamics/task_status entry carrying the specification's stamp.
+    The dynamics node reads /task_spec volatile, so what reaches it before its reader has
+    matched ours is lost: the same specification (same stamp) goes out again every
+    republish_s, and the node answers a repeat with the decision it made (README 'Safety').
+    """
+    import rclpy
+    from cosmos_interfaces.msg import TaskSpec
+    from cosmos_nodes.common import stamp_to_ns, STATUS_QOS, TASK_QOS
+    from diagnostic_msgs.msg import DiagnosticStatus
+    stamp = str(stamp_to_ns(spec.header.stamp))
+    statuses: List = []
+    node.create_subscription(DiagnosticStatus, '/dynamics/task_status', statuses.append,
+                             STATUS_QOS)
+    pub = node.create_publisher(TaskSpec, '/task_spec', TASK_QOS)
+    deadline = time.monotonic() + timeout
+    while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    last = -math.inf
+    while time.monotonic() < deadline:
+        for status in statuses:
+            if any(kv.key == 'stamp' and kv.value == stamp for kv in status.values):
+                return status.level == DiagnosticStatus.OK, status.message
+        if time.monotonic() - last > republish_s:
+            pub.publish(spec)
+            last = time.monotonic()
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return None
+
+
 def make_spec(args, coeffs) -> 'object':
     from cosmos_interfaces.msg import TaskSpec
     spec = TaskSpec() if coeffs is None else coeffs.task
@@ -147,8 +186,6 @@ def main(argv: Optional[List[str]] = None) -> int:
             parser.error(f'--approach-speed {args.approach_speed}: must be in (0, 0.5] m/s')
 
     import rclpy
-    from cosmos_interfaces.msg import TaskSpec
-    from cosmos_nodes.common import TASK_QOS
     from cosmos_nodes.conversions import decode_task
 
     rclpy.init()
@@ -162,21 +199,17 @@ def main(argv: Optional[List[str]] = None) -> int:
         except ValueError as err:
             print(f'task_spec: refused, nothing published: {err}', file=sys.stderr)
             return 2
-        pub = node.create_publisher(TaskSpec, '/task_spec', TASK_QOS)
-        deadline = time.monotonic() + args.timeout
-        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
-            rclpy.spin_once(node, timeout_sec=0.05)
-        pub.publish(spec)
-        # Wait until the dynamics node has taken it (the revision moves on).
-        revision = coeffs.task_revision
-        while time.monotonic() < deadline:
-            latest = current_task(node, max(0.1, deadline - time.monotonic()))
-            if latest.task_revision != revision:
-                print(f'task_spec: accepted as revision {latest.task_revision}')
-                return 0
-        print('task_spec: published, but the dynamics node did not take it (see its log)',
-              file=sys.stderr)
-        return 1
+        decision = publish_until_decided(node, spec, args.timeout)
+        if decision is None:
+            print(f'task_spec: published, but no decision from the dynamics node within '
+                  f'{args.timeout} s (see its log)', file=sys.stderr)
+            return 1
+        accepted, message = decision
+        if not accepted:
+            print(f'task_spec: {message}', file=sys.stderr)
+            return 2
+        print(f'task_spec: {message}')
+        return 0
     except TimeoutError as err:
         print(f'task_spec: {err}', file=sys.stderr)
         return 1
