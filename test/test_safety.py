@@ -94,6 +94,22 @@ def assert_under_control(obs, graph, seconds: float = 0.5) -> None:
     assert np.linalg.norm(p2 - target) < 1e-3, p2 - target
 
 
+def inject_until(obs, graph, pub, make_bad, seen, tries: int = 40) -> None:
+    """
+    Publish make_bad(tick) (marked INJECTED) every 50 ms of sim time until seen() holds.
+
+    The readers keep one sample (depth 1): the next good one may replace an injected sample
+    before it is read, so it is sent again, at most `tries` times; the caller asserts seen().
+    """
+    for _ in range(tries):
+        bad = make_bad(tick_now(obs))
+        bad.header.frame_id = INJECTED
+        pub.publish(bad)
+        obs.run_for(0.05, graph)
+        if seen():
+            return
+
+
 def touch_table(obs, graph, newtons: float = 10.0) -> None:
     p0, R0 = obs.tip_pose()
     obs.send_task(force_spec(newtons, [0.0, 0.0, -1.0], p0, R0, mode='impact_transition',
@@ -221,15 +237,7 @@ def test_bad_samples_are_dropped_counted_and_named(make_graph, topic, reader, wo
         def named():
             return [s for s in obs.diagnostics[n_diag:] if s.name == reader
                     and topic in s.message and word[kind] in s.message]
-        # The readers keep one sample (depth 1): the next good one may replace an injected
-        # sample before it is read, so it is sent again (50 ms apart) until it is named.
-        for _ in range(40):
-            bad = getattr(BadSample, kind)(store[-1], tick_now(obs))
-            bad.header.frame_id = INJECTED
-            pub.publish(bad)
-            obs.run_for(0.05, graph)
-            if named():
-                break
+        inject_until(obs, graph, pub, lambda k: getattr(BadSample, kind)(store[-1], k), named)
         assert named(), f'{reader} did not name the bad {kind} sample on {topic}'
         if kind in holds:
             reason = safety.wait_hold()
@@ -240,13 +248,8 @@ def test_bad_samples_are_dropped_counted_and_named(make_graph, topic, reader, wo
             assert not safety.holding, safety.states[-1].message   # counted, no hold
     # Wrong joint names in the simulator's own stream are refused the same way.
     n_diag = len(obs.diagnostics)
-    for _ in range(40):
-        bad = BadSample.wrong_names(store[-1], tick_now(obs))
-        bad.header.frame_id = INJECTED
-        pub.publish(bad)
-        obs.run_for(0.05, graph)
-        if safety.diagnostics_since(n_diag, "expected ['joint1'"):
-            break
+    inject_until(obs, graph, pub, lambda k: BadSample.wrong_names(store[-1], k),
+                 lambda: safety.diagnostics_since(n_diag, "expected ['joint1'"))
     assert safety.diagnostics_since(n_diag, "expected ['joint1'"), obs.diagnostics[-3:]
     assert_under_control(obs, graph)
     assert assert_torques_safe(obs) > 100
@@ -298,13 +301,7 @@ def test_bad_sensor_and_coefficient_samples_are_named(make_graph, topic, reader,
         def named():
             return [s for s in obs.diagnostics[n_diag:] if s.name == reader
                     and topic.lstrip('/') in s.message and word in s.message]
-        for _ in range(40):     # depth 1: sent again (50 ms apart) until it is read
-            bad = spoil(template(), kind, tick_now(obs))
-            bad.header.frame_id = INJECTED
-            pub.publish(bad)
-            obs.run_for(0.05, graph)
-            if named():
-                break
+        inject_until(obs, graph, pub, lambda k: spoil(template(), kind, k), named)
         assert named(), f'{reader} did not name the bad {kind} sample on {topic}'
     obs.run_for(0.2, graph)
     assert not safety.holding, safety.states[-1].message   # single bad samples: no hold

@@ -11,9 +11,8 @@ its own) with the same message naming a task_spec field, and accepts every valid
 
 from __future__ import annotations
 
-import time
-
 from conftest import config_params, start_graph, URDF
+from cosmos_bringup.specs import find_decision, Resender
 from cosmos_control import load_puma_model, OperationalSpaceModel, TaskLimits, validate_task
 from cosmos_interfaces.msg import TaskSpec
 from cosmos_nodes.common import CONTROL_QOS, JOINT_NAMES, ns_to_stamp, stamp_to_ns
@@ -54,25 +53,18 @@ class Feeder:
         """Publish spec with a unique stamp; return the node's decision (DiagnosticStatus)."""
         self.count += 1
         spec.header.stamp.sec = self.count
-        stamp = str(stamp_to_ns(spec.header.stamp))
-        last = [time.monotonic()]
-        self.obs.task_pub.publish(spec)
-
-        def answer():
-            return next((s for s in self.obs.task_status if any(
-                kv.key == 'stamp' and kv.value == stamp for kv in s.values)), None)
+        stamp = stamp_to_ns(spec.header.stamp)
+        # The node reads /task_spec volatile: a sample sent before its reader matched ours
+        # is lost, so it is sent again (same stamp: decided once, repeats answered).
+        resend = Resender(self.obs.task_pub, spec)      # the first send is due at once
 
         def answered() -> bool:
-            # The node reads /task_spec volatile: a sample sent before its reader matched
-            # ours is lost, so send it again (same stamp: decided once, repeats answered).
-            if answer() is not None:
+            if find_decision(self.obs.task_status, stamp) is not None:
                 return True
-            if time.monotonic() - last[0] > 1.0:
-                self.obs.task_pub.publish(spec)
-                last[0] = time.monotonic()
+            resend.poll()
             return False
         self.obs.spin_until(answered, 20.0, f'decision on spec {stamp}', self.graph)
-        return answer()
+        return find_decision(self.obs.task_status, stamp)
 
 
 @pytest.fixture(scope='module')

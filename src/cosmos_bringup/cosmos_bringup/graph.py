@@ -132,15 +132,28 @@ class CosmosGraph:
         by_exe = {n[1]: n for n in NODES}
         for exe in order:
             package, executable, _ = by_exe[exe]
-            log_path = os.path.join(self.log_dir, f'{executable}.log')
-            log = open(log_path, 'w')
-            env = node_environment(self.env)
+            self.processes.append(self._spawn(package, executable))
+        return self
+
+    def _spawn(self, package: str, executable: str, banner: Optional[str] = None
+               ) -> GraphProcess:
+        """
+        Start one node in a session of its own; its log to <log_dir>/<executable>.log.
+
+        banner: append to the log after this line (a restart), else start the log afresh.
+        """
+        log_path = os.path.join(self.log_dir, f'{executable}.log')
+        log = open(log_path, 'w' if banner is None else 'a')
+        try:
+            if banner is not None:
+                log.write(f'\n{banner}\n')
+                log.flush()
             popen = subprocess.Popen(self.command(package, executable), stdout=log,
                                      stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                     start_new_session=True, env=env)
+                                     start_new_session=True, env=node_environment(self.env))
+        finally:
             log.close()
-            self.processes.append(GraphProcess(executable, popen, log_path))
-        return self
+        return GraphProcess(executable, popen, log_path)
 
     def check_alive(self) -> None:
         for proc in self.processes:
@@ -266,18 +279,8 @@ class CosmosGraph:
                 os.killpg(proc.popen.pid, signal.SIGKILL)   # children that outlived it
             except (ProcessLookupError, PermissionError):
                 pass
-        log_path = os.path.join(self.log_dir, f'{executable}.log')
-        log = open(log_path, 'a')
-        log.write(f'\n--- CosmosGraph.restart({executable!r}) ---\n')
-        log.flush()
-        env = node_environment(self.env)
-        try:
-            popen = subprocess.Popen(self.command(package, executable), stdout=log,
-                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                     start_new_session=True, env=env)
-        finally:
-            log.close()
-        new = GraphProcess(executable, popen, log_path)
+        new = self._spawn(package, executable,
+                          banner=f'--- CosmosGraph.restart({executable!r}) ---')
         if index is None:
             self.processes.append(new)
         else:

@@ -12,6 +12,7 @@ import time
 from typing import Callable, Dict, List, Optional, Tuple
 
 from cosmos_bringup.graph import CosmosGraph, share_dir
+from cosmos_bringup.specs import find_decision, Resender
 from cosmos_control import load_puma_model, OperationalSpaceModel
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 from cosmos_nodes.common import (ns_to_stamp, SAFETY_RESET_SERVICE, SAFETY_STATE_QOS,
@@ -139,12 +140,11 @@ class Observer:
 
         (accepted, message, revision) once /dynamics/task_status reports it, else None.
         """
-        for status in self.task_status:
-            values = {kv.key: kv.value for kv in status.values}
-            if values.get('stamp') == str(stamp_ns):
-                return (status.level == DiagnosticStatus.OK, status.message,
-                        int(values.get('revision', -1)))
-        return None
+        status = find_decision(self.task_status, stamp_ns)
+        if status is None:
+            return None
+        revision = next((kv.value for kv in status.values if kv.key == 'revision'), -1)
+        return status.level == DiagnosticStatus.OK, status.message, int(revision)
 
     def send_task(self, spec: TaskSpec, graph: CosmosGraph, expect_accept: bool = True,
                   timeout: float = 30.0) -> int:
@@ -170,20 +170,16 @@ class Observer:
         Wait for the decision on a published specification (send_task); its revision.
 
         With `spec` (the published one), it is published again every republish_s of wall
-        time until a decision comes: the dynamics node reads /task_spec volatile, so what
-        reaches it before its reader has matched is lost, and a long-lived publisher may
-        count as matched the reader of a dynamics node that was killed (until its
-        participant's lease ends). The node decides a stamp once and answers a repeat with
-        the same decision.
+        time until a decision comes (specs.Resender).
         """
-        last = [time.monotonic()]
+        resend = None if spec is None else Resender(self.task_pub, spec, republish_s,
+                                                    sent=True)
 
         def decided() -> bool:
             if self.decision(stamp_ns) is not None:
                 return True
-            if spec is not None and time.monotonic() - last[0] > republish_s:
-                self.task_pub.publish(spec)
-                last[0] = time.monotonic()
+            if resend is not None:
+                resend.poll()
             return False
         wait(decided, 'task specification decided')
         accepted, message, revision = self.decision(stamp_ns)

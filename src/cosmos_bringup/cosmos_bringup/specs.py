@@ -7,7 +7,9 @@ force (paper, section 2).
 
 from __future__ import annotations
 
-from typing import Optional, Sequence
+import math
+import time
+from typing import Iterable, Optional, Sequence
 
 from cosmos_control import force_frame_from_normal
 from cosmos_interfaces.msg import TaskSpec
@@ -61,3 +63,41 @@ def force_spec(newtons: float, direction: Sequence[float], position: Sequence[fl
     spec.sigma_f = [int(v) for v in sigma_f]
     _set_vec(spec.wrench_d.force, newtons * R_f[:, 2])
     return spec
+
+
+# --------------------------------------------------------------- publishing and the decision
+def find_decision(statuses: Iterable, stamp_ns: int):
+    """
+    Return the dynamics node's decision on the specification stamped stamp_ns, or None.
+
+    statuses: the /dynamics/task_status messages received (diagnostic_msgs/DiagnosticStatus;
+    level OK = accepted, values 'revision' and 'stamp'). Found by stamp: a restarted
+    dynamics node counts its revisions from 1 again, so a revision is no mark to wait past.
+    """
+    stamp = str(stamp_ns)
+    for status in statuses:
+        if any(kv.key == 'stamp' and kv.value == stamp for kv in status.values):
+            return status
+    return None
+
+
+class Resender:
+    """
+    Publish a specification again every period_s of wall time while its decision is awaited.
+
+    The dynamics node reads /task_spec volatile, so what reaches it before its reader has
+    matched is lost, and a long-lived publisher may count as matched the reader of a
+    dynamics node that was killed (until its participant's lease ends). The node decides a
+    stamp once and answers a repeat with the same decision (README 'Safety').
+    sent: the caller has just published it (the first send is then due after period_s).
+    """
+
+    def __init__(self, pub, spec, period_s: float = 1.0, sent: bool = False) -> None:
+        self.pub, self.spec, self.period_s = pub, spec, period_s
+        self.last = time.monotonic() if sent else -math.inf
+
+    def poll(self) -> None:
+        """Publish now if period_s has passed since the last send."""
+        if time.monotonic() - self.last > self.period_s:
+            self.pub.publish(self.spec)
+            self.last = time.monotonic()

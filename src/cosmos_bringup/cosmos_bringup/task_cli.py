@@ -108,16 +108,16 @@ def publish_until_decided(node, spec, timeout: float, republish_s: float = 1.0):
     """
     Publish `spec` until the dynamics node decides it; return (accepted, message) or None.
 
-    The decision is the /dynamics/task_status entry carrying the specification's stamp.
-    The dynamics node reads /task_spec volatile, so what reaches it before its reader has
-    matched ours is lost: the same specification (same stamp) goes out again every
-    republish_s, and the node answers a repeat with the decision it made (README 'Safety').
+    The decision is the /dynamics/task_status entry carrying the specification's stamp;
+    the same specification (same stamp) goes out again every republish_s until it comes
+    (specs.Resender: the dynamics node reads /task_spec volatile).
     """
     import rclpy
+    from cosmos_bringup.specs import find_decision, Resender
     from cosmos_interfaces.msg import TaskSpec
     from cosmos_nodes.common import stamp_to_ns, STATUS_QOS, TASK_QOS
     from diagnostic_msgs.msg import DiagnosticStatus
-    stamp = str(stamp_to_ns(spec.header.stamp))
+    stamp = stamp_to_ns(spec.header.stamp)
     statuses: List = []
     node.create_subscription(DiagnosticStatus, '/dynamics/task_status', statuses.append,
                              STATUS_QOS)
@@ -125,14 +125,12 @@ def publish_until_decided(node, spec, timeout: float, republish_s: float = 1.0):
     deadline = time.monotonic() + timeout
     while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
         rclpy.spin_once(node, timeout_sec=0.05)
-    last = -math.inf
+    resend = Resender(pub, spec, republish_s)
     while time.monotonic() < deadline:
-        for status in statuses:
-            if any(kv.key == 'stamp' and kv.value == stamp for kv in status.values):
-                return status.level == DiagnosticStatus.OK, status.message
-        if time.monotonic() - last > republish_s:
-            pub.publish(spec)
-            last = time.monotonic()
+        status = find_decision(statuses, stamp)
+        if status is not None:
+            return status.level == DiagnosticStatus.OK, status.message
+        resend.poll()
         rclpy.spin_once(node, timeout_sec=0.05)
     return None
 

@@ -284,6 +284,22 @@ class HoldRequester:
     def clear(self) -> None:
         self.last_reason = None
 
+    def drop(self, monitor, problem: str, label: str = '') -> None:
+        """
+        Drop a bad sample: log it (throttled), count it, report it on /diagnostics.
+
+        ``monitor`` is the input's SampleMonitor; its max_consecutive bad samples in a row
+        request the hold.
+        """
+        prefix = f'{label}: ' if label else ''
+        self._node.get_logger().warning(f'{prefix}sample dropped: {problem}',
+                                        throttle_duration_sec=1.0)
+        too_many = monitor.bad(problem)
+        self._status.report(Status.WARN, f'{prefix}bad sample dropped ({monitor.total} so '
+                            f'far): {problem}')
+        if too_many:
+            self.request(monitor.describe())
+
 
 def joint_state_problem(msg, last) -> Optional[str]:
     """

@@ -36,12 +36,11 @@ from collections import OrderedDict
 from cosmos_control import load_model, OperationalSpaceModel, SampleMonitor, TaskLimits
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 from cosmos_nodes.common import (check_rates, CONTROL_QOS, decimation, declare_parameters,
-                                 guarded, HoldRequester, in_range, JOINT_NAMES,
+                                 guarded, HoldRequester, in_range,
                                  joint_state_problem, model_specs, ParamSpec, period_ns, positive,
                                  SAFETY_STATE_QOS, SAFETY_STATE_TOPIC, shared_rate_specs,
                                  stamp_to_ns, Status, STATUS_QOS, TASK_READER_QOS, tick_of)
-from cosmos_nodes.conversions import (coefficients_to_msg, decode_task, hold_task_msg,
-                                      joint_vector)
+from cosmos_nodes.conversions import coefficients_to_msg, decode_task, hold_task_msg
 from cosmos_nodes.timing import TickRecorder
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 import numpy as np
@@ -182,13 +181,7 @@ class DynamicsNode(Node):
     def on_joint_state(self, msg: JointState) -> None:
         problem = joint_state_problem(msg, self.joint_msg)
         if problem is not None:
-            self.get_logger().warning(f'/joint_states: sample dropped: {problem}',
-                                      throttle_duration_sec=1.0)
-            self.status.report(Status.WARN, f'/joint_states: bad sample dropped '
-                               f'({self.monitor.total + 1} so far): {problem}')
-            if self.monitor.bad(problem):
-                self.holds.request(self.monitor.describe())
-            return
+            return self.holds.drop(self.monitor, problem, '/joint_states')
         self.monitor.good()
         self.joint_msg = msg
         tick = tick_of(msg.header.stamp, self.period_ns)
@@ -205,7 +198,7 @@ class DynamicsNode(Node):
             return
         if not due:
             return
-        q = joint_vector(msg, 'position', JOINT_NAMES, msg.position)
+        q = np.asarray(msg.position, dtype=float)    # checked above (joint_state_problem)
         coeffs = self.osm.compute(q)
         if self.task_msg is None or self.holding:
             # Before any user specification, and during the safe hold: free motion holding

@@ -29,10 +29,10 @@ from __future__ import annotations
 from cosmos_control import load_model, OperationalSpaceModel, SampleMonitor
 from cosmos_control.sensing import BiasEstimator, ForceRateEstimator, LowPassFilter, wrench_to_base
 from cosmos_nodes.common import (check_rates, CONTROL_QOS, declare_parameters, guarded,
-                                 HoldRequester, in_range, JOINT_NAMES, joint_state_problem,
+                                 HoldRequester, in_range, joint_state_problem,
                                  model_specs, one_of, ParamSpec, period_ns, positive, run_node,
                                  shared_rate_specs, stamp_to_ns, Status, tick_of)
-from cosmos_nodes.conversions import array_to_wrench, joint_vector, wrench_to_array
+from cosmos_nodes.conversions import array_to_wrench, wrench_to_array
 from cosmos_nodes.timing import TickRecorder
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
@@ -167,14 +167,10 @@ class ForceSensorNode(Node):
 
     def bad_sample(self, tick, problem: str) -> None:
         """Drop a bad input and count it once per tick; several in a row: hold."""
-        self.get_logger().warning(f'sample dropped: {problem}', throttle_duration_sec=1.0)
         if tick is not None and tick == self.bad_tick:
             return      # the same sample re-sent
         self.bad_tick = tick
-        self.status.report(Status.WARN, f'bad sample dropped ({self.monitor.total + 1} so '
-                           f'far): {problem}')
-        if self.monitor.bad(problem):
-            self.holds.request(self.monitor.describe())
+        self.holds.drop(self.monitor, problem)
 
     def on_joint_state(self, msg: JointState) -> None:
         problem = joint_state_problem(msg, self.joint_msg)
@@ -198,7 +194,7 @@ class ForceSensorNode(Node):
         if self.params['lockstep'] and tick_of(raw.header.stamp, self.period_ns) != tick:
             return
         reading = self.bias.update(self.readings[source])
-        q = joint_vector(self.joint_msg, 'position', JOINT_NAMES, self.joint_msg.position)
+        q = np.asarray(self.joint_msg.position, dtype=float)    # checked on arrival
         p_sensor, R_sensor = self.frames[source].contact_pose(q)
         p_contact, _ = self.contact.contact_pose(q)
         if source == 'finger':

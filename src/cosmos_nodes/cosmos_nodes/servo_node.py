@@ -49,7 +49,7 @@ from cosmos_nodes.common import (check_rates, CONTROL_QOS, decimation, declare_p
                                  joint_state_problem, model_specs, non_negative, one_of,
                                  ParameterError, ParamSpec, period_ns, positive, run_node,
                                  shared_rate_specs, stamp_to_ns, Status, tick_of)
-from cosmos_nodes.conversions import (coefficients_from_msg, decode_task, joint_vector,
+from cosmos_nodes.conversions import (coefficients_from_msg, decode_task,
                                       SerializedCoefficients, wrench_to_array)
 from cosmos_nodes.timing import TickRecorder
 from geometry_msgs.msg import WrenchStamped
@@ -211,14 +211,7 @@ class ServoNode(Node):
     # ------------------------------------------------------------------ inputs
     def bad_sample(self, topic: str, problem: str) -> None:
         """Drop a bad sample and count it; several in a row: request the hold."""
-        monitor = self.monitors[topic]
-        self.get_logger().warning(f'{topic}: sample dropped: {problem}',
-                                  throttle_duration_sec=1.0)
-        too_many = monitor.bad(problem)
-        self.status.report(Status.WARN, f'{topic}: bad sample dropped ({monitor.total} so '
-                           f'far): {problem}')
-        if too_many:
-            self.holds.request(monitor.describe())
+        self.holds.drop(self.monitors[topic], problem, topic)
 
     def on_callback_error(self, err: Exception) -> None:
         """Request the hold after an exception in a callback (guarded): the graph holds."""
@@ -340,8 +333,9 @@ class ServoNode(Node):
 
     def compute(self, tick: int) -> JointState:
         js = self.joint_msg
-        q = joint_vector(js, 'position', JOINT_NAMES, js.position)
-        qd = joint_vector(js, 'velocity', JOINT_NAMES, js.velocity)
+        # Names, sizes and finiteness were checked on arrival (joint_state_problem).
+        q = np.asarray(js.position, dtype=float)
+        qd = np.asarray(js.velocity, dtype=float)
         c = self.coeffs
         if self.coeff_msg.task_revision != self.task_revision:
             # .task deserializes the TaskSpec (SerializedCoefficients): on a new revision only.
