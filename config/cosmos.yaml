@@ -9,6 +9,9 @@
     servo_rate_hz: 200.0        # COSMOS low-level servos, 200 Hz
     dynamics_rate_hz: 100.0     # COSMOS high-level dynamics, 100 Hz
     lockstep: true              # the simulator waits for every torque contribution of a tick
+    # SCHED_FIFO priority of each process (0: the normal scheduler). Needs CAP_SYS_NICE (or
+    # an RLIMIT_RTPRIO); without it a node warns and runs normally. README 'Performance'.
+    realtime_priority: 0
 
 puma_sim:
   ros__parameters:

@@ -27,7 +27,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from typing import Dict, List, Optional
+from typing import Dict, List, Optional, Tuple
 
 from cosmos_nodes.timing import ENV_VAR, TickRecorder
 import numpy as np
@@ -234,21 +234,37 @@ def analyse(records: Dict[str, np.ndarray], window: Window, rate_hz: float,
 
 # ----------------------------------------------------------------------------- runs
 
-def graph_overrides(rate_hz: float, dynamics_hz: float, lockstep: bool) -> dict:
+#: Graph node -> bench_limit role; the dynamics node is the one off the tick's critical path.
+ROLE_OF = {'puma_sim': 'sim', 'force_sensor': 'sensor', 'dynamics': 'dynamics',
+           'position_servo': 'position_servo', 'orientation_servo': 'orientation_servo'}
+
+
+def priority_of(role: str, priority: Tuple[int, int]) -> int:
+    """realtime_priority of a node or role: priority = (critical path, dynamics)."""
+    return priority[1] if role == 'dynamics' else priority[0]
+
+
+def graph_overrides(rate_hz: float, dynamics_hz: float, lockstep: bool,
+                    priority: Tuple[int, int] = (0, 0)) -> dict:
     """Parameter overrides of config/cosmos.yaml for one benchmark run."""
-    return {'/**': {'servo_rate_hz': float(rate_hz), 'dynamics_rate_hz': float(dynamics_hz),
-                    'lockstep': bool(lockstep)}}
+    overrides = {'/**': {'servo_rate_hz': float(rate_hz),
+                         'dynamics_rate_hz': float(dynamics_hz), 'lockstep': bool(lockstep)}}
+    for node in ROLE_OF:
+        if priority_of(node, priority):
+            overrides[node] = {'realtime_priority': priority_of(node, priority)}
+    return overrides
 
 
 def run_graph(rate_hz: float, dynamics_hz: float, lockstep: bool, warmup: float,
-              seconds: float, executor: str, log_dir: str) -> dict:
+              seconds: float, executor: str, log_dir: str,
+              priority: Tuple[int, int] = (0, 0)) -> dict:
     """Start the five nodes, measure a window without observing them, stop, analyse."""
     import rclpy
 
     from cosmos_bringup.graph import CosmosGraph
     timing_dir = tempfile.mkdtemp(prefix='timing_', dir=log_dir)
     env = dict(os.environ, COSMOS_EXECUTOR=executor, **{ENV_VAR: timing_dir})
-    graph = CosmosGraph(overrides=graph_overrides(rate_hz, dynamics_hz, lockstep),
+    graph = CosmosGraph(overrides=graph_overrides(rate_hz, dynamics_hz, lockstep, priority),
                         log_dir=os.path.join(log_dir, os.path.basename(timing_dir)), env=env)
     node = rclpy.create_node('cosmos_benchmark')
     try:
@@ -274,7 +290,7 @@ def run_graph(rate_hz: float, dynamics_hz: float, lockstep: bool, warmup: float,
 
 
 def run_limit(rate_hz: float, decimation: int, warmup: float, seconds: float,
-              executor: str, log_dir: str) -> dict:
+              executor: str, log_dir: str, priority: Tuple[int, int] = (0, 0)) -> dict:
     """Run the bare rclpy ping-pong (bench_limit) in lockstep and measure it the same way."""
     from cosmos_bringup.bench_limit import ROLES
     timing_dir = tempfile.mkdtemp(prefix='limit_', dir=log_dir)
@@ -287,7 +303,8 @@ def run_limit(rate_hz: float, decimation: int, warmup: float, seconds: float,
             log = open(os.path.join(timing_dir, f'{role}.log'), 'w')
             procs.append(subprocess.Popen(
                 [sys.executable, '-m', 'cosmos_bringup.bench_limit', role, '--rate',
-                 str(rate_hz), '--decimation', str(decimation)],
+                 str(rate_hz), '--decimation', str(decimation),
+                 '--realtime-priority', str(priority_of(role, priority))],
                 stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env,
                 start_new_session=True))
             log.close()

@@ -7,6 +7,7 @@ sizes, topics, QoS) along the same hops and with the same lockstep rule as the g
 
     sim --joint_states, finger raw--> sensor --wrench--> servo x2 --torque--> sim
     sim --joint_states--> dynamics --coefficients (every decimation ticks)--> servo x2
+                                     (used from the next tick on: common.coefficients_due)
 
 The servos take the coefficients raw and read them from the bytes, as the COSMOS servos do.
 
@@ -27,8 +28,9 @@ import sys
 import time
 
 from cosmos_interfaces.msg import DynamicCoefficients
-from cosmos_nodes.common import (CONTROL_QOS, JOINT_NAMES, make_executor, ns_to_stamp, spin,
-                                 tick_of)
+from cosmos_nodes.common import (coefficients_due, CONTROL_QOS, DYNAMICS_JOINT_QOS,
+                                 JOINT_NAMES, make_executor, ns_to_stamp,
+                                 set_realtime_priority, spin, tick_of)
 from cosmos_nodes.conversions import hold_task_msg, SerializedCoefficients
 from cosmos_nodes.timing import TickRecorder
 from geometry_msgs.msg import WrenchStamped
@@ -185,7 +187,7 @@ class LimitNode(Node):
         self.pub = self.create_publisher(DynamicCoefficients, '/dynamics/coefficients',
                                          CONTROL_QOS)
         self.create_subscription(JointState, '/joint_states', self.on_dynamics_joint,
-                                 CONTROL_QOS)
+                                 DYNAMICS_JOINT_QOS)
 
     def on_dynamics_joint(self, msg: JointState) -> None:
         tick = tick_of(msg.header.stamp, self.period_ns)
@@ -207,6 +209,7 @@ class LimitNode(Node):
     # ------------------------------------------------------------------ servo
     def _setup_servo(self, resend_s: float) -> None:
         self.coeff = None
+        self.coeffs = {}
         self.wrench = None
         self.last = None
         self.pub = self.create_publisher(JointState, f'/{self.role}/torque', CONTROL_QOS)
@@ -223,6 +226,9 @@ class LimitNode(Node):
 
     def on_coefficients(self, data: bytes) -> None:
         self.coeff = SerializedCoefficients(data)
+        self.coeffs[tick_of(self.coeff.header.stamp, self.period_ns)] = self.coeff
+        while len(self.coeffs) > 3:     # as the servos: the last few by tick
+            self.coeffs.pop(next(iter(self.coeffs)))
         self.servo_answer(False)
 
     def on_wrench(self, msg: WrenchStamped) -> None:
@@ -237,7 +243,7 @@ class LimitNode(Node):
             if resend:
                 self.pub.publish(self.last[1])
             return
-        if (tick_of(self.coeff.header.stamp, self.period_ns) != tick - tick % self.decimation
+        if (coefficients_due(tick, self.decimation) not in self.coeffs
                 or tick_of(self.wrench.header.stamp, self.period_ns) != tick):
             return
         out = JointState()
@@ -260,11 +266,19 @@ def main(argv=None) -> int:
     parser.add_argument('--decimation', type=int, default=2,
                         help='ticks per coefficient message')
     parser.add_argument('--resend', type=float, default=0.02, help='resend period, s')
+    parser.add_argument('--realtime-priority', type=int, default=0,
+                        help='SCHED_FIFO priority of the process, as the nodes use their '
+                        'realtime_priority parameter (0: normal scheduling)')
     args, ros_args = parser.parse_known_args(argv)
+    if not 0 <= args.realtime_priority <= 98:
+        parser.error(f'--realtime-priority = {args.realtime_priority}: must be in [0, 98]')
     rclpy.init(args=[sys.argv[0]] + ros_args)
     node = None
     try:
         node = LimitNode(args.role, args.rate, args.decimation, args.resend)
+        problem = set_realtime_priority(args.realtime_priority)
+        if problem is not None:
+            node.get_logger().warning(problem)
         executor = make_executor()
         executor.add_node(node)
         spin(executor)

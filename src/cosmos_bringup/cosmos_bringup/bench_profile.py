@@ -54,7 +54,8 @@ def summarise(path: str, top: int = 12) -> Dict[str, List[Tuple[float, str]]]:
 
 
 def profile_graph(rate_hz: float, dynamics_hz: float, warmup: float, seconds: float,
-                  executor: str, log_dir: str) -> Dict[str, dict]:
+                  executor: str, log_dir: str, priority: Tuple[int, int] = (0, 0)
+                  ) -> Dict[str, dict]:
     """Run the lockstep graph under py-spy; return {node: summary}."""
     import rclpy
 
@@ -65,7 +66,7 @@ def profile_graph(rate_hz: float, dynamics_hz: float, warmup: float, seconds: fl
         raise RuntimeError('--profile needs py-spy on PATH (pip install py-spy)')
     out_dir = tempfile.mkdtemp(prefix='profile_', dir=log_dir)
     env = dict(os.environ, COSMOS_EXECUTOR=executor)
-    graph = CosmosGraph(overrides=graph_overrides(rate_hz, dynamics_hz, True),
+    graph = CosmosGraph(overrides=graph_overrides(rate_hz, dynamics_hz, True, priority),
                         log_dir=os.path.join(out_dir, 'logs'), env=env)
     node = rclpy.create_node('cosmos_benchmark_profile')
     spies = []

@@ -143,6 +143,14 @@ def table(results: dict) -> str:
                      f'{_fmt(10.0 * rt["cpu_total_pct"] / rate)}; '
                      f'{_fmt(rt["machine_busy_pct"], 0)} ({_fmt(rt.get("steal_pct"), 0)})',
                      '', '', '', ''])
+    prio = results.get('realtime_priority') or {}
+    if prio.get('critical_path') or prio.get('dynamics'):
+        rows.insert(0, ['graph and limit', 'scheduling (realtime_priority)',
+                        f'SCHED_FIFO {prio["critical_path"]}, dynamics {prio["dynamics"]}',
+                        '', '', '', ''])
+    elif any(k in results for k in ('lockstep', 'limit', 'realtime')):
+        rows.insert(0, ['graph and limit', 'scheduling (realtime_priority)',
+                        'normal (0)', '', '', '', ''])
     header = ['what', 'quantity', 'measured', 'reference', 'ratio', 'target', 'met']
     lines = ['| ' + ' | '.join(header) + ' |', '|' + '---|' * len(header)]
     lines += ['| ' + ' | '.join(r) + ' |' for r in rows]
@@ -180,6 +188,13 @@ def main(argv=None) -> int:
     parser.add_argument('--skip', action='append', default=[],
                         choices=('library', 'limit', 'lockstep', 'realtime'),
                         help='leave a section out (may be repeated)')
+    parser.add_argument('--realtime-priority', type=int, default=0,
+                        help='SCHED_FIFO priority of the processes of the graph and of the '
+                        'limit (their realtime_priority parameter; 0: normal scheduling, the '
+                        'default)')
+    parser.add_argument('--dynamics-priority', type=int, default=None,
+                        help='that of the dynamics node, which is off the critical path of a '
+                        'tick (default: one below --realtime-priority)')
     parser.add_argument('--output-dir', default=os.path.join('results', 'benchmark'),
                         help='where the JSON goes (default results/benchmark)')
     args = parser.parse_args(argv)
@@ -187,6 +202,12 @@ def main(argv=None) -> int:
             or min(args.realtime_rates) <= 0 or args.repeat < 1):
         parser.error('--seconds and the rates must be > 0, --warmup and --wait-quiet >= 0, '
                      '--repeat >= 1')
+    if args.dynamics_priority is None:
+        args.dynamics_priority = max(args.realtime_priority - 1, 0)
+    for flag, value in (('--realtime-priority', args.realtime_priority),
+                        ('--dynamics-priority', args.dynamics_priority)):
+        if not 0 <= value <= 98:
+            parser.error(f'{flag} = {value}: must be in [0, 98]')
 
     import rclpy
 
@@ -202,7 +223,9 @@ def main(argv=None) -> int:
                'machine': {'cpus': os.cpu_count(), 'python': platform.python_version(),
                            'loadavg_before': load_before,
                            'ros_domain_id': os.environ.get('ROS_DOMAIN_ID', '0')},
-               'targets': TARGETS, 'log_dir': log_dir}
+               'targets': TARGETS, 'log_dir': log_dir,
+               'realtime_priority': {'critical_path': args.realtime_priority,
+                                     'dynamics': args.dynamics_priority}}
     decimation = 2
     other = 'single' if args.executor == 'events' else 'events'
 
@@ -220,7 +243,8 @@ def main(argv=None) -> int:
         results['library'] = bench_library.run(share_dir() + '/urdf/puma560.urdf')
     rclpy.init()
     try:
-        window = {'warmup': args.warmup, 'seconds': args.seconds, 'log_dir': log_dir}
+        window = {'warmup': args.warmup, 'seconds': args.seconds, 'log_dir': log_dir,
+                  'priority': (args.realtime_priority, args.dynamics_priority)}
         # Alternating limit and graph runs; the best of each is the least disturbed one.
         for attempt in range(args.repeat):
             if 'limit' not in args.skip:

@@ -38,6 +38,15 @@ CONTROL_QOS = QoSProfile(
     depth=1,
     durability=DurabilityPolicy.VOLATILE,
 )
+# The dynamics node's /joint_states reader keeps two: it is off the tick's critical path
+# (coefficients_due), so the simulator may publish tick k+1 before the node has taken tick k;
+# with one, an update tick's state would be replaced and its coefficients never computed.
+DYNAMICS_JOINT_QOS = QoSProfile(
+    reliability=ReliabilityPolicy.BEST_EFFORT,
+    history=HistoryPolicy.KEEP_LAST,
+    depth=2,
+    durability=DurabilityPolicy.VOLATILE,
+)
 # Task specifications: RELIABLE, depth 1. Publishers are TRANSIENT_LOCAL (readers that
 # want the last one, e.g. a recorder, get it). The dynamics node reads them VOLATILE
 # (compatible; DDS then delivers nothing published before the reader matched), so a
@@ -93,6 +102,20 @@ def ns_to_stamp(ns: int, stamp) -> None:
 def tick_of(stamp, period_ns: int) -> int:
     """Control tick k of a stamp t_k = k * period."""
     return int(round(stamp_to_ns(stamp) / period_ns))
+
+
+def coefficients_due(tick: int, decimation: int) -> int:
+    """
+    Lockstep: the tick whose coefficients the servos use to answer ``tick``.
+
+    The dynamics node computes coefficients from the joint state of every ``decimation``-th
+    tick; the servos take them from the NEXT tick on, up to and including the next update's
+    tick: tick k uses those of the last update tick before k (tick 0 those of tick 0). As in
+    COSMOS (section 5), where the high-level processor's result reaches the servos after it
+    has been computed, the dynamics node is never on a tick's critical path: its
+    computation overlaps the sensor and servo work of the same tick.
+    """
+    return 0 if tick <= 0 else decimation * ((tick - 1) // decimation)
 
 
 # ----------------------------------------------------------------------------- parameters
@@ -336,6 +359,11 @@ def shared_rate_specs() -> list:
                   'true: the simulator advances a tick only when every contribution for it '
                   'has arrived; false: real time, wall-clock paced.',
                   one_of(True, False)),
+        ParamSpec('realtime_priority', 0,
+                  'SCHED_FIFO priority of every thread of the process, those of rclpy and '
+                  'the middleware included (0: the normal scheduler). Needs CAP_SYS_NICE or '
+                  'an RLIMIT_RTPRIO at least this high; without them the node says so and '
+                  'runs on the normal scheduler.', in_range(0, 98), read_only=True),
     ]
 
 
@@ -388,6 +416,44 @@ def existing_file(value) -> Optional[str]:
 
 def _non_empty(value) -> Optional[str]:
     return None if isinstance(value, str) and value else 'must be a non-empty string'
+
+
+def set_realtime_priority(priority: int) -> Optional[str]:
+    """
+    Put every thread of this process under SCHED_FIFO at ``priority`` (0: leave as it is).
+
+    Applied to each thread in /proc/self/task, so the middleware's receive threads (created
+    with the node) are scheduled like the executor's: a real-time executor fed by a
+    normal-priority receive thread would wait for it behind every other process. Returns
+    None, or the reason it could not be done (the threads keep their scheduling).
+    """
+    import os
+
+    if priority <= 0:
+        return None
+    param = os.sched_param(priority)
+    try:
+        for tid in sorted(int(t) for t in os.listdir('/proc/self/task')):
+            try:
+                os.sched_setscheduler(tid, os.SCHED_FIFO, param)
+            except ProcessLookupError:
+                continue        # a thread that has just ended
+    except (PermissionError, OSError) as err:
+        for tid in (int(t) for t in os.listdir('/proc/self/task')):
+            try:
+                os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
+            except OSError:
+                pass
+        return (f"parameter 'realtime_priority' = {priority}: SCHED_FIFO refused ({err}); it "
+                'needs CAP_SYS_NICE or an RLIMIT_RTPRIO of at least this priority (limit '
+                f'{_rtprio_limit()}); running on the normal scheduler')
+    return None
+
+
+def _rtprio_limit() -> str:
+    import resource
+    soft, _ = resource.getrlimit(resource.RLIMIT_RTPRIO)
+    return 'unlimited' if soft == resource.RLIM_INFINITY else str(soft)
 
 
 def make_executor():
@@ -456,6 +522,9 @@ def run_node(factory: Callable[[], Node], args=None) -> None:
     node = None
     try:
         node = factory()
+        problem = set_realtime_priority(getattr(node, 'params', {}).get('realtime_priority', 0))
+        if problem is not None:
+            node.get_logger().warning(problem)
         executor = make_executor()
         executor.add_node(node)
         spin(executor, stop)

@@ -6,6 +6,7 @@ Frames: R0 = base_link. Quaternions on the wire are ROS order (x, y, z, w).
 
 from __future__ import annotations
 
+import array
 from dataclasses import dataclass
 from typing import Optional
 
@@ -99,24 +100,36 @@ def hold_task_msg(position, rotation) -> TaskSpec:
     return msg
 
 
+def _doubles(values) -> array.array:
+    """Return a float64[] message field of an array (one copy of the bytes, no floats)."""
+    return array.array('d', np.ascontiguousarray(values, dtype=float).tobytes())
+
+
 def coefficients_to_msg(coeffs, task_msg: TaskSpec, Omega, Omega_tilde, revision: int,
-                        stamp) -> DynamicCoefficients:
-    msg = DynamicCoefficients()
+                        stamp, out: Optional[DynamicCoefficients] = None
+                        ) -> DynamicCoefficients:
+    """
+    Fill a DynamicCoefficients (``out``, refilled in place, or a new one) and return it.
+
+    Refilling one message saves building its nested messages (TaskSpec, Pose, Header) at
+    every update, which cost more than the rest of the conversion (scripts/benchmark).
+    """
+    msg = DynamicCoefficients() if out is None else out
     msg.header.stamp = stamp
     msg.header.frame_id = 'base_link'
     n = int(coeffs.q.shape[0])
     msg.n = n
-    msg.q = coeffs.q.tolist()
-    msg.j0 = coeffs.J0.ravel().tolist()
-    msg.lambda0 = coeffs.Lambda0.ravel().tolist()
-    msg.b_tilde = coeffs.B_tilde.ravel().tolist()
-    msg.c_tilde = coeffs.C_tilde.ravel().tolist()
-    msg.g = coeffs.g.tolist()
+    msg.q = _doubles(coeffs.q)
+    msg.j0 = _doubles(coeffs.J0)
+    msg.lambda0 = _doubles(coeffs.Lambda0)
+    msg.b_tilde = _doubles(coeffs.B_tilde)
+    msg.c_tilde = _doubles(coeffs.C_tilde)
+    msg.g = _doubles(coeffs.g)
     p = msg.tip_pose.position
     p.x, p.y, p.z = (float(v) for v in coeffs.position)
     rotation_to_quaternion_msg(coeffs.rotation, msg.tip_pose.orientation)
-    msg.omega = np.asarray(Omega).ravel().tolist()
-    msg.omega_tilde = np.asarray(Omega_tilde).ravel().tolist()
+    msg.omega = _doubles(Omega)
+    msg.omega_tilde = _doubles(Omega_tilde)
     msg.task = task_msg
     msg.task_revision = int(revision)
     return msg
@@ -206,8 +219,8 @@ def coefficients_from_msg(msg: DynamicCoefficients, n_expected: int) -> Coeffici
         arrays[field] = flat.reshape(shape)
     # One finiteness check for all (servo rate); the slow path names the offending field.
     if not np.isfinite(np.concatenate([a.ravel() for a in arrays.values()])).all():
-        for field, array in arrays.items():
-            _finite(f'coefficients.{field}', array)
+        for field, values in arrays.items():
+            _finite(f'coefficients.{field}', values)
     return CoefficientArrays(arrays['q'], arrays['j0'], arrays['lambda0'], arrays['b_tilde'],
                              arrays['c_tilde'], arrays['g'], arrays['omega'],
                              arrays['omega_tilde'])

@@ -36,7 +36,7 @@ from collections import OrderedDict
 from cosmos_control import load_model, OperationalSpaceModel, SampleMonitor, TaskLimits
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 from cosmos_nodes.common import (check_rates, CONTROL_QOS, decimation, declare_parameters,
-                                 guarded, HoldRequester, in_range,
+                                 DYNAMICS_JOINT_QOS, guarded, HoldRequester, in_range,
                                  joint_state_problem, model_specs, ParamSpec, period_ns, positive,
                                  SAFETY_STATE_QOS, SAFETY_STATE_TOPIC, shared_rate_specs,
                                  stamp_to_ns, Status, STATUS_QOS, TASK_READER_QOS, tick_of)
@@ -90,6 +90,7 @@ class DynamicsNode(Node):
         self.last_tick = None         # tick of the latest coefficients
         self.last_seen_tick = None    # tick of the latest joint state
         self.last_msg = None
+        self.out_msg = DynamicCoefficients()
         self.timing = TickRecorder.from_environment(self.get_name())   # benchmark only
         self.holding = False
         self.joint_msg = None
@@ -104,7 +105,8 @@ class DynamicsNode(Node):
                                  guarded(self, self.status, self.on_safety_state),
                                  SAFETY_STATE_QOS)
         self.create_subscription(JointState, '/joint_states',
-                                 guarded(self, self.status, self.on_joint_state), CONTROL_QOS)
+                                 guarded(self, self.status, self.on_joint_state),
+                                 DYNAMICS_JOINT_QOS)
         self.create_subscription(TaskSpec, '/task_spec',
                                  guarded(self, self.status, self.on_task_spec),
                                  TASK_READER_QOS)
@@ -212,8 +214,9 @@ class DynamicsNode(Node):
             Omega, Omega_tilde = np.eye(6), np.zeros((6, 6))
         else:
             Omega, Omega_tilde = spec.Omega, spec.Omega_tilde
+        # One message refilled at every update (last_msg is always the latest).
         self.last_msg = coefficients_to_msg(coeffs, self.task_msg, Omega, Omega_tilde,
-                                            self.revision, msg.header.stamp)
+                                            self.revision, msg.header.stamp, self.out_msg)
         self.pub.publish(self.last_msg)
         if self.timing is not None:
             self.timing.mark(TickRecorder.PUBLISH, tick)

@@ -24,13 +24,16 @@ stamp of the first coefficients that carry it): x_d(t) = pose_d + twist_d t
 
 Safety (README 'Safety'): every input is checked on arrival (names, sizes, finite values,
 stamps going backwards); a bad sample is dropped and counted. In lockstep the servo waits for
-the inputs of the exact tick; when the simulator has re-sent the tick missing_input_resends
-times and an input is still missing, the tick is answered with the latest one and the sample
-counts as missing: with the wrench as long as it is at most max_input_age_ticks old, with the
-coefficients for coefficient_timeout_s (the high-level processor may be lost). max_bad_samples
-bad or missing samples in a row, an input older than its limit, or an exception in a callback
-make the servo request the safe hold on /safety/hold_request (the simulator latches it; only
-/safety/reset leaves it).
+the exact inputs of a tick: the wrench of that tick, and the coefficients of the last update
+tick before it (common.coefficients_due: the dynamics node is off the tick's critical
+path, as COSMOS's high-level processor was); when the simulator has re-sent the tick
+missing_input_resends times and an input is still missing, the tick is answered with the
+latest one (coefficients: the newest before the due ones) and the sample counts as
+missing: with the wrench as long as it is at most max_input_age_ticks old, with the
+coefficients for coefficient_timeout_s (the high-level processor may be lost).
+max_bad_samples bad or missing samples in a row, an input older than its limit, or an
+exception in a callback make the servo request the safe hold on /safety/hold_request (the
+simulator latches it; only /safety/reset leaves it).
 
 Subscribes: /joint_states, /dynamics/coefficients, /force_sensor/wrench,
             /force_sensor/wrench_rate (only while the rate gain k_fdot / k_mdot is not 0).
@@ -40,12 +43,14 @@ Publishes:  /<node>/torque (sensor_msgs/JointState, effort = joint torque contri
 
 from __future__ import annotations
 
+import collections
+
 from cosmos_control import (check_sampled_gains, ImpactTransition, load_model,
                             moving_reference, OperationalSpaceModel, SampleMonitor)
 from cosmos_control import control_laws as laws
 from cosmos_interfaces.msg import DynamicCoefficients
-from cosmos_nodes.common import (check_rates, CONTROL_QOS, decimation, declare_parameters,
-                                 guarded, HoldRequester, in_range, JOINT_NAMES,
+from cosmos_nodes.common import (check_rates, coefficients_due, CONTROL_QOS, decimation,
+                                 declare_parameters, guarded, HoldRequester, in_range, JOINT_NAMES,
                                  joint_state_problem, model_specs, non_negative, one_of,
                                  ParameterError, ParamSpec, period_ns, positive, run_node,
                                  shared_rate_specs, stamp_to_ns, Status, tick_of)
@@ -64,6 +69,8 @@ BLOCKS = {
                  ('kp_orientation', 'kv_orientation', 'k_m', 'k_vm', 'k_mdot')),
 }
 LOCKED_JOINTS = ('finger_load_cell_x', 'finger_load_cell_y', 'finger_load_cell_z')
+#: Coefficient messages a servo keeps (by tick): the one in use, the next, one spare.
+COEFFICIENT_HISTORY = 3
 
 
 def gain_specs(block: str) -> list:
@@ -147,8 +154,10 @@ class ServoNode(Node):
                                            self.params['transition_end_speed_mps'])
 
         self.joint_msg = None
-        self.coeff_msg = None
-        self.coeffs = None
+        self.coeff_msg = None         # the latest coefficients
+        # The last few coefficients by tick: a servo answers tick k with those of
+        # coefficients_due(k), while those of tick k itself may already be here.
+        self.coeff_history = collections.OrderedDict()
         self.wrench_msg = None
         self.wrench_values = None     # wrench_msg as a (6,) array
         self.holds = HoldRequester(self, self.status)
@@ -246,8 +255,14 @@ class ServoNode(Node):
                 self.coeff_msg.header.stamp) and msg.task_revision <= self.coeff_msg.task_revision:
             return self.bad_sample('/dynamics/coefficients', 'stamp goes backwards')
         self.monitors['/dynamics/coefficients'].good()
-        self.coeffs = coeffs
         self.coeff_msg = msg
+        tick = tick_of(msg.header.stamp, self.period_ns)
+        history = self.coeff_history
+        for old in [k for k in history if k >= tick]:
+            del history[old]          # superseded (a repeat, or a restarted dynamics node)
+        history[tick] = (msg, coeffs)
+        while len(history) > COEFFICIENT_HISTORY:
+            history.popitem(last=False)
         self.try_answer()
 
     def on_wrench(self, msg: WrenchStamped) -> None:
@@ -289,24 +304,33 @@ class ServoNode(Node):
                 self.pub.publish(self.last_answered[1])  # a re-sent tick: same answer
             return
         wrench_tick = tick_of(self.wrench_msg.header.stamp, self.period_ns)
-        coeff_tick = tick_of(self.coeff_msg.header.stamp, self.period_ns)
-        coeff_due = tick - tick % self.decimation
+        coeff_due = coefficients_due(tick, self.decimation)
         if self.params['lockstep']:
+            coeff_tick = self.pick_coefficients(coeff_due)
             if coeff_tick != coeff_due or wrench_tick != tick:
                 # Wait for the exact inputs, unless the simulator has re-sent the tick often
                 # enough that they count as lost (module docstring).
-                if (self.resends[0] != tick or wrench_tick > tick or coeff_tick > coeff_due
+                if (self.resends[0] != tick or wrench_tick > tick
                         or self.resends[1] < self.params['missing_input_resends']):
                     return
         elif wrench_tick == tick - 1:
             return
+        else:
+            coeff_tick = next(reversed(self.coeff_history))     # real time: the latest
         if not self.inputs_usable(tick, wrench_tick, coeff_tick, coeff_due):
             return
-        out = self.compute(tick)
+        out = self.compute(tick, *self.coeff_history[coeff_tick])
         self.last_answered = (tick, out)
         self.pub.publish(out)
         if self.timing is not None:
             self.timing.mark(TickRecorder.ANSWER, tick, wrench_tick)
+
+    def pick_coefficients(self, due: int) -> int:
+        """Return the tick of the coefficients to use: ``due``, else the newest before it."""
+        if due in self.coeff_history:
+            return due
+        older = [k for k in self.coeff_history if k < due]
+        return older[-1] if older else next(reversed(self.coeff_history))
 
     def inputs_usable(self, tick: int, wrench_tick: int, coeff_tick: int, coeff_due: int
                       ) -> bool:
@@ -331,20 +355,20 @@ class ServoNode(Node):
             return False
         return True
 
-    def compute(self, tick: int) -> JointState:
+    def compute(self, tick: int, coeff_msg, c) -> JointState:
+        """Eq. 17 (or 18) for ``tick`` with the coefficients ``c`` of the message coeff_msg."""
         js = self.joint_msg
         # Names, sizes and finiteness were checked on arrival (joint_state_problem).
         q = np.asarray(js.position, dtype=float)
         qd = np.asarray(js.velocity, dtype=float)
-        c = self.coeffs
-        if self.coeff_msg.task_revision != self.task_revision:
+        if coeff_msg.task_revision != self.task_revision:
             # .task deserializes the TaskSpec (SerializedCoefficients): on a new revision only.
             # Decoded first: a task that fails to decode changes nothing.
-            self.task = decode_task(self.coeff_msg.task)
-            self.task_revision = self.coeff_msg.task_revision
+            self.task = decode_task(coeff_msg.task)
+            self.task_revision = coeff_msg.task_revision
             self.transition.reset()
             # the tick the specification took effect: x_d moves on with twist_d from there
-            self.task_start_ns = stamp_to_ns(self.coeff_msg.header.stamp)
+            self.task_start_ns = stamp_to_ns(coeff_msg.header.stamp)
         t = self.task
         elapsed = max(0.0, (tick * self.period_ns - self.task_start_ns) * 1e-9)
         position_d, rotation_d = moving_reference(t.position_d, t.rotation_d, t.twist_d, elapsed)

@@ -6,9 +6,15 @@ value and the limit; a bad later change must be refused with that reason while t
 value stays; a good one is taken and reported to ``on_change``.
 """
 
-from cosmos_nodes.common import (check_rates, decimation, declare_parameters, in_range,
-                                 one_of, ParameterError, ParamSpec, period_ns, positive,
-                                 shared_rate_specs)
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+
+from cosmos_nodes.common import (check_rates, coefficients_due, decimation,
+                                 declare_parameters, in_range, one_of, ParameterError,
+                                 ParamSpec, period_ns, positive, shared_rate_specs)
 import pytest
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -128,3 +134,83 @@ def test_rates_are_cross_checked_at_start_up_and_on_change(make_node):
     result, = node.set_parameters([Parameter('servo_rate_hz', value=400.0)])
     assert result.successful, result.reason
     assert decimation(values) == 4
+
+
+@pytest.mark.parametrize('decimation_, expected', [
+    (1, [0, 0, 1, 2, 3, 4, 5]),
+    (2, [0, 0, 0, 2, 2, 4, 4]),
+    (5, [0, 0, 0, 0, 0, 0, 5]),
+])
+def test_coefficients_due_is_the_last_update_tick_before(decimation_, expected):
+    # Tick k is answered with the coefficients of the last update tick (a multiple of the
+    # decimation) strictly before k; tick 0 with its own, the only ones there are.
+    assert [coefficients_due(k, decimation_) for k in range(7)] == expected
+    for k in range(1, 50):
+        due = coefficients_due(k, decimation_)
+        assert due % decimation_ == 0 and due < k <= due + decimation_
+
+
+@pytest.mark.parametrize('value', [-1, 99])
+def test_realtime_priority_out_of_range_is_refused_naming_value_and_limit(make_node, value):
+    with pytest.raises(ParameterError) as err:
+        declare_parameters(make_node({'realtime_priority': value}, name='bad_priority'),
+                           shared_rate_specs(), cross_check=check_rates)
+    text = str(err.value)
+    assert "'realtime_priority'" in text and repr(value) in text and '[0, 98]' in text, text
+
+
+_PRIORITY_CHILD = textwrap.dedent("""
+    import os, resource, sys, threading
+    from cosmos_nodes.common import set_realtime_priority
+    if sys.argv[1] == 'no-rtprio':
+        resource.setrlimit(resource.RLIMIT_RTPRIO, (0, 0))
+    stop = threading.Event()
+    worker = threading.Thread(target=stop.wait)
+    worker.start()
+    assert set_realtime_priority(0) is None
+    assert os.sched_getscheduler(0) == os.SCHED_OTHER
+    problem = set_realtime_priority(7)
+    tids = [int(t) for t in os.listdir('/proc/self/task')]
+    policies = sorted({os.sched_getscheduler(t) for t in tids})
+    prios = sorted({os.sched_getparam(t).sched_priority for t in tids})
+    stop.set()
+    worker.join()
+    print(len(tids), problem is None, policies, prios, problem)
+""")
+
+
+def _priority_child(prefix=(), mode='as-is'):
+    """Run _PRIORITY_CHILD; return (threads, done, policies, priorities, problem)."""
+    out = subprocess.run([*prefix, sys.executable, '-c', _PRIORITY_CHILD, mode],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    n, done, rest = out.stdout.strip().split(' ', 2)
+    policies, rest = rest.split('] ', 1)
+    prios, problem = rest.split('] ', 1)
+    return int(n), done == 'True', policies + ']', prios + ']', problem
+
+
+def _check_refused(result):
+    # The threads stay on the normal scheduler; the reason names the parameter, the value
+    # and what it needs.
+    n, done, policies, prios, problem = result
+    assert not done and policies == f'[{os.SCHED_OTHER}]', result
+    assert "'realtime_priority' = 7" in problem and 'CAP_SYS_NICE' in problem, problem
+
+
+def test_realtime_priority_puts_every_thread_under_sched_fifo_or_says_why():
+    # In a child process (the test process itself must not turn real-time), with a second
+    # thread started before the call, as the middleware's receive threads are.
+    result = _priority_child()
+    assert result[0] >= 2
+    if result[1]:
+        assert result[2] == f'[{os.SCHED_FIFO}]' and result[3] == '[7]', result
+    else:
+        _check_refused(result)
+
+
+@pytest.mark.skipif(os.geteuid() != 0 or shutil.which('setpriv') is None,
+                    reason='needs root and setpriv to take CAP_SYS_NICE away')
+def test_realtime_priority_without_the_capability_is_refused_and_named():
+    _check_refused(_priority_child(
+        ('setpriv', '--bounding-set=-sys_nice', '--inh-caps=-sys_nice'), 'no-rtprio'))

@@ -115,12 +115,18 @@ def test_coefficients_and_task_revisions(harness, urdf_path):
     np.testing.assert_allclose(matrix(msg.omega_tilde, 6)[2, 2], 1.0)
 
 
-def test_only_every_decimation_tick_gets_coefficients_and_resent_ticks_the_latest(harness):
+def started_with_first_coefficients(harness):
+    """Start a DynamicsNode; return (coefficients received, /joint_states publisher)."""
     harness.add(DynamicsNode())
     coefficients = harness.record(DynamicCoefficients, '/dynamics/coefficients', CONTROL_QOS)
     joints = harness.node.create_publisher(JointState, '/joint_states', CONTROL_QOS)
     harness.spin_until(lambda: coefficients, action=lambda: joints.publish(joint_state(0, Q0)),
                        what='the first coefficients')
+    return coefficients, joints
+
+
+def test_only_every_decimation_tick_gets_coefficients_and_resent_ticks_the_latest(harness):
+    coefficients, joints = started_with_first_coefficients(harness)
     harness.spin_for(0.2)
     first_seen = len(coefficients)
     # tick 1 is not a dynamics tick (decimation 2): no new coefficients the first time
@@ -178,3 +184,17 @@ def test_a_specification_published_before_the_node_started_is_not_taken(harness,
     assert [kv.value for kv in statuses[2].values] == [kv.value for kv in statuses[1].values]
     harness.spin_for(0.3, action=lambda: joints.publish(joint_state(next(ticks) * TICK_NS, Q0)))
     assert coefficients[-1].task_revision == 2
+
+
+def test_an_update_tick_is_computed_when_the_next_tick_follows_it_at_once(harness):
+    # The servos answer tick 3 with the coefficients of tick 2 (coefficients_due), so the
+    # simulator may publish tick 3 before this node has taken tick 2: its /joint_states
+    # reader keeps two samples (DYNAMICS_JOINT_QOS). With one, tick 2 would be replaced
+    # unseen and its coefficients never computed.
+    coefficients, joints = started_with_first_coefficients(harness)
+    joints.publish(joint_state(2 * TICK_NS, Q0))
+    joints.publish(joint_state(3 * TICK_NS, Q0))      # before the node has spun
+    harness.spin_until(lambda: any(stamp_to_ns(m.header.stamp) == 2 * TICK_NS
+                                   for m in coefficients), what='coefficients of tick 2')
+    harness.spin_for(0.2)
+    assert 3 * TICK_NS not in {stamp_to_ns(m.header.stamp) for m in coefficients}

@@ -123,3 +123,53 @@ def test_torque_is_the_control_law(harness, urdf_path, block):
     np.testing.assert_allclose(out.effort, expected, rtol=1e-12, atol=1e-9)
     # the law is exercised, not only gravity: motion and force errors contribute
     assert np.linalg.norm(np.asarray(out.effort) - compensation) > 0.1
+
+
+def test_lockstep_tick_uses_the_coefficients_of_the_update_before_it(harness, urdf_path):
+    # Decimation 2 (200 / 100 Hz): tick 2 is answered with the coefficients of tick 0 even
+    # when those of tick 2 are already here, tick 3 with those of tick 2
+    # (common.coefficients_due: the dynamics node is off the tick's critical path).
+    osm = OperationalSpaceModel(load_puma_model(urdf_path))
+    q1 = Q0 + np.array([0.2, -0.15, 0.1, 0.3, -0.2, 0.25])   # elsewhere: other J0, Lambda0
+    c0, c2 = osm.compute(Q0), osm.compute(q1)
+    task_msg = contact_task(c0.position, c0.rotation)
+    task_msg.twist_d.linear.x = task_msg.twist_d.angular.y = 0.0     # x_d stays put
+    task = decode_task(task_msg)
+    Omega, Omega_tilde = task.spec.Omega, task.spec.Omega_tilde
+    servo = harness.add(ServoNode('translation'))
+    torques = harness.record(JointState, TOPICS['translation'], CONTROL_QOS)
+    joints = harness.node.create_publisher(JointState, '/joint_states', CONTROL_QOS)
+    coefficient_pub = harness.node.create_publisher(DynamicCoefficients,
+                                                    '/dynamics/coefficients', CONTROL_QOS)
+    wrenches = harness.node.create_publisher(WrenchStamped, '/force_sensor/wrench', CONTROL_QOS)
+    for tick, c in ((0, c0), (2, c2)):
+        msg = coefficients_to_msg(c, task_msg, Omega, Omega_tilde, 1,
+                                  joint_state(tick * TICK_NS).header.stamp)
+        harness.spin_until(lambda t=tick: t in servo.coeff_history,
+                           action=lambda m=msg: coefficient_pub.publish(m),
+                           what=f'the coefficients of tick {tick} taken')
+    kp, kv, k_force, k_damping, k_rate = (servo.get_parameter(n).value
+                                          for n in GAINS['translation'])
+    position, rotation = osm.contact_pose(Q0)
+
+    def law(c):
+        tau = laws.servo_contribution(
+            block='translation', mode='contact', J0=c.J0, Lambda0=c.Lambda0, Omega=Omega,
+            Omega_tilde=Omega_tilde, position=position, rotation=rotation, twist=c.J0 @ QD,
+            position_d=task.position_d, rotation_d=task.rotation_d, twist_d=task.twist_d,
+            accel_d=task.accel_d, F_d=task.wrench_d, F_s=F_S, Fdot_s=np.zeros(6), kp=kp,
+            kv=kv, k_force=k_force, k_damping=k_damping, k_rate=k_rate)
+        return tau + laws.b_tilde_from_coefficients(c.B_tilde, c.C_tilde, QD) + c.g
+
+    for tick, c, other in ((2, c0, c2), (3, c2, c0)):
+        t_ns = tick * TICK_NS
+
+        def feed(t_ns=t_ns):
+            wrenches.publish(wrench(t_ns))
+            joints.publish(joint_state(t_ns))
+        harness.spin_until(lambda t_ns=t_ns: any(stamp_to_ns(m.header.stamp) == t_ns
+                                                 for m in torques),
+                           action=feed, what=f'the torque of tick {tick}')
+        out = next(m for m in torques if stamp_to_ns(m.header.stamp) == t_ns)
+        np.testing.assert_allclose(out.effort, law(c), rtol=1e-12, atol=1e-9)
+        assert np.linalg.norm(law(c) - law(other)) > 1.0    # the two are told apart
