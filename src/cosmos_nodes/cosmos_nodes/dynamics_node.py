@@ -5,6 +5,10 @@ At dynamics_rate_hz (COSMOS: 100 Hz; every servo_rate_hz / dynamics_rate_hz cont
 it computes the configuration-dependent coefficients J0, Lambda0, B_tilde, C_tilde, g and the
 contact-frame pose for the latest joint state (eq. 10, 11, 12, 14) and decodes the current
 task specification into Omega and Omega_tilde (eq. 3, 4: 'run time program decoding').
+In lockstep the servos use the coefficients of tick k from tick k + 1 on
+(common.coefficients_due), so this node works beside a tick's chain, not in it; it reads
+/joint_states keeping two samples (common.DYNAMICS_JOINT_QOS), since tick k + 1 may then
+arrive before it has taken tick k.
 
 Task specifications are checked as a whole (cosmos_control.validate_task: numbers, frames,
 flags, modes, gains, and the limits max_force_n, max_moment_nm, max_speed_mps,
