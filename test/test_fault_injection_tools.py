@@ -10,14 +10,11 @@ from __future__ import annotations
 import math
 import os
 import random
-import time
 
 from cosmos_bringup.fault_injection import (BadSample, compose, drop_random, drop_ticks,
                                             joint_state, longest_run, spike, torque,
                                             wrench, WrenchRelay)
-from cosmos_interfaces.msg import DynamicCoefficients
-from cosmos_nodes.common import (CONTROL_QOS, JOINT_NAMES, joint_state_problem, stamp_to_ns,
-                                 tick_of)
+from cosmos_nodes.common import JOINT_NAMES, joint_state_problem, stamp_to_ns, tick_of
 import numpy as np
 import pytest
 
@@ -288,6 +285,10 @@ def test_restart_brings_a_killed_node_back(make_graph):
         readings.append((obs.sim_time, len(torques)))
     frozen, n_before = readings[-1]
     frozen_tick = int(round(frozen * 200))
+    # The dynamics node (100 Hz, every second tick) sends its latest coefficients again for
+    # every re-sent tick: those of the frozen tick when it is even, of the one before when odd.
+    last = obs.coefficients[-1]
+    assert tick_of(last.header.stamp, PERIOD_NS) == frozen_tick - frozen_tick % 2
 
     new = graph.restart('orientation_servo')
     assert new.popen.pid != old.popen.pid and new in graph.processes
@@ -295,28 +296,13 @@ def test_restart_brings_a_killed_node_back(make_graph):
     obs.spin_until(
         lambda: subscription_gids(obs, '/dynamics/coefficients', 'orientation_servo') - old_gids,
         30.0, 'the new orientation_servo subscribed', graph)
-    resend, next_resend = None, 0.0
-    if frozen_tick % 2:
-        # Frozen between two dynamics updates (100 Hz): the dynamics node re-sends its
-        # coefficients only for a re-sent tick it computed, so the new servo would never get
-        # those of tick k - 1 and the graph would stay frozen. Send them from here, once
-        # (again only after 2 s without an answer): a copy arriving after newer coefficients
-        # would replace them in the servos and stall the graph at the next odd tick.
-        resend = obs.node.create_publisher(DynamicCoefficients, '/dynamics/coefficients',
-                                           CONTROL_QOS)
-        last = obs.coefficients[-1]
-        assert tick_of(last.header.stamp, PERIOD_NS) == frozen_tick - 1
-        idle(obs, graph, 0.3)       # the publisher matched with the new subscription
-        next_resend = time.monotonic()
+    # The new servo resumes the graph by itself. It answers tick k with the coefficients of
+    # the update before k (coefficients_due): on an odd frozen tick those are the ones sent
+    # again; on an even one they were sent before it started, and after
+    # missing_input_resends re-sends it answers with the newest it has (counted missing).
 
     def answered() -> bool:
-        nonlocal next_resend
-        if len(torques) > n_before:
-            return True
-        if resend is not None and time.monotonic() >= next_resend:
-            resend.publish(last)
-            next_resend += 2.0
-        return False
+        return len(torques) > n_before
 
     obs.spin_until(answered, 30.0, '/orientation_servo/torque after restart', graph)
     # (the observer may match the new publisher after the simulator: it misses a few)
