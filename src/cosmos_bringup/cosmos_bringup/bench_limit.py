@@ -28,8 +28,8 @@ import sys
 import time
 
 from cosmos_interfaces.msg import DynamicCoefficients
-from cosmos_nodes.common import (coefficients_due, CONTROL_QOS, DYNAMICS_JOINT_QOS,
-                                 JOINT_NAMES, make_executor, ns_to_stamp,
+from cosmos_nodes.common import (COEFFICIENT_HISTORY, coefficients_due, CONTROL_QOS,
+                                 DYNAMICS_JOINT_QOS, JOINT_NAMES, make_executor, ns_to_stamp,
                                  set_realtime_priority, spin, tick_of)
 from cosmos_nodes.conversions import hold_task_msg, SerializedCoefficients
 from cosmos_nodes.timing import TickRecorder
@@ -227,7 +227,7 @@ class LimitNode(Node):
     def on_coefficients(self, data: bytes) -> None:
         self.coeff = SerializedCoefficients(data)
         self.coeffs[tick_of(self.coeff.header.stamp, self.period_ns)] = self.coeff
-        while len(self.coeffs) > 3:     # as the servos: the last few by tick
+        while len(self.coeffs) > COEFFICIENT_HISTORY:     # as the servos keep them
             self.coeffs.pop(next(iter(self.coeffs)))
         self.servo_answer(False)
 

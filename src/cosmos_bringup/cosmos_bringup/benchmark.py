@@ -144,13 +144,11 @@ def table(results: dict) -> str:
                      f'{_fmt(rt["machine_busy_pct"], 0)} ({_fmt(rt.get("steal_pct"), 0)})',
                      '', '', '', ''])
     prio = results.get('realtime_priority') or {}
-    if prio.get('critical_path') or prio.get('dynamics'):
+    if any(k in results for k in ('lockstep', 'limit', 'realtime')):
+        fifo = prio.get('critical_path') or prio.get('dynamics')
         rows.insert(0, ['graph and limit', 'scheduling (realtime_priority)',
-                        f'SCHED_FIFO {prio["critical_path"]}, dynamics {prio["dynamics"]}',
-                        '', '', '', ''])
-    elif any(k in results for k in ('lockstep', 'limit', 'realtime')):
-        rows.insert(0, ['graph and limit', 'scheduling (realtime_priority)',
-                        'normal (0)', '', '', '', ''])
+                        f'SCHED_FIFO {prio["critical_path"]}, dynamics {prio["dynamics"]}'
+                        if fifo else 'normal (0)', '', '', '', ''])
     header = ['what', 'quantity', 'measured', 'reference', 'ratio', 'target', 'met']
     lines = ['| ' + ' | '.join(header) + ' |', '|' + '---|' * len(header)]
     lines += ['| ' + ' | '.join(r) + ' |' for r in rows]

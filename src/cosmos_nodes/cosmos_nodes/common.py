@@ -118,6 +118,11 @@ def coefficients_due(tick: int, decimation: int) -> int:
     return 0 if tick <= 0 else decimation * ((tick - 1) // decimation)
 
 
+#: Coefficient messages a servo keeps by tick: the ones in use (coefficients_due), those of
+#: the update that may already be there, one spare.
+COEFFICIENT_HISTORY = 3
+
+
 # ----------------------------------------------------------------------------- parameters
 
 class ParameterError(ValueError):
@@ -429,21 +434,19 @@ def set_realtime_priority(priority: int) -> Optional[str]:
     """
     import os
 
+    def every_thread(policy: int, value: int) -> None:
+        for tid in os.listdir('/proc/self/task'):
+            try:
+                os.sched_setscheduler(int(tid), policy, os.sched_param(value))
+            except ProcessLookupError:
+                pass            # a thread that has just ended
+
     if priority <= 0:
         return None
-    param = os.sched_param(priority)
     try:
-        for tid in sorted(int(t) for t in os.listdir('/proc/self/task')):
-            try:
-                os.sched_setscheduler(tid, os.SCHED_FIFO, param)
-            except ProcessLookupError:
-                continue        # a thread that has just ended
-    except (PermissionError, OSError) as err:
-        for tid in (int(t) for t in os.listdir('/proc/self/task')):
-            try:
-                os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
-            except OSError:
-                pass
+        every_thread(os.SCHED_FIFO, priority)
+    except OSError as err:
+        every_thread(os.SCHED_OTHER, 0)     # none left half-way
         return (f"parameter 'realtime_priority' = {priority}: SCHED_FIFO refused ({err}); it "
                 'needs CAP_SYS_NICE or an RLIMIT_RTPRIO of at least this priority (limit '
                 f'{_rtprio_limit()}); running on the normal scheduler')

@@ -49,11 +49,12 @@ from cosmos_control import (check_sampled_gains, ImpactTransition, load_model,
                             moving_reference, OperationalSpaceModel, SampleMonitor)
 from cosmos_control import control_laws as laws
 from cosmos_interfaces.msg import DynamicCoefficients
-from cosmos_nodes.common import (check_rates, coefficients_due, CONTROL_QOS, decimation,
-                                 declare_parameters, guarded, HoldRequester, in_range, JOINT_NAMES,
-                                 joint_state_problem, model_specs, non_negative, one_of,
-                                 ParameterError, ParamSpec, period_ns, positive, run_node,
-                                 shared_rate_specs, stamp_to_ns, Status, tick_of)
+from cosmos_nodes.common import (check_rates, COEFFICIENT_HISTORY, coefficients_due,
+                                 CONTROL_QOS, decimation, declare_parameters, guarded,
+                                 HoldRequester, in_range, JOINT_NAMES, joint_state_problem,
+                                 model_specs, non_negative, one_of, ParameterError, ParamSpec,
+                                 period_ns, positive, run_node, shared_rate_specs, stamp_to_ns,
+                                 Status, tick_of)
 from cosmos_nodes.conversions import (coefficients_from_msg, decode_task,
                                       SerializedCoefficients, wrench_to_array)
 from cosmos_nodes.timing import TickRecorder
@@ -69,8 +70,6 @@ BLOCKS = {
                  ('kp_orientation', 'kv_orientation', 'k_m', 'k_vm', 'k_mdot')),
 }
 LOCKED_JOINTS = ('finger_load_cell_x', 'finger_load_cell_y', 'finger_load_cell_z')
-#: Coefficient messages a servo keeps (by tick): the one in use, the next, one spare.
-COEFFICIENT_HISTORY = 3
 
 
 def gain_specs(block: str) -> list:
