@@ -28,10 +28,11 @@ import datetime
 import json
 import os
 import platform
+import statistics
 import sys
 import tempfile
 import time
-from typing import List
+from typing import List, Optional
 
 TARGETS = {
     'lockstep_ticks_per_s': 1000.0,
@@ -67,6 +68,23 @@ def _cpu(run: dict) -> str:
                      if 'cpu_pct' in s)
 
 
+def paired_fractions(limit_runs: List[dict], lockstep_runs: List[dict]) -> Optional[dict]:
+    """
+    Return the graph's lockstep rate over the limit's for each pair of neighbouring runs.
+
+    Run i of the limit and run i of the graph follow each other and share the machine's
+    state, which changes between pairs by more than the code's effect (the limit made 710 to
+    1667 ticks/s in one hour): a pair's ratio is steadier than best over best. None without
+    a pair.
+    """
+    each = [g['sim_ticks_per_s'] / lim['sim_ticks_per_s']
+            for lim, g in zip(limit_runs, lockstep_runs) if lim['sim_ticks_per_s'] > 0]
+    if not each:
+        return None
+    return {'each': [round(f, 3) for f in each], 'median': round(statistics.median(each), 3),
+            'min': round(min(each), 3), 'max': round(max(each), 3)}
+
+
 def table(results: dict) -> str:
     """Return the benchmark's Markdown table."""
     rows: List[List[str]] = []
@@ -92,12 +110,20 @@ def table(results: dict) -> str:
         limit_rate = limit['sim_ticks_per_s'] if limit else None
         fraction = graph_rate / limit_rate if lock and limit else None
         runs = len(results.get('lockstep_runs', [])) if not suffix else 1
-        best = f', best of {runs}' if runs > 1 else ''
+        best = f', best of {runs}; ratio: median of the pairs' if runs > 1 else ''
+        paired = results.get('lockstep_fraction_paired') if not suffix else None
+        if paired:
+            fraction = paired['median']     # the pairs' median: see paired_fractions
         rows.append([f'lockstep{label}', f'ticks per wall second (graph vs bare rclpy{best})',
                      _fmt(graph_rate, 0), f'{_fmt(limit_rate, 0)} (limit)',
                      _fmt(fraction), '>= 1000; >= 0.7 of limit' if not suffix else '',
                      _met(graph_rate >= 1000 and fraction >= 0.7) if fraction and not suffix
                      else ''])
+        if paired:
+            rows.append(['lockstep', 'graph / limit in each pair of runs (median; min - max)',
+                         ', '.join(_fmt(f) for f in paired['each']), '',
+                         f'{_fmt(paired["median"])}; {_fmt(paired["min"])} - '
+                         f'{_fmt(paired["max"])}', '', ''])
         rows.append([f'lockstep{label}', 'CPU per tick, ms (all processes)',
                      _fmt(_cpu_per_tick(lock)) if lock else 'n/a',
                      f'{_fmt(_cpu_per_tick(limit))} (limit)' if limit else '',
@@ -179,7 +205,8 @@ def main(argv=None) -> int:
                         help='also run the limit and the lockstep graph with the other one')
     parser.add_argument('--repeat', type=int, default=2,
                         help='runs of the limit and of the lockstep graph, alternating; the '
-                        'best of each is reported, all are in the JSON (default 2)')
+                        'best rate of each is reported, the fraction of the limit as the '
+                        'median over the pairs of runs; all are in the JSON (default 2)')
     parser.add_argument('--profile', action='store_true',
                         help='also run the lockstep graph under py-spy and print where each '
                         'node spends its time (needs py-spy; not timed)')
@@ -259,6 +286,10 @@ def main(argv=None) -> int:
         for key in ('limit', 'lockstep'):
             if f'{key}_runs' in results:
                 results[key] = max(results[f'{key}_runs'], key=lambda r: r['sim_ticks_per_s'])
+        paired = paired_fractions(results.get('limit_runs', []),
+                                  results.get('lockstep_runs', []))
+        if paired:
+            results['lockstep_fraction_paired'] = paired
         if args.compare_executors and 'limit' not in args.skip:
             quiet()
             say(f'limit: bare rclpy ping-pong, {other} executor')

@@ -59,6 +59,8 @@ class Mode(enum.IntEnum):
         The ImpactTransition phase names are accepted too: 'approach', 'transition'
         (= IMPACT_TRANSITION) and 'contact'.
         """
+        if isinstance(value, cls):
+            return value
         if isinstance(value, str):
             name = value.strip().upper()
             name = 'IMPACT_TRANSITION' if name == 'TRANSITION' else name
@@ -78,6 +80,8 @@ class Mode(enum.IntEnum):
 
 def _apply_gain(K: Gain, x: np.ndarray, field: str) -> np.ndarray:
     """Return K x for a scalar, diagonal (len(x),) or full (len(x), len(x)) gain K."""
+    if type(K) is float:
+        return K * x        # the servos' scalar gains: no array made for them
     K_arr = np.asarray(K, dtype=float)
     dim = x.shape[0]
     if K_arr.ndim == 0 or K_arr.shape == (dim,):
@@ -251,13 +255,15 @@ def block_torque(block: str, coeffs: Coefficients, Omega: np.ndarray,
         Omega = np.asarray(Omega, dtype=float)
         Omega_tilde = np.asarray(Omega_tilde, dtype=float)
         for name, matrix in (('Omega', Omega), ('Omega_tilde', Omega_tilde)):
-            coupling = max(np.abs(matrix[:3, 3:]).max(), np.abs(matrix[3:, :3]).max())
-            if coupling != 0.0:
+            # .any() first: the entries' magnitude only for the message (a servo calls this
+            # every tick, and np.abs(...).max() four times costs about 8 us)
+            if matrix[:3, 3:].any() or matrix[3:, :3].any():
+                coupling = max(np.abs(matrix[:3, 3:]).max(), np.abs(matrix[3:, :3]).max())
                 raise ValueError(f'{name}: must be block diagonal (eq. 3, 4) to split servos; '
                                  f'largest off-diagonal-block entry {coupling:g}')
-        y = (Omega[rows, rows] @ F_m
-             + Omega_tilde[rows, rows] @ np.asarray(F_s_star, dtype=float)[rows])
-        force = (Omega_tilde[rows, rows] @ np.asarray(F_a_star, dtype=float)[rows]
+        Omega_tilde_rows = Omega_tilde[rows, rows]
+        y = Omega[rows, rows] @ F_m + Omega_tilde_rows @ np.asarray(F_s_star, dtype=float)[rows]
+        force = (Omega_tilde_rows @ np.asarray(F_a_star, dtype=float)[rows]
                  if mode is Mode.CONTACT else None)
     operational = coeffs.Lambda0[:, rows] @ y
     if force is not None:

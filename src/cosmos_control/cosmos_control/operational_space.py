@@ -59,7 +59,7 @@ J0^T u -> 0 as sqrt(l).
 import dataclasses
 import functools
 from pathlib import Path
-from typing import Optional, Sequence, Tuple, Union
+from typing import List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import pinocchio as pin
@@ -194,6 +194,7 @@ class OperationalSpaceModel:
         self.data = model.createData()
         self.frame = frame
         self.frame_id = model.getFrameId(frame)
+        self._frame_ids = {frame: self.frame_id}     # frame_poses: name -> id
         self.sigma_min = float(sigma_min)
         self.n = model.nv
         # A zero-gravity copy: RNEA on it at zero acceleration is exactly b(q, v).
@@ -327,6 +328,31 @@ class OperationalSpaceModel:
         pin.forwardKinematics(self.model, self.data, q)
         placement = pin.updateFramePlacement(self.model, self.data, self.frame_id)
         return placement.translation.copy(), placement.rotation.copy()
+
+    def frame_poses(self, q: np.ndarray, frames: Sequence[str]
+                    ) -> List[Tuple[np.ndarray, np.ndarray]]:
+        """
+        Return [(position (3,) m, rotation (3, 3))] in R0 of each named frame, in order.
+
+        One forward kinematics for all of them (sensor processing needs the sensor frame
+        and the contact point at every tick). An unknown frame raises ValueError.
+        """
+        q = self._check_q(q)
+        ids = []
+        for name in frames:
+            frame_id = self._frame_ids.get(name)
+            if frame_id is None:
+                if not self.model.existFrame(name):
+                    raise ValueError(f'frames: no frame named {name!r} in model '
+                                     f'{self.model.name!r}')
+                frame_id = self._frame_ids[name] = self.model.getFrameId(name)
+            ids.append(frame_id)
+        pin.forwardKinematics(self.model, self.data, q)
+        poses = []
+        for frame_id in ids:
+            placement = pin.updateFramePlacement(self.model, self.data, frame_id)
+            poses.append((placement.translation.copy(), placement.rotation.copy()))
+        return poses
 
     def coriolis_centrifugal(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Return the JOINT Coriolis/centrifugal torques b(q, qd) = nle - g (N m)."""

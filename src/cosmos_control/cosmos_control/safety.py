@@ -94,9 +94,10 @@ class TorqueGuard:
             raise ValueError(f'torque has {tau.size} values: expected {self.tau_max.size}')
         if not np.isfinite(tau).all():
             raise ValueError(f'torque = {tau.tolist()}: not finite')
-        clipped = np.clip(tau, -self.tau_max, self.tau_max)
+        # ndarray.clip, not np.clip: the wrapper costs several us per call (every tick)
+        clipped = tau.clip(-self.tau_max, self.tau_max)
         step = clipped - self.last
-        limited = np.clip(step, -self.max_step, self.max_step)
+        limited = step.clip(-self.max_step, self.max_step)
         self.clipped = clipped != tau
         self.rate_limited = limited != step
         self.last = self.last + limited

@@ -249,6 +249,23 @@ def test_contact_pose_and_b_tilde_from_coefficients(osm, configurations, rng):
                                       b_tilde(c, qd))
 
 
+def test_frame_poses_equal_one_model_per_frame(puma_model, osm, configurations):
+    """One forward kinematics for several frames gives each frame's own contact_pose."""
+    frames = ('finger', 'wrist_ft_sensor', 'finger_contact')
+    per_frame = [OperationalSpaceModel(puma_model, frame=f) for f in frames]
+    for q in configurations(3):
+        poses = osm.frame_poses(q, frames)
+        assert len(poses) == len(frames)
+        for (position, rotation), model in zip(poses, per_frame):
+            expected_position, expected_rotation = model.contact_pose(q)
+            np.testing.assert_array_equal(position, expected_position)
+            np.testing.assert_array_equal(rotation, expected_rotation)
+    # the frames are not all at one place (the comparison above is not trivially true)
+    assert np.linalg.norm(poses[0][0] - poses[1][0]) > 0.01
+    with pytest.raises(ValueError, match="frames: no frame named 'elbow_camera'"):
+        osm.frame_poses(configurations(1)[0], ('finger', 'elbow_camera'))
+
+
 def test_bilinear_and_probe_extraction_agree(puma_model, osm, configurations):
     """
     Check the two extractions of B_tilde, C_tilde agree to rounding.

@@ -69,8 +69,9 @@ class ForceSensorNode(Node):
         self.params = declare_parameters(self, specs, on_change=self._on_params,
                                          cross_check=self._cross_check)
         model = load_model(self.params['urdf_path'], locked_joints=LOCKED_JOINTS)
-        self.contact = OperationalSpaceModel(model, frame=self.params['contact_frame'])
-        self.frames = {k: OperationalSpaceModel(model, frame=v) for k, v in SENSOR_FRAMES.items()}
+        self.kinematics = OperationalSpaceModel(model, frame=self.params['contact_frame'])
+        # every sensor frame is in the model (frame_poses names one that is not)
+        self.kinematics.frame_poses(np.zeros(model.nq), SENSOR_FRAMES.values())
         self.bias = BiasEstimator(self.params['tare_samples'])
         self._on_params({})
 
@@ -83,6 +84,11 @@ class ForceSensorNode(Node):
         self.last_tick = None
         self.last_out = None
         self.timing = TickRecorder.from_environment(self.get_name())   # benchmark only
+        # The two output messages are refilled every tick (publish() serializes at once;
+        # building a nested message costs more than filling it); last_out refers to them.
+        self.out_msgs = (WrenchStamped(), WrenchStamped())
+        for out in self.out_msgs:
+            out.header.frame_id = 'base_link'
         self.pub = self.create_publisher(WrenchStamped, '/force_sensor/wrench', CONTROL_QOS)
         self.pub_rate = self.create_publisher(WrenchStamped, '/force_sensor/wrench_rate',
                                               CONTROL_QOS)
@@ -195,8 +201,8 @@ class ForceSensorNode(Node):
             return
         reading = self.bias.update(self.readings[source])
         q = np.asarray(self.joint_msg.position, dtype=float)    # checked on arrival
-        p_sensor, R_sensor = self.frames[source].contact_pose(q)
-        p_contact, _ = self.contact.contact_pose(q)
+        (p_sensor, R_sensor), (p_contact, _) = self.kinematics.frame_poses(
+            q, (SENSOR_FRAMES[source], self.kinematics.frame))
         if source == 'finger':
             applied_sensor = np.concatenate([-reading[:3], np.zeros(3)])
         else:
@@ -206,12 +212,11 @@ class ForceSensorNode(Node):
         Fdot = self.rate.update(F_s)
         self.last_tick = tick
         outs = []
-        for pub, values in ((self.pub, F_s), (self.pub_rate, Fdot)):
+        for pub, out, values in ((self.pub, self.out_msgs[0], F_s),
+                                 (self.pub_rate, self.out_msgs[1], Fdot)):
             if pub is self.pub_rate and pub.get_subscription_count() == 0:
                 break   # the rate only while someone uses it (servo rate gains 0: no one)
-            out = WrenchStamped()
             out.header.stamp = self.joint_msg.header.stamp
-            out.header.frame_id = 'base_link'
             array_to_wrench(values, out.wrench)
             pub.publish(out)
             outs.append(out)

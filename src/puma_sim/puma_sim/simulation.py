@@ -734,22 +734,16 @@ class PumaSimulation:
     def _update_state(self) -> None:
         cid, rid = self.client_id, self.robot_id
         states = p.getJointStates(rid, self.movable_idx, physicsClientId=cid)
-        self._q = np.array([s[0] for s in states[:6]])
-        self._qd = np.array([s[1] for s in states[:6]])
-        self._friction_torque = np.array([s[3] for s in states[:6]])
-        self._delta = np.array([s[0] for s in states[6:9]])
-        self._delta_dot = np.array([s[1] for s in states[6:9]])
+        # One array (position, velocity, applied motor torque per movable joint), then
+        # columns: five arrays from lists cost twice as much, every tick.
+        table = np.array([(s[0], s[1], s[3]) for s in states]).T
+        self._q, self._qd, self._friction_torque = table[0, :6], table[1, :6], table[2, :6]
+        self._delta, self._delta_dot = table[0, 6:9], table[1, 6:9]
         reading = self.k_s * self._delta + self._bias
         if self.config.load_cell_noise_std > 0.0:
             reading = reading + self._rng.normal(0.0, self.config.load_cell_noise_std, 3)
         self._reading = reading
-        raw = p.getJointState(rid, self.wrist_idx, physicsClientId=cid)[2]
-        # PyBullet reports the wrench of the wrist ON the sensor link, in that link's
-        # inertial (centre-of-mass) frame and about its centre of mass. Report the tool ON
-        # the wrist, in the link frame, about the link frame origin (test_sensors.py).
-        f = -(self._wrist_r_inertial @ np.asarray(raw[:3]))
-        m = -(self._wrist_r_inertial @ np.asarray(raw[3:])) + self._wrist_p_cross @ f
-        self._wrist = np.concatenate([f, m])
+        self._wrist = None      # read when asked for (wrist_wrench): most runs never do
 
     # ------------------------------------------------------------------ external push
     def apply_external_force(self, force_R0: Vector, duration: float = math.inf) -> None:
@@ -828,6 +822,16 @@ class PumaSimulation:
         The wrench the tool exerts on the wrist, moments about the sensor frame origin:
         quasi-statically the environment's wrench on the tip plus the tool's weight.
         """
+        if self._wrist is None:
+            # The joint reaction of the last physics step (it changes only with the next).
+            raw = p.getJointState(self.robot_id, self.wrist_idx,
+                                  physicsClientId=self.client_id)[2]
+            # PyBullet reports the wrench of the wrist ON the sensor link, in that link's
+            # inertial (centre-of-mass) frame and about its centre of mass. Report the tool
+            # ON the wrist, in the link frame, about the link frame origin (test_sensors.py).
+            f = -(self._wrist_r_inertial @ np.asarray(raw[:3]))
+            m = -(self._wrist_r_inertial @ np.asarray(raw[3:])) + self._wrist_p_cross @ f
+            self._wrist = np.concatenate([f, m])
         return self._wrist.copy()
 
     def _tip_contacts(self) -> list:
