@@ -208,8 +208,7 @@ class LimitNode(Node):
 
     # ------------------------------------------------------------------ servo
     def _setup_servo(self, resend_s: float) -> None:
-        self.coeff = None
-        self.coeffs = {}
+        self.coeffs = {}    # by tick, as the servos keep them
         self.wrench = None
         self.last = None
         self.pub = self.create_publisher(JointState, f'/{self.role}/torque', CONTROL_QOS)
@@ -225,9 +224,9 @@ class LimitNode(Node):
         self.servo_answer(True)
 
     def on_coefficients(self, data: bytes) -> None:
-        self.coeff = SerializedCoefficients(data)
-        self.coeffs[tick_of(self.coeff.header.stamp, self.period_ns)] = self.coeff
-        while len(self.coeffs) > COEFFICIENT_HISTORY:     # as the servos keep them
+        coeff = SerializedCoefficients(data)
+        self.coeffs[tick_of(coeff.header.stamp, self.period_ns)] = coeff
+        while len(self.coeffs) > COEFFICIENT_HISTORY:
             self.coeffs.pop(next(iter(self.coeffs)))
         self.servo_answer(False)
 
@@ -236,7 +235,7 @@ class LimitNode(Node):
         self.servo_answer(False)
 
     def servo_answer(self, resend: bool) -> None:
-        if self.joint is None or self.coeff is None or self.wrench is None:
+        if self.joint is None or self.wrench is None:
             return
         tick = tick_of(self.joint.header.stamp, self.period_ns)
         if self.last is not None and self.last[0] == tick:
