@@ -64,12 +64,10 @@ def make_graph(ros, tmp_path):
         graph.stop()
 
 
-def config_params(node: str) -> dict:
-    """Return the parameters config/cosmos.yaml gives a node (merged with section '/**')."""
-    import yaml
-    with open(os.path.join(REPO, 'config', 'cosmos.yaml')) as f:
-        data = yaml.safe_load(f)
-    return {**data['/**']['ros__parameters'], **data.get(node, {}).get('ros__parameters', {})}
+def simulator_params() -> dict:
+    """Return the simulator's parameters with config/cosmos.yaml (defaults and the file)."""
+    from cosmos_bringup.graph import simulator_parameters
+    return simulator_parameters([os.path.join(REPO, 'config', 'cosmos.yaml')])
 
 
 def inverse_kinematics(kin: OperationalSpaceModel, q0, p_d, R_d, iterations: int = 100):
@@ -87,7 +85,7 @@ def inverse_kinematics(kin: OperationalSpaceModel, q0, p_d, R_d, iterations: int
 
 def incline_start():
     """Return a configuration 4 cm above the incline's top centre, finger along -normal."""
-    params = config_params('puma_sim')
+    params = simulator_params()
     roll, pitch, yaw = params['incline.rpy']
     import pinocchio as pin
     R_incline = pin.rpy.rpyToMatrix(roll, pitch, yaw)

@@ -69,25 +69,21 @@ def test_crossing_and_zero_order_hold():
     assert metrics.motion_onset(t, [0.0, -0.002, -0.004], 0.003) == pytest.approx(1.5)
 
 
-def test_force_design_places_the_effective_mass_loop():
-    Lambda0 = np.diag([4.0, 10.0, 8.0, 0.4, 0.1, 0.01])
-    Lambda0_inv = np.linalg.inv(Lambda0)
-    d = design.design_force_gains(Lambda0, Lambda0_inv, [0, 0, -1], k_s=5e4, k_e=1e5)
-    assert d.k_zf == pytest.approx(1.0 / (1.0 / 5e4 + 1.0 / 1e5))
-    assert d.m_effective == pytest.approx(8.0)        # diagonal: both masses agree
-    assert d.model_rise_time_s == pytest.approx(design.RISE_TIME_S, rel=1e-6)
-    omega_sq = d.k_zf * (1.0 + d.k_f) / d.m_effective
-    assert math.sqrt(omega_sq) == pytest.approx(d.omega_n)
-    assert d.k_vf == pytest.approx(2.0 * design.ZETA * d.omega_n)
-    # a soft surface under an acceleration limit: omega_n^2 df / k_zf = a_max
-    soft = design.design_force_gains(Lambda0, Lambda0_inv, [0, 0, -1], 5e4, 1e3,
-                                     accel_limit_mps2=20.0, force_step_n=10.0)
-    assert soft.accel_limited
-    assert soft.omega_n ** 2 * 10.0 / soft.k_zf == pytest.approx(20.0)
-    # the open loop already faster than the design: k_f floored
-    stiff = design.design_force_gains(np.eye(6) * 0.01, np.eye(6) * 100.0, [1, 0, 0],
-                                      5e4, 1e6)
-    assert stiff.limited and stiff.k_f == design.K_F_MIN
+def test_gains_in_force_read_off_the_coefficients():
+    """u^T K u along the asked direction, and the design the message reports."""
+    from cosmos_interfaces.msg import DynamicCoefficients
+    msg = DynamicCoefficients()
+    R_f = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])   # z_f = -z0
+    msg.k_f = (R_f @ np.diag([0.0, 0.0, 2.5]) @ R_f.T).ravel().tolist()
+    msg.k_vf = (R_f @ np.diag([0.0, 0.0, 150.0]) @ R_f.T).ravel().tolist()
+    msg.force_gains = msg.FORCE_GAINS_DESIGNED
+    msg.m_effective, msg.k_zf, msg.omega_n, msg.zeta = [0.0, 0.0, 6.0], 3e4, 140.0, 0.7
+    gains = design.gains_in_force(msg, [0.0, 0.0, -3.0])
+    assert gains == {'k_f': 2.5, 'k_vf': 150.0, 'designed': True, 'm_effective': 6.0,
+                     'k_zf': 3e4, 'omega_n': 140.0, 'zeta': 0.7}
+    assert design.gains_in_force(msg, [1.0, 0.0, 0.0])['k_f'] == 0.0     # a motion axis
+    assert design.transition_damping_ratio(gains) == pytest.approx(150.0 / (2 * 50 ** 0.5
+                                                                            * 10))
 
 
 def test_coupled_force_error_matches_the_static_balance():
@@ -106,16 +102,15 @@ def test_coupled_force_error_matches_the_static_balance():
     assert abs(residual) < 1e-12
 
 
-def test_setup_overrides_and_gains():
-    setup = design.FAST_SETUP
-    overrides = setup.overrides()
-    assert overrides['/**']['servo_rate_hz'] / overrides['/**']['dynamics_rate_hz'] == 10.0
-    assert overrides['force_sensor']['cutoff_hz'] < setup.servo_hz / 2.0
-    d = design.design_force_gains(np.eye(6), np.eye(6), [0, 0, 1], 5e4, 1e5)
-    gains = setup.gains(d)
-    assert set(gains) == {'kp_position', 'kv_position', 'kp_orientation', 'kv_orientation',
-                          'k_f', 'k_vf', 'k_m', 'k_vm'}
-    assert all(v > 0.0 for v in gains.values())     # the TaskSpec refuses gains <= 0
+def test_setups_are_shipped_params_files():
+    """The experiments run the set-ups a user gets: config/cosmos.yaml, then these files."""
+    import yaml
+    assert design.PAPER_SETUP.paths() == ()
+    path, = design.FAST_SETUP.paths()
+    with open(path) as f:
+        values = yaml.safe_load(f)['/**']['ros__parameters']
+    assert values['servo_rate_hz'] == design.FAST_SETUP.servo_hz
+    assert values['cutoff_hz'] < design.FAST_SETUP.servo_hz / 2.0      # below Nyquist
 
 
 def test_cylinder_point_and_surface_frame():

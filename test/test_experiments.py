@@ -51,12 +51,12 @@ def run_quick(ros, tmp_path_factory):
 def test_step_response_settles_on_the_command(run_quick):
     from cosmos_bringup.experiments.step_response import QUICK
     r = run_quick('step_response')
-    design = r.parameters['200hz_design']
     steps = r.metrics['200hz_steps']
+    assert r.parameters['200hz_gains']['designed'] is True     # the dynamics node's design
     assert len(steps) == QUICK.steps
     for step in steps:
         assert step['steady_state_error_n'] < 0.2, step
-        assert 0.0 < step['rise_time_s'] < 2.0 * design['model_rise_time_s'], step
+        assert 0.0 < step['rise_time_s'] < 2.0 * r.metrics['200hz_model_rise_time_s'], step
         assert step['overshoot_pct'] < 100.0 * math.exp(-0.4 * math.pi / math.sqrt(1 - 0.16))
     assert r.plots and r.bag
 

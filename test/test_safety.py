@@ -319,7 +319,7 @@ def rotate_about_joint5(obs, graph, speed: float, seconds: float) -> None:
 
 
 def test_singularity_joint_limit_gains_and_exception(make_graph):
-    from cosmos_bringup.experiments.tasks import with_gains
+    from cosmos_bringup.specs import with_gains
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     from rcl_interfaces.srv import SetParameters
     graph, obs = make_graph()
@@ -352,7 +352,7 @@ def test_singularity_joint_limit_gains_and_exception(make_graph):
 
     # Gains 100 x too high: the sampled servo would be unstable. Refused at both entrances,
     # the specification (named field and limit, the previous one stays in force) and the
-    # servo's parameters, so the arm never runs them.
+    # dynamics node's gain parameters, so the arm never runs them.
     p, R = obs.tip_pose()
     gains = {'kp_position': 40000.0, 'kv_position': 4000.0, 'kp_orientation': 40000.0,
              'kv_orientation': 4000.0, 'k_f': 1.0, 'k_vf': 60.0, 'k_m': 1.0, 'k_vm': 40.0}
@@ -362,7 +362,7 @@ def test_singularity_joint_limit_gains_and_exception(make_graph):
         obs.send_task(with_gains(motion_spec(p, R), gains), graph)
     obs.run_for(0.2, graph)
     assert obs.revision() == revision and not safety.holding
-    client = obs.node.create_client(SetParameters, '/position_servo/set_parameters')
+    client = obs.node.create_client(SetParameters, '/dynamics/set_parameters')
     obs.spin_until(client.service_is_ready, 20.0, 'parameter service', graph)
     future = client.call_async(SetParameters.Request(parameters=[
         Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,

@@ -11,7 +11,7 @@ its own) with the same message naming a task_spec field, and accepts every valid
 
 from __future__ import annotations
 
-from conftest import config_params, start_graph, URDF
+from conftest import simulator_params, start_graph, URDF
 from cosmos_bringup.specs import find_decision, Resender
 from cosmos_control import load_puma_model, OperationalSpaceModel, TaskLimits, validate_task
 from cosmos_interfaces.msg import TaskSpec
@@ -24,7 +24,7 @@ import pytest
 from sensor_msgs.msg import JointState
 
 PERIOD_NS = 5_000_000
-Q = np.asarray(config_params('puma_sim')['initial_q'], dtype=float)
+Q = np.asarray(simulator_params()['initial_q'], dtype=float)
 KIN = OperationalSpaceModel(load_puma_model(URDF), frame='finger_contact')
 P0, R0 = KIN.contact_pose(Q)
 NAN, INF = float('nan'), float('inf')

@@ -108,14 +108,20 @@ class ReferenceDynamics:
 
 
 def servo_inputs(osm: OperationalSpaceModel, q: np.ndarray, qd: np.ndarray) -> dict:
-    """Return a contact-mode task near the current pose: every term of eq. 17 is active."""
+    """
+    Return a contact-mode task near the current pose: every term of eq. 17 is active.
+
+    The force gains are 3 x 3 matrices in R0, as the dynamics node sends them (designed
+    along z_f: cosmos_control.resolve_gains).
+    """
     position, rotation = osm.contact_pose(q)
     Omega_tilde = np.diag([0.0, 0.0, 1.0, 0.0, 0.0, 1.0])
     return {'mode': 'contact', 'Omega': np.eye(6) - Omega_tilde, 'Omega_tilde': Omega_tilde,
             'position_d': position + 0.01, 'rotation_d': rotation, 'twist_d': np.zeros(6),
             'accel_d': np.zeros(6), 'F_d': np.array([0.0, 0.0, -10.0, 0.0, 0.0, 0.1]),
             'F_s': np.array([0.1, 0.2, -9.0, 0.0, 0.0, 0.05]), 'Fdot_s': np.zeros(6),
-            'kp': 400.0, 'kv': 40.0, 'k_force': 1.0, 'k_damping': 60.0, 'k_rate': 0.0}
+            'kp': 400.0, 'kv': 40.0, 'k_force': np.diag([0.0, 0.0, 3.0]),
+            'k_damping': np.diag([0.0, 0.0, 200.0]), 'k_rate': 0.0}
 
 
 def bench_arm(name: str, model: pin.Model, frame: str, q: np.ndarray) -> Dict[str, object]:

@@ -66,6 +66,9 @@ def coefficients_template() -> DynamicCoefficients:
     msg.omega_tilde = np.zeros(36).tolist()
     msg.task = hold_task_msg(np.zeros(3), np.eye(3))
     msg.task_revision = 1
+    for name in ('k_f', 'k_vf', 'k_m', 'k_vm'):     # the gains in force, 3 x 3 each
+        setattr(msg, name, np.eye(3).ravel().tolist())
+    msg.m_effective = np.zeros(3).tolist()
     return msg
 
 

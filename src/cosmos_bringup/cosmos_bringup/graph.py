@@ -38,6 +38,26 @@ def default_params_file() -> str:
     return os.path.join(share_dir(), 'config', 'cosmos.yaml')
 
 
+def simulator_parameters(params_files: Optional[Sequence[str]] = None) -> Dict[str, object]:
+    """
+    Return the simulator's parameters as these params files set them (default: config's).
+
+    The node's declared defaults (puma_sim_node.parameter_specs), then each file's '/**'
+    and 'puma_sim' sections in order, as ROS 2 resolves them without `-p`: what a
+    graph started with these files runs with (the scene's geometry, the home pose).
+    """
+    import yaml
+
+    from puma_sim.puma_sim_node import parameter_specs
+    values = {spec.name: spec.default for spec in parameter_specs()}
+    for path in params_files or [default_params_file()]:
+        with open(path) as f:
+            data = yaml.safe_load(f) or {}
+        for key in ('/**', 'puma_sim'):
+            values.update((data.get(key) or {}).get('ros__parameters', {}))
+    return values
+
+
 def node_environment(base: Optional[Dict[str, str]] = None) -> Dict[str, str]:
     """
     Return the environment of a node process: `base` (default os.environ) with defaults.
@@ -82,6 +102,8 @@ class CosmosGraph:
     order: node executables in start order (a test may shuffle it).
     remaps: {executable: {from_topic: to_topic}}, passed as `-r from:=to` (e.g. to put a
     fault-injection relay between a node and its readers).
+    extra_arguments: {executable: [arguments]} after the params files (e.g. `-p name:=value`,
+    as a user adds them).
     expect_dead: executables stopped on purpose (kill(), interrupt()); check_alive() ignores
     them until restart().
     """
@@ -94,6 +116,7 @@ class CosmosGraph:
     processes: List[GraphProcess] = field(default_factory=list)
     remaps: Dict[str, Dict[str, str]] = field(default_factory=dict)
     expect_dead: set[str] = field(default_factory=set)
+    extra_arguments: Dict[str, List[str]] = field(default_factory=dict)
 
     def __post_init__(self):
         if not self.params_files:
@@ -116,7 +139,7 @@ class CosmosGraph:
             # A YAML file after the others: node-specific entries of a params file win over
             # `-p name:=value` (seen with these wheels), so overrides go in a file too.
             cmd += ['--params-file', self._overrides_file()]
-        return cmd
+        return cmd + list(self.extra_arguments.get(executable, ()))
 
     def _overrides_file(self) -> str:
         import yaml

@@ -11,7 +11,7 @@ from __future__ import annotations
 import time
 from typing import Callable, Dict, List, Optional, Tuple
 
-from cosmos_bringup.graph import CosmosGraph, share_dir
+from cosmos_bringup.graph import CosmosGraph, default_params_file, share_dir
 from cosmos_bringup.specs import find_decision, Resender
 from cosmos_control import load_puma_model, OperationalSpaceModel
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
@@ -247,7 +247,7 @@ class Observer:
 
 def start_observed_graph(log_dir: str, overrides=None, order=None, wait: bool = True,
                          name: str = 'cosmos_observer', urdf: Optional[str] = None,
-                         remaps=None):
+                         remaps=None, params_files=()):
     """
     Start the graph and an Observer; wait until every node publishes and coefficients flow.
 
@@ -255,8 +255,10 @@ def start_observed_graph(log_dir: str, overrides=None, order=None, wait: bool = 
     stopped before the exception propagates.
     remaps: CosmosGraph.remaps; a remapped publisher's topic then needs a relay before
     `wait` can see it publish (start with wait=False, add the relay, then wait).
+    params_files: more params files after config/cosmos.yaml (e.g. config/cosmos_1khz.yaml).
     """
-    graph = CosmosGraph(overrides=overrides or {}, order=order, log_dir=log_dir,
+    graph = CosmosGraph(params_files=[default_params_file(), *params_files],
+                        overrides=overrides or {}, order=order, log_dir=log_dir,
                         remaps=remaps or {})
     observer = None
     try:

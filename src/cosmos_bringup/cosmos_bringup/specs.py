@@ -65,6 +65,14 @@ def force_spec(newtons: float, direction: Sequence[float], position: Sequence[fl
     return spec
 
 
+def with_gains(spec: TaskSpec, gains) -> TaskSpec:
+    """Give a specification its own gains (use_gains; every Gains.msg field); return it."""
+    spec.use_gains = True
+    for name, value in gains.items():
+        setattr(spec.gains, name, float(value))
+    return spec
+
+
 # --------------------------------------------------------------- publishing and the decision
 def find_decision(statuses: Iterable, stamp_ns: int):
     """

@@ -7,7 +7,8 @@ Pure numpy + Pinocchio (no ROS). Modules follow the paper:
 - ``operational_space``: J0, Lambda0, B_tilde, C_tilde, g, mu, p (eq. 5-14).
 - ``control_laws``: F_m* (eq. 9), F_a*, F_s*, the torques of eq. 14, 17, 18 and the split
   into the COSMOS position and orientation servos.
-- ``gain_design``: m_zf, k_zf and the force-loop gains (eq. 19-21).
+- ``gain_design``: m_zf, k_zf and the force-loop gains (eq. 19-21), designed per task.
+- ``gains``: the default gains, and the gains in force for one update (resolve_gains).
 - ``sensing``: force-sensor filtering, force rate, tare and wrench frame changes.
 - ``transition``: the phases of impact transition control (eq. 18), ImpactTransition.
 - ``trajectory``: the desired pose moving with a specification's constant twist.
@@ -32,13 +33,25 @@ from .control_laws import (
 )
 from .gain_design import (
     closed_loop_parameters,
+    design_force_gains,
+    design_omega_n,
     effective_mass,
     force_loop_gains,
     force_step_response,
+    ForceDesign,
     k_zf,
     m_zf,
     omega_n_for_rise_time,
     rise_time_10_90,
+)
+from .gains import (
+    commanded_force,
+    DEFAULT_FORCE_DESIGN,
+    DEFAULT_GAINS,
+    fixed_gains,
+    FORCE_GAIN_MODES,
+    GainsInForce,
+    resolve_gains,
 )
 from .operational_space import (
     b_tilde,
@@ -73,6 +86,7 @@ from .task_validation import (
     IKResult,
     inverse_kinematics,
     MODES,
+    OPTIONAL_FIELDS,
     peak_speed,
     POSITIVE_GAINS,
     sampled_servo_radius,
@@ -86,7 +100,9 @@ __all__ = [
     'active_force_command', 'b_tilde', 'b_tilde_from_coefficients', 'BiasEstimator',
     'block_gains', 'block_torque', 'closed_loop_parameters', 'ImpactTransition',
     'Coefficients', 'commanded_torque', 'CONTACT_FRAME', 'damping_command', 'DecodedTask',
-    'DEFAULT_SIGMA_MIN',
+    'commanded_force', 'DEFAULT_FORCE_DESIGN', 'DEFAULT_GAINS', 'DEFAULT_SIGMA_MIN',
+    'design_force_gains', 'design_omega_n', 'fixed_gains', 'FORCE_GAIN_MODES', 'ForceDesign',
+    'GainsInForce', 'OPTIONAL_FIELDS', 'resolve_gains',
     'E_xr_quaternion', 'effective_mass', 'force_frame_from_normal', 'force_loop_gains',
     'force_step_response', 'ForceRateEstimator', 'free_motion_torque', 'GAIN_FIELDS',
     'IKResult', 'impact_transition_torque', 'inverse_kinematics',

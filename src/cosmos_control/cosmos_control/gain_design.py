@@ -37,6 +37,7 @@ Gains designed with eq. 20 then give a much faster, under-damped force loop; des
 ``effective_mass`` to get the intended omega_n and zeta (test_force_loop.py shows both).
 """
 
+from dataclasses import dataclass
 import math
 from typing import Tuple
 
@@ -182,3 +183,103 @@ def rise_time_10_90(omega_n: float, zeta: float) -> float:
 def omega_n_for_rise_time(t_rise: float, zeta: float) -> float:
     """Return the omega_n (rad/s) giving a 10-90 % rise time t_rise (s) at damping zeta."""
     return rise_time_10_90(1.0, zeta) / _positive(t_rise, 't_rise')
+
+
+# ----------------------------------------------------------------------------- per task
+@dataclass(frozen=True)
+class ForceDesign:
+    """
+    The force loop of eq. 19-21 designed along each force axis of R_f (translation block).
+
+    K_f and K_vf are in R0 (3 x 3: R_f diag(k) R_f^T over the force axes, 0 along the
+    motion axes); the per-axis arrays follow the axes x_f, y_f, z_f of R_f (0 on motion
+    axes). ``limited`` marks an axis on which the wanted loop could not be placed: its open
+    loop is already faster (k_f = 0, omega_n = sqrt(k_zf / m)), or its damping was capped
+    at one over the servo period.
+    """
+
+    K_f: np.ndarray              # (3, 3), dimensionless
+    K_vf: np.ndarray             # (3, 3), 1/s
+    k_f: np.ndarray              # (3,)
+    k_vf: np.ndarray             # (3,), 1/s
+    m_effective: np.ndarray      # (3,), kg: 1 / (u^T Lambda0^-1 u)
+    omega_n: np.ndarray          # (3,), rad/s of each axis's loop
+    k_zf: float                  # N/m, eq. 20
+    omega_design: float          # rad/s, from the rise time (and the acceleration limit)
+    zeta: float
+    limited: np.ndarray          # (3,) bool
+
+
+def design_omega_n(rise_time_s: float, zeta: float, servo_period_s: float,
+                   field: str = 'force_rise_time_s') -> float:
+    """
+    Return omega_n (rad/s) of a force loop with this 10-90 % rise time, checked against T.
+
+    The loop's damping K_vf = 2 zeta omega_n (eq. 21) acts on the decoupled unit mass
+    sampled every T: above 1 / T it removes more than the whole velocity in one period
+    and the velocity changes sign every tick. ValueError names ``field``, the value and the
+    shortest rise time the servo rate allows.
+    """
+    rise_time_s = _positive(rise_time_s, field)
+    zeta = _positive(zeta, 'zeta')
+    period = _positive(servo_period_s, 'servo_period_s')
+    omega_n = omega_n_for_rise_time(rise_time_s, zeta)
+    if 2.0 * zeta * omega_n * period > 1.0 + 1e-12:
+        shortest = rise_time_10_90(1.0 / (2.0 * zeta * period), zeta)
+        raise ValueError(
+            f'{field} = {rise_time_s:g}: the designed damping K_vf = 2 zeta omega_n = '
+            f'{2.0 * zeta * omega_n:.4g} 1/s exceeds 1 / T = {1.0 / period:.4g} 1/s of the '
+            f'servo (T = {period:g} s); the shortest rise time at zeta {zeta:g} is '
+            f'{shortest:.4g} s')
+    return omega_n
+
+
+def design_force_gains(Lambda0_inv: np.ndarray, R_f: np.ndarray, sigma_f, k_s: float,
+                       k_e: float, rise_time_s: float, zeta: float, servo_period_s: float,
+                       force_step_n: float = 0.0, accel_limit_mps2: float = 0.0,
+                       max_mass: float = 1e3) -> ForceDesign:
+    """
+    Design K_f and K_vf of eq. 22 along every force axis of R_f (section 6, eq. 19-21).
+
+    For each axis u of R_f with sigma_f = 0 (a force direction, eq. 1, 2): the effective
+    mass m = 1 / (u^T Lambda0^-1 u) (``effective_mass``, at most ``max_mass``: the
+    singularity clamp of Lambda0), k_zf = (1/k_s + 1/k_e)^-1, and the loop of eq. 19 + 21
+    placed at omega_n (``design_omega_n`` from the rise time) and zeta:
+
+        k_f = omega_n^2 m / k_zf - 1,     k_vf = 2 zeta omega_n.
+
+    With ``accel_limit_mps2`` > 0 and a force step ``force_step_n`` > 0, omega_n is at most
+    sqrt(a_max k_zf / df): a step df on the spring k_zf needs a travel df / k_zf, which a
+    loop at omega_n covers with accelerations of about omega_n^2 df / k_zf; on a soft
+    surface the wanted rise time would ask for more than the actuators give. When the open
+    loop is already faster than omega_n (k_f would be < 0), k_f = 0 and that axis's loop
+    runs at sqrt(k_zf / m); k_vf is at most 1 / T.
+
+    :param Lambda0_inv: (6, 6) J0 M^-1 J0^T at the operational point, R0.
+    :param R_f: (3, 3) orientation of the force frame in R0 (columns x_f, y_f, z_f).
+    :param sigma_f: the three flags of eq. 1 (1: motion, 0: force).
+    :param k_s: N/m, sensor stiffness; ``k_e``: N/m, environment stiffness along the axes.
+    :param rise_time_s: s; ``zeta``: damping ratio; ``servo_period_s``: T, s.
+    """
+    R_f = np.asarray(R_f, dtype=float)
+    flags = [int(v) for v in sigma_f]
+    period = _positive(servo_period_s, 'servo_period_s')
+    stiffness = k_zf(k_s, k_e)
+    omega = design_omega_n(rise_time_s, zeta, period)
+    if accel_limit_mps2 > 0.0 and force_step_n > 0.0:
+        omega = min(omega, math.sqrt(accel_limit_mps2 * stiffness / force_step_n))
+    k_f, k_vf, masses, omegas = (np.zeros(3) for _ in range(4))
+    limited = np.zeros(3, dtype=bool)
+    for i in range(3):
+        if flags[i]:
+            continue
+        masses[i] = min(effective_mass(Lambda0_inv, R_f[:, i]), max_mass)
+        omegas[i] = omega
+        k_f[i] = omega ** 2 * masses[i] / stiffness - 1.0
+        if k_f[i] < 0.0:
+            k_f[i], omegas[i], limited[i] = 0.0, math.sqrt(stiffness / masses[i]), True
+        k_vf[i] = 2.0 * zeta * omegas[i]
+        if k_vf[i] > 1.0 / period:
+            k_vf[i], limited[i] = 1.0 / period, True
+    return ForceDesign((R_f * k_f) @ R_f.T, (R_f * k_vf) @ R_f.T, k_f, k_vf, masses, omegas,
+                       stiffness, omega, float(zeta), limited)

@@ -56,6 +56,8 @@ from typing import Mapping, NamedTuple, Optional
 import numpy as np
 import pinocchio as pin
 
+from .gain_design import design_omega_n
+from .gains import DEFAULT_FORCE_DESIGN, DEFAULT_GAINS
 from .operational_space import OperationalSpaceModel
 from .task_specification import (
     rotation_from_quaternion,
@@ -88,7 +90,12 @@ FIELD_PATHS = {
     'wrench_d': ('task_spec.wrench_d', 6),
     'use_gains': ('task_spec.use_gains', None),
     'gains': ('task_spec.gains', None),
+    'twist_duration_s': ('task_spec.twist_duration_s', None),
+    'environment_stiffness': ('task_spec.environment_stiffness', None),
+    'force_rise_time_s': ('task_spec.force_rise_time_s', None),
 }
+#: Fields that may be left out (0: the dynamics node's parameter; gains: use_gains false).
+OPTIONAL_FIELDS = ('gains', 'twist_duration_s', 'environment_stiffness', 'force_rise_time_s')
 
 #: Inverse kinematics acceptance: position residual (m) and rotation residual (rad).
 IK_POSITION_TOLERANCE = 1e-3
@@ -121,7 +128,10 @@ class DecodedTask:
     twist_d: np.ndarray              # (6,) [v; omega], m/s, rad/s
     accel_d: np.ndarray              # (6,) m/s^2, rad/s^2
     wrench_d: np.ndarray             # (6,) N, N m, applied by the finger on the environment
-    gains: Optional[dict]            # None: the servo's configured gains
+    gains: Optional[dict]            # None: the dynamics node's gains (gains.resolve_gains)
+    twist_duration_s: float = 0.0        # s the twist lasts, then the reference holds (0: always)
+    environment_stiffness: float = 0.0   # N/m, k_e of the force design (0: the node's)
+    force_rise_time_s: float = 0.0       # s, rise time of the force design (0: the node's)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -142,7 +152,9 @@ class TaskLimits:
       the specification does not bring its own (use_gains false). Defaults: the servo
       node's defaults (critically damped, natural frequency 20 rad/s).
     - ``servo_period_s`` (s): the servo's sampling period T; a specification's own gains
-      must give a stable sampled servo at it (``sampled_servo_radius``).
+      must give a stable sampled servo at it (``sampled_servo_radius``), and its own force
+      rise time a designed damping of at most 1 / T (``gain_design.design_omega_n``).
+    - ``force_damping_ratio``: zeta of the force design (eq. 21) the node uses.
 
     Every value must be a finite number > 0 (ValueError naming the field otherwise).
     """
@@ -151,11 +163,12 @@ class TaskLimits:
     max_moment_nm: float = 5.0
     max_speed_mps: float = 1.0
     max_angular_speed_rps: float = 3.0
-    kp_position: float = 400.0
-    kv_position: float = 40.0
-    kp_orientation: float = 400.0
-    kv_orientation: float = 40.0
+    kp_position: float = DEFAULT_GAINS['kp_position']
+    kv_position: float = DEFAULT_GAINS['kv_position']
+    kp_orientation: float = DEFAULT_GAINS['kp_orientation']
+    kv_orientation: float = DEFAULT_GAINS['kv_orientation']
     servo_period_s: float = 0.005
+    force_damping_ratio: float = DEFAULT_FORCE_DESIGN['force_damping_ratio']
 
     def __post_init__(self) -> None:
         """Check every limit: a finite number > 0."""
@@ -248,6 +261,24 @@ def _gains(value) -> dict:
     return gains
 
 
+#: What 0 means in an optional number field.
+ZERO_MEANS = {'twist_duration_s': 'for ever',
+              'environment_stiffness': "the dynamics node's parameter",
+              'force_rise_time_s': "the dynamics node's parameter"}
+
+
+def _design_field(key: str, raw, use_gains: bool) -> float:
+    """Check an optional number: finite and >= 0, and 0 when the task has gains (design)."""
+    path = FIELD_PATHS[key][0]
+    if not _is_real(raw) or not math.isfinite(float(raw)) or float(raw) < 0.0:
+        raise ValueError(f'{path} = {raw!r}: must be a finite number >= 0 (0: '
+                         f'{ZERO_MEANS[key]})')
+    if use_gains and float(raw) > 0.0:
+        raise ValueError(f'{path} = {float(raw):g}: the force design applies only without '
+                         "the task's own gains (use_gains is true; limit 0)")
+    return float(raw)
+
+
 def _check_fields(fields) -> None:
     """Check that ``fields`` is a mapping with exactly the known keys."""
     if not isinstance(fields, Mapping):
@@ -257,8 +288,8 @@ def _check_fields(fields) -> None:
         raise ValueError(f'task_spec.{unknown[0]}: not a task specification field '
                          f'(unknown {unknown}; expected {sorted(FIELD_PATHS)})')
     for key, (path, _) in FIELD_PATHS.items():
-        if key == 'gains':
-            continue        # needed only with use_gains
+        if key in OPTIONAL_FIELDS:
+            continue
         if key not in fields:
             raise ValueError(f'{path}: missing')
 
@@ -528,6 +559,20 @@ def _check_first_target(task: DecodedTask, limits: TaskLimits, model: Operationa
                          f'{delta_phi.tolist()} rad from the current orientation is out '
                          f'of reach: {why}')
 
+    # (a') with a duration, where the motion ends is reachable too (the twist along the
+    # motion directions, for that long)
+    if task.twist_duration_s > 0.0:
+        T = task.twist_duration_s
+        end_p = target_p + Omega[:3, :3] @ task.twist_d[:3] * T
+        end_R = pin.exp3(Omega[3:, 3:] @ task.twist_d[3:] * T) @ target_R
+        end = inverse_kinematics(model, result.q, end_p, end_R)
+        if not end.converged:
+            raise ValueError(
+                f'task_spec.twist_duration_s = {T:g}: the motion ends at {end_p.tolist()} '
+                f'(twist_d for {T:g} s), out of the workspace within the joint limits: best '
+                f'residual {end.position_error:.4g} m (limit {IK_POSITION_TOLERANCE:g} m) and '
+                f'{end.orientation_error:.4g} rad (limit {IK_ORIENTATION_TOLERANCE:g} rad)')
+
     # (b) the servo of eq. 9 moving to it stays within the speed limits
     kp_pos, kv_pos, kp_rot, kv_rot = _servo_gains(task.gains, limits)
     for path, step, kp, kv, limit, limit_name, unit, sunit in (
@@ -556,7 +601,9 @@ def validate_task(fields: Mapping, limits: Optional[TaskLimits] = None,
         'sigma_f' and 'sigma_r' (3 flags each, eq. 1), 'position_d' (3, m),
         'orientation_d' (quaternion x, y, z, w), 'twist_d' ([v; omega], m/s, rad/s),
         'accel_d' (m/s^2, rad/s^2), 'wrench_d' ([f; m], N, N m), 'use_gains' (bool) and,
-        when use_gains is true, 'gains' (mapping of the 8 ``GAIN_FIELDS``).
+        when use_gains is true, 'gains' (mapping of the 8 ``GAIN_FIELDS``); optionally
+        'environment_stiffness' (N/m) and 'force_rise_time_s' (s) of the force design
+        (0 or absent: the dynamics node's).
     :param limits: if given, the magnitude limits of wrench_d and twist_d are enforced
         (the whole force and moment vectors, see ``TaskLimits``).
     :param model: with ``q`` (current joint positions, rad) and ``limits``: the first
@@ -591,10 +638,19 @@ def validate_task(fields: Mapping, limits: Optional[TaskLimits] = None,
     if not isinstance(use_gains, (bool, np.bool_)):
         raise ValueError(f'task_spec.use_gains = {use_gains!r}: must be true or false')
     gains = _gains(fields.get('gains')) if use_gains else None
+    design = {key: _design_field(key, fields.get(key, 0.0), use_gains)
+              for key in ('environment_stiffness', 'force_rise_time_s')}
+    design['twist_duration_s'] = _design_field('twist_duration_s',
+                                               fields.get('twist_duration_s', 0.0), False)
     task = DecodedTask(mode, spec, vectors['position_d'], frames['orientation_d'],
-                       vectors['twist_d'], vectors['accel_d'], vectors['wrench_d'], gains)
+                       vectors['twist_d'], vectors['accel_d'], vectors['wrench_d'], gains,
+                       **design)
     if limits is None:
         return task
+
+    if task.force_rise_time_s > 0.0:
+        design_omega_n(task.force_rise_time_s, limits.force_damping_ratio,
+                       limits.servo_period_s, field='task_spec.force_rise_time_s')
 
     _magnitude_limit('task_spec.wrench_d.force', task.wrench_d[:3], limits.max_force_n,
                      'max_force_n', 'N')
@@ -656,7 +712,7 @@ def check_sampled_gains(gains: Mapping, period: float, field: str) -> None:
 
 
 __all__ = [
-    'DecodedTask', 'FIELD_PATHS', 'GAIN_FIELDS', 'IK_ORIENTATION_TOLERANCE',
+    'DecodedTask', 'FIELD_PATHS', 'OPTIONAL_FIELDS', 'GAIN_FIELDS', 'IK_ORIENTATION_TOLERANCE',
     'IK_POSITION_TOLERANCE', 'IKResult', 'inverse_kinematics', 'MODES', 'peak_speed',
     'POSITIVE_GAINS', 'check_sampled_gains', 'sampled_servo_radius', 'TaskLimits',
     'validate_task',

@@ -4,6 +4,8 @@ import math
 
 from cosmos_control import (
     closed_loop_parameters,
+    design_force_gains,
+    design_omega_n,
     effective_mass,
     force_loop_gains,
     force_step_response,
@@ -121,3 +123,146 @@ def test_rise_time_and_settling():
     # 10-90 rise time is monotonic in damping
     assert rise_time_10_90(100.0, 0.5) < rise_time_10_90(100.0, 1.0) < rise_time_10_90(
         100.0, 2.0)
+
+
+# ------------------------------------------------------------------- designed per task
+def rotation(rng) -> np.ndarray:
+    """Return a random proper 3 x 3 orthonormal matrix (QR of a Gaussian one)."""
+    Q, R = np.linalg.qr(rng.normal(size=(3, 3)))
+    Q = Q @ np.diag(np.sign(np.diag(R)))
+    return Q if np.linalg.det(Q) > 0 else -Q
+
+
+def test_design_places_each_force_axis_loop(osm, configurations, rng):
+    """
+    Place each force axis's loop at the designed omega_n and zeta.
+
+    Per axis u of R_f with sigma 0: k_f = omega^2 m / k_zf - 1 with m = 1/(u' L^-1 u), and
+    the closed loop (closed_loop_parameters) has the designed omega_n and zeta; K_f and
+    K_vf are R_f diag(k) R_f^T in R0, so u' K u gives the axis's gain and motion axes get 0.
+    """
+    T = 0.001
+    for q in configurations(8):
+        c = osm.compute(q)
+        R_f = rotation(rng)
+        d = design_force_gains(c.Lambda0_inv, R_f, [1, 0, 0], 5e4, 1e5, 0.01, 0.7, T)
+        assert d.k_zf == pytest.approx(k_zf(5e4, 1e5))
+        assert d.omega_design == pytest.approx(omega_n_for_rise_time(0.01, 0.7))
+        assert d.k_f[0] == d.k_vf[0] == d.m_effective[0] == 0.0      # x_f: motion
+        for i in (1, 2):
+            u = R_f[:, i]
+            m = effective_mass(c.Lambda0_inv, u)
+            assert d.m_effective[i] == pytest.approx(min(m, 1e3), rel=1e-12)
+            assert u @ d.K_f @ u == pytest.approx(d.k_f[i], rel=1e-9, abs=1e-12)
+            assert u @ d.K_vf @ u == pytest.approx(d.k_vf[i], rel=1e-9)
+            if not d.limited[i]:
+                omega, zeta = closed_loop_parameters(d.m_effective[i], d.k_zf, d.k_f[i],
+                                                     d.k_vf[i])
+                assert (omega, zeta) == pytest.approx((d.omega_design, 0.7), rel=1e-9)
+        x_f = R_f[:, 0]
+        np.testing.assert_allclose(d.K_f @ x_f, 0.0, atol=1e-9)
+        np.testing.assert_allclose(d.K_vf @ x_f, 0.0, atol=1e-9)
+
+
+def test_design_limits_a_fast_open_loop_and_the_sampled_damping():
+    """
+    Limit an axis whose open loop is faster than the design.
+
+    A light axis on a stiff spring: k_f = 0, the loop at sqrt(k_zf / m); its damping
+    2 zeta omega is capped at 1 / T.
+    """
+    Lambda0_inv = np.diag([1.0 / 0.1, 1.0 / 5.0, 1.0 / 5.0, 1.0, 1.0, 1.0])  # 0.1 kg along x
+    d = design_force_gains(Lambda0_inv, np.eye(3), [0, 1, 0], 5e4, 1e5, 0.015, 0.7, 0.005)
+    k = k_zf(5e4, 1e5)
+    assert d.k_f[0] == 0.0 and d.limited[0]
+    assert d.omega_n[0] == pytest.approx(math.sqrt(k / 0.1))
+    assert d.k_vf[0] == pytest.approx(1.0 / 0.005)      # 2 * 0.7 * 577 = 808 capped at 200
+    assert not d.limited[2] and d.k_f[2] == pytest.approx(d.omega_design ** 2 * 5.0 / k - 1)
+
+
+def test_design_caps_omega_for_the_acceleration_a_step_needs():
+    """Cap omega at sqrt(a_max k_zf / df): a soft surface gets a slower loop."""
+    Lambda0_inv = np.diag([0.2] * 3 + [1.0] * 3)
+    k = k_zf(5e4, 1e3)
+    d = design_force_gains(Lambda0_inv, np.eye(3), [1, 1, 0], 5e4, 1e3, 0.015, 0.7, 0.005,
+                           force_step_n=10.0, accel_limit_mps2=20.0)
+    assert d.omega_design == pytest.approx(math.sqrt(20.0 * k / 10.0))
+    assert d.omega_design < omega_n_for_rise_time(0.015, 0.7)
+    free = design_force_gains(Lambda0_inv, np.eye(3), [1, 1, 0], 5e4, 1e3, 0.015, 0.7, 0.005)
+    assert free.omega_design == pytest.approx(omega_n_for_rise_time(0.015, 0.7))
+
+
+def test_a_rise_time_the_servo_rate_cannot_give_is_refused():
+    # 200 Hz: 2 zeta omega_n <= 1 / T means omega_n <= 143 rad/s at zeta 0.7
+    omega = design_omega_n(0.015, 0.7, 0.005)
+    assert 2 * 0.7 * omega * 0.005 <= 1.0
+    with pytest.raises(ValueError) as info:
+        design_omega_n(0.01, 0.7, 0.005, field='task_spec.force_rise_time_s')
+    text = str(info.value)
+    shortest = rise_time_10_90(1.0 / (2 * 0.7 * 0.005), 0.7)
+    assert 'task_spec.force_rise_time_s = 0.01' in text and f'{shortest:.4g}' in text, text
+    assert design_omega_n(shortest * (1 + 1e-9), 0.7, 0.005) <= 1.0 / (2 * 0.7 * 0.005)
+    design_omega_n(0.01, 0.7, 0.001)        # at 1 kHz it can
+
+
+def press_down(position) -> dict:
+    """Return the fields of a contact task pressing 10 N along -z0 (z_f = -z0) at position."""
+    return {'mode': 2, 'force_frame': [1.0, 0.0, 0.0, 0.0], 'sigma_f': [1, 1, 0],
+            'moment_frame': [0.0, 0.0, 0.0, 1.0], 'sigma_r': [1, 1, 1],
+            'position_d': position, 'orientation_d': [1.0, 0.0, 0.0, 0.0],
+            'twist_d': np.zeros(6), 'accel_d': np.zeros(6),
+            'wrench_d': [0.0, 0.0, -10.0, 0.0, 0.0, 0.0], 'use_gains': False}
+
+
+def test_resolve_gains_follows_task_then_parameters(osm):
+    """Follow cosmos_control.gains: task gains fixed; else designed or fixed; free: fixed."""
+    from cosmos_control import (DEFAULT_FORCE_DESIGN, DEFAULT_GAINS, resolve_gains,
+                                validate_task)
+    params = {**DEFAULT_GAINS, **DEFAULT_FORCE_DESIGN, 'force_gains': 'designed'}
+    c = osm.compute(np.array([0.0, 0.5301, -3.2017, 0.0, -0.47, math.pi]))
+    fields = press_down(c.position)
+    designed = resolve_gains(params, validate_task(fields), c.Lambda0_inv, 0.005)
+    expected = design_force_gains(c.Lambda0_inv, np.diag([1.0, -1.0, -1.0]), [1, 1, 0], 5e4,
+                                  1e5, 0.015, 0.7, 0.005, force_step_n=10.0,
+                                  accel_limit_mps2=20.0)
+    np.testing.assert_allclose(designed.K_f, expected.K_f, rtol=1e-12, atol=1e-15)
+    assert designed.kp_position == DEFAULT_GAINS['kp_position']
+    np.testing.assert_array_equal(designed.K_m, DEFAULT_GAINS['k_m'] * np.eye(3))
+    assert designed.block('rotation')[0] == DEFAULT_GAINS['kp_orientation']
+    fixed = resolve_gains(dict(params, force_gains='fixed'), validate_task(fields),
+                          c.Lambda0_inv, 0.005)
+    assert fixed.design is None
+    np.testing.assert_array_equal(fixed.K_f, DEFAULT_GAINS['k_f'] * np.eye(3))
+    asked = resolve_gains(dict(params, force_gains='fixed'),
+                          validate_task(dict(fields, force_rise_time_s=0.03)), c.Lambda0_inv,
+                          0.005)
+    assert asked.design is not None
+    assert asked.design.omega_design == pytest.approx(omega_n_for_rise_time(0.03, 0.7))
+    own = dict.fromkeys(DEFAULT_GAINS, 7.0)
+    del own['k_fdot'], own['k_mdot']
+    mine = resolve_gains(params, validate_task(dict(fields, use_gains=True, gains=own)),
+                         c.Lambda0_inv, 0.005)
+    assert mine.design is None and mine.kv_orientation == 7.0
+    np.testing.assert_array_equal(mine.K_vf, 7.0 * np.eye(3))
+    free = resolve_gains(params, validate_task(dict(fields, mode=0)), c.Lambda0_inv, 0.005)
+    assert free.design is None
+
+
+def test_the_acceleration_limit_judges_the_step_from_the_task_before(osm):
+    """A steady force (sliding on at 10 N) asks no step; a touch from free motion does."""
+    from cosmos_control import (commanded_force, DEFAULT_FORCE_DESIGN, DEFAULT_GAINS,
+                                resolve_gains, validate_task)
+    params = {**DEFAULT_GAINS, **DEFAULT_FORCE_DESIGN, 'force_gains': 'designed',
+              'force_rise_time_s': 0.005}
+    c = osm.compute(np.array([0.0, 0.5301, -3.2017, 0.0, -0.47, math.pi]))
+    fields = press_down(c.position)
+    task = validate_task(fields)
+    np.testing.assert_allclose(commanded_force(task), [0.0, 0.0, -10.0], atol=1e-12)
+    assert not commanded_force(validate_task(dict(fields, mode=0))).any()
+    touch = resolve_gains(params, task, c.Lambda0_inv, 0.001)
+    steady = resolve_gains(params, task, c.Lambda0_inv, 0.001, force_before=[0, 0, -10.0])
+    k = k_zf(5e4, 1e5)
+    assert touch.design.omega_design == pytest.approx(math.sqrt(20.0 * k / 10.0))
+    assert steady.design.omega_design == pytest.approx(omega_n_for_rise_time(0.005, 0.7))
+    half = resolve_gains(params, task, c.Lambda0_inv, 0.001, force_before=[0, 0, -5.0])
+    assert half.design.omega_design == pytest.approx(math.sqrt(20.0 * k / 5.0))

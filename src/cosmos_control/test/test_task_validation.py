@@ -782,3 +782,47 @@ def test_gains_the_sampled_servo_cannot_stabilise_are_refused():
     gains.update(kp_position=400.0, kv_position=40.0, k_vf=500.0)     # k_vf T = 2.5
     text = rejection(contact_fields(use_gains=True, gains=gains), DEFAULTS)
     assert 'task_spec.gains.k_vf = 500' in text, text
+
+
+@pytest.mark.parametrize('field', ['environment_stiffness', 'force_rise_time_s'])
+def test_force_design_fields(field):
+    """
+    Take 0 or absent (the node's parameter) and > 0; refuse the rest.
+
+    Negative, not finite or not a number is refused; a value together with the task's own
+    gains too (it would be ignored).
+    """
+    assert getattr(validate_task(contact_fields()), field) == 0.0
+    assert getattr(validate_task(contact_fields(**{field: 0.03})), field) == 0.03
+    for bad in (-1.0, math.inf, math.nan, 'fast', True):
+        text = rejection(contact_fields(**{field: bad}))
+        assert f'task_spec.{field} = ' in text and '>= 0' in text, text
+    text = rejection(contact_fields(use_gains=True, **{field: 0.03}))
+    assert f'task_spec.{field} = 0.03' in text and 'use_gains' in text, text
+
+
+def test_a_force_rise_time_the_servo_cannot_give_is_refused_with_limits():
+    limits = TaskLimits(servo_period_s=0.005)
+    validate_task(contact_fields(force_rise_time_s=0.015), limits)
+    text = rejection(contact_fields(force_rise_time_s=0.01), limits)
+    assert 'task_spec.force_rise_time_s = 0.01' in text and 'shortest rise time' in text, text
+    validate_task(contact_fields(force_rise_time_s=0.01), TaskLimits(servo_period_s=0.001))
+
+
+def test_a_duration_bounds_the_motion_and_its_end_must_be_reachable(osm):
+    assert validate_task(contact_fields()).twist_duration_s == 0.0
+    assert validate_task(contact_fields(twist_duration_s=4.0)).twist_duration_s == 4.0
+    for bad in (-1.0, math.nan, 'long'):
+        text = rejection(contact_fields(twist_duration_s=bad))
+        assert 'task_spec.twist_duration_s' in text and '>= 0 (0: for ever)' in text, text
+    # with the gains of a task it stays allowed (it is no force design)
+    validate_task(contact_fields(use_gains=True, twist_duration_s=2.0))
+    q = np.array([0.0, 0.5301, -3.2017, 0.0, -0.47, math.pi])
+    p, R = osm.contact_pose(q)
+    free = {'mode': 0, 'force_frame': [0, 0, 0, 1.0], 'sigma_f': [1, 1, 1],
+            'moment_frame': [0, 0, 0, 1.0], 'sigma_r': [1, 1, 1], 'position_d': p,
+            'orientation_d': pin.Quaternion(R).coeffs(), 'twist_d': [0.1, 0, 0, 0, 0, 0],
+            'accel_d': np.zeros(6), 'wrench_d': np.zeros(6), 'use_gains': False}
+    validate_task(dict(free, twist_duration_s=1.0), TaskLimits(), osm, q)      # 10 cm on
+    text = rejection(dict(free, twist_duration_s=30.0), TaskLimits(), osm, q)   # 3 m on
+    assert 'task_spec.twist_duration_s = 30' in text and 'out of the workspace' in text, text

@@ -14,3 +14,27 @@ float64[] omega               # 6 x 6 Omega of eq. 3
 float64[] omega_tilde         # 6 x 6 Omega_tilde of eq. 4
 TaskSpec task                 # the task specification in force (already validated)
 uint32 task_revision          # increments each time a new specification is accepted
+
+# The gains in force for this update (eq. 9, 16, 18, 22), chosen by the dynamics node (its
+# parameters are the servos' gains): the task's own (task.use_gains), else the node's; the
+# force gains K_f, K_vf designed from eq. 19-21 at THIS configuration unless fixed. 3 x 3
+# matrices row-major in R0; the servos apply them along Omega_tilde only.
+float64 kp_position           # 1/s^2, k_p of eq. 9, translation
+float64 kv_position           # 1/s, k_v of eq. 9, translation
+float64 kp_orientation        # 1/s^2, rotation
+float64 kv_orientation        # 1/s, rotation
+float64[] k_f                 # K_f of eq. 22, translation block (dimensionless)
+float64[] k_vf                # K_vf of eq. 16, 18, 22, translation block (1/s)
+float64[] k_m                 # K_f of eq. 22, rotation block (moments, dimensionless)
+float64[] k_vm                # K_vf of eq. 16, 18, 22, rotation block (1/s)
+float64 k_fdot                # s, force-rate feedback (after eq. 18), translation
+float64 k_mdot                # s, moment-rate feedback, rotation
+
+# How K_f and K_vf were obtained, and the design of eq. 19-21 behind them (designed only).
+uint8 FORCE_GAINS_FIXED=0     # the task's gains or the node's k_f, k_vf
+uint8 FORCE_GAINS_DESIGNED=1  # eq. 19-21 along each force axis of R_f
+uint8 force_gains
+float64[] m_effective         # kg, 1 / (u^T Lambda0^-1 u) along x_f, y_f, z_f (0: motion axis)
+float64 k_zf                  # N/m, (1/k_s + 1/k_e)^-1 of eq. 20
+float64 omega_n               # rad/s, the designed loop's natural frequency (eq. 19 + 21)
+float64 zeta                  # the designed loop's damping ratio

@@ -24,14 +24,22 @@ uint8[3] sigma_r
 
 # Desired finger-tip (contact frame) motion in R0: x_d, xdot_d, xddot_d of eq. 9.
 # pose_d is the desired pose when the specification takes effect; it then moves on with
-# the constant twist_d (a straight line / fixed-axis rotation; zero twist holds the pose).
+# the constant twist_d (a straight line / fixed-axis rotation; zero twist holds the pose),
+# for twist_duration_s when that is > 0.
 geometry_msgs/Pose pose_d
 geometry_msgs/Twist twist_d
 geometry_msgs/Accel accel_d
+float64 twist_duration_s        # s: pose_d moves with twist_d this long, then holds (0: always)
 
 # Desired contact wrench F_d of eq. 22 in R0 (only its part along Omega_tilde acts).
 geometry_msgs/Wrench wrench_d
 
-# Optional gains; when use_gains is false the servos keep their configured gains.
+# Optional gains; when use_gains is false the dynamics node's gains apply (its parameters,
+# with the force gains designed from eq. 19-21 unless it is set to fixed gains).
 bool use_gains
 Gains gains
+
+# The force-loop design of eq. 19-21 for this task (only with use_gains false; 0: the
+# dynamics node's parameter). A task that sets either gets designed force gains.
+float64 environment_stiffness  # k_e along the force directions, N/m (eq. 20)
+float64 force_rise_time_s      # 10-90 % rise time of the designed force loop, s

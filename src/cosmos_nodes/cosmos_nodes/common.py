@@ -283,6 +283,24 @@ def guarded(node: Node, status: Status, callback: Callable) -> Callable:
     return wrapper
 
 
+class ReadyLine:
+    """
+    Log one line, 'ready: ...', the first time the node has done its job.
+
+    What a user waits for after `ros2 run` (README, 'Running nodes'): every node says when
+    its first output went out, and the simulator when the graph is complete and ticking.
+    """
+
+    def __init__(self, node: Node) -> None:
+        self._node = node
+        self.done = False
+
+    def __call__(self, text: str) -> None:
+        if not self.done:
+            self.done = True
+            self._node.get_logger().info(f'ready: {text}')
+
+
 class HoldRequester:
     """
     Ask the drive for the safe hold: publishes on /safety/hold_request.

@@ -14,6 +14,7 @@ from typing import Optional
 from cosmos_control import (  # noqa: F401
     DecodedTask,
     GAIN_FIELDS,
+    GainsInForce,
     MODES,
     OperationalSpaceModel,
     POSITIVE_GAINS,
@@ -67,9 +68,12 @@ def task_fields(msg: TaskSpec) -> dict:
         'orientation_d': quaternion_xyzw(msg.pose_d.orientation),
         'twist_d': np.concatenate([vector3(msg.twist_d.linear), vector3(msg.twist_d.angular)]),
         'accel_d': np.concatenate([vector3(msg.accel_d.linear), vector3(msg.accel_d.angular)]),
+        'twist_duration_s': float(msg.twist_duration_s),
         'wrench_d': wrench_to_array(msg.wrench_d),
         'use_gains': bool(msg.use_gains),
         'gains': {name: float(getattr(msg.gains, name)) for name in GAIN_FIELDS},
+        'environment_stiffness': float(msg.environment_stiffness),
+        'force_rise_time_s': float(msg.force_rise_time_s),
     }
 
 
@@ -106,10 +110,12 @@ def _doubles(values) -> array.array:
 
 
 def coefficients_to_msg(coeffs, task_msg: TaskSpec, Omega, Omega_tilde, revision: int,
-                        stamp, out: Optional[DynamicCoefficients] = None
-                        ) -> DynamicCoefficients:
+                        stamp, gains: GainsInForce,
+                        out: Optional[DynamicCoefficients] = None) -> DynamicCoefficients:
     """
     Fill a DynamicCoefficients (``out``, refilled in place, or a new one) and return it.
+
+    ``gains``: the gains in force (cosmos_control.resolve_gains), with their design.
 
     Refilling one message saves building its nested messages (TaskSpec, Pose, Header) at
     every update, which cost more than the rest of the conversion (scripts/benchmark).
@@ -132,7 +138,23 @@ def coefficients_to_msg(coeffs, task_msg: TaskSpec, Omega, Omega_tilde, revision
     msg.omega_tilde = _doubles(Omega_tilde)
     msg.task = task_msg
     msg.task_revision = int(revision)
+    for name in SCALAR_GAINS:
+        setattr(msg, name, getattr(gains, name))
+    for field, name in MATRIX_GAINS.items():
+        setattr(msg, field, _doubles(getattr(gains, name)))
+    d = gains.design
+    msg.force_gains = (DynamicCoefficients.FORCE_GAINS_FIXED if d is None
+                       else DynamicCoefficients.FORCE_GAINS_DESIGNED)
+    msg.m_effective = _doubles(np.zeros(3) if d is None else d.m_effective)
+    msg.k_zf, msg.omega_n, msg.zeta = (0.0, 0.0, 0.0) if d is None else (
+        d.k_zf, d.omega_design, d.zeta)
     return msg
+
+
+#: GainsInForce scalars, and DynamicCoefficients' 3 x 3 gain fields -> GainsInForce names.
+SCALAR_GAINS = ('kp_position', 'kv_position', 'kp_orientation', 'kv_orientation', 'k_fdot',
+                'k_mdot')
+MATRIX_GAINS = {'k_f': 'K_f', 'k_vf': 'K_vf', 'k_m': 'K_m', 'k_vm': 'K_vm'}
 
 
 class _Stamp:
@@ -161,22 +183,22 @@ class SerializedCoefficients:
     costs about a sixth of rclpy's deserialization, which builds every nested message.
     """
 
-    ARRAYS = ('q', 'j0', 'lambda0', 'b_tilde', 'c_tilde', 'g', 'omega', 'omega_tilde')
+    ARRAYS = ('q', 'j0', 'lambda0', 'b_tilde', 'c_tilde', 'g', 'omega', 'omega_tilde',
+              'k_f', 'k_vf', 'k_m', 'k_vm')
+    SCALARS = ('n', 'task_revision') + SCALAR_GAINS
     _layout = None
 
     def __init__(self, data: bytes) -> None:
         if SerializedCoefficients._layout is None:
             from cosmos_nodes.cdr import Layout
             SerializedCoefficients._layout = Layout(
-                DynamicCoefficients, ('header.stamp.sec', 'header.stamp.nanosec', 'n',
-                                      'task_revision') + self.ARRAYS)
+                DynamicCoefficients, ('header.stamp.sec', 'header.stamp.nanosec')
+                + self.SCALARS + self.ARRAYS)
         fields = self._layout.read(data)
         self.data = data
         self.header = _Header(_Stamp(fields['header.stamp.sec'],
                                      fields['header.stamp.nanosec']))
-        self.n = fields['n']
-        self.task_revision = fields['task_revision']
-        for name in self.ARRAYS:
+        for name in self.SCALARS + self.ARRAYS:
             setattr(self, name, fields[name])
         self._task = None
 
@@ -190,7 +212,7 @@ class SerializedCoefficients:
 
 @dataclass
 class CoefficientArrays:
-    """DynamicCoefficients unpacked into numpy arrays (eq. 10, 11, 14)."""
+    """DynamicCoefficients unpacked into numpy arrays (eq. 10, 11, 14) and the gains."""
 
     q: np.ndarray
     J0: np.ndarray
@@ -200,6 +222,7 @@ class CoefficientArrays:
     g: np.ndarray
     Omega: np.ndarray
     Omega_tilde: np.ndarray
+    gains: GainsInForce
 
 
 def coefficients_from_msg(msg: DynamicCoefficients, n_expected: int) -> CoefficientArrays:
@@ -209,7 +232,8 @@ def coefficients_from_msg(msg: DynamicCoefficients, n_expected: int) -> Coeffici
         raise ValueError(f'coefficients.n = {n}: expected {n_expected} joints')
     pairs = n * (n - 1) // 2
     shapes = {'q': (n,), 'j0': (6, n), 'lambda0': (6, 6), 'b_tilde': (n, pairs),
-              'c_tilde': (n, n), 'g': (n,), 'omega': (6, 6), 'omega_tilde': (6, 6)}
+              'c_tilde': (n, n), 'g': (n,), 'omega': (6, 6), 'omega_tilde': (6, 6),
+              **{field: (3, 3) for field in MATRIX_GAINS}}
     arrays = {}
     for field, shape in shapes.items():
         flat = np.asarray(getattr(msg, field), dtype=float)
@@ -218,12 +242,18 @@ def coefficients_from_msg(msg: DynamicCoefficients, n_expected: int) -> Coeffici
             raise ValueError(f'coefficients.{field} has {flat.size} values: expected {size}')
         arrays[field] = flat.reshape(shape)
     # One finiteness check for all (servo rate); the slow path names the offending field.
-    if not np.isfinite(np.concatenate([a.ravel() for a in arrays.values()])).all():
+    scalars = np.array([getattr(msg, name) for name in SCALAR_GAINS], dtype=float)
+    if not (np.isfinite(np.concatenate([a.ravel() for a in arrays.values()])).all()
+            and np.isfinite(scalars).all()):
         for field, values in arrays.items():
             _finite(f'coefficients.{field}', values)
+        for name, value in zip(SCALAR_GAINS, scalars):
+            _finite(f'coefficients.{name}', value)
+    gains = GainsInForce(*map(float, scalars[:4]), *(arrays[f] for f in MATRIX_GAINS),
+                         *map(float, scalars[4:]))
     return CoefficientArrays(arrays['q'], arrays['j0'], arrays['lambda0'], arrays['b_tilde'],
                              arrays['c_tilde'], arrays['g'], arrays['omega'],
-                             arrays['omega_tilde'])
+                             arrays['omega_tilde'], gains)
 
 
 def joint_vector(msg, field: str, names, values) -> np.ndarray:

@@ -37,11 +37,14 @@ from __future__ import annotations
 
 from collections import OrderedDict
 
-from cosmos_control import load_model, OperationalSpaceModel, SampleMonitor, TaskLimits
+from cosmos_control import (check_sampled_gains, commanded_force, DEFAULT_FORCE_DESIGN,
+                            DEFAULT_GAINS, design_omega_n, FORCE_GAIN_MODES, load_model,
+                            OperationalSpaceModel, resolve_gains, SampleMonitor, TaskLimits)
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 from cosmos_nodes.common import (check_rates, CONTROL_QOS, decimation, declare_parameters,
                                  DYNAMICS_JOINT_QOS, guarded, HoldRequester, in_range,
-                                 joint_state_problem, model_specs, ParamSpec, period_ns, positive,
+                                 joint_state_problem, model_specs, non_negative, one_of,
+                                 ParameterError, ParamSpec, period_ns, positive, ReadyLine,
                                  SAFETY_STATE_QOS, SAFETY_STATE_TOPIC, shared_rate_specs,
                                  stamp_to_ns, Status, STATUS_QOS, TASK_READER_QOS, tick_of)
 from cosmos_nodes.conversions import coefficients_to_msg, decode_task, hold_task_msg
@@ -53,13 +56,81 @@ from sensor_msgs.msg import JointState
 
 LOCKED_JOINTS = ('finger_load_cell_x', 'finger_load_cell_y', 'finger_load_cell_z')
 
+GAIN_DESCRIPTIONS = {
+    'kp_position': ('k_p of eq. 9, translation, 1/s^2.', positive),
+    'kv_position': ('k_v of eq. 9, translation, 1/s.', positive),
+    'kp_orientation': ('k_p of eq. 9, rotation, 1/s^2.', positive),
+    'kv_orientation': ('k_v of eq. 9, rotation, 1/s.', positive),
+    'k_f': ('Force error gain K_f of eq. 22 with force_gains fixed (dimensionless).',
+            non_negative),
+    'k_vf': ('Velocity damping K_vf along the force directions (eq. 16, 18, 22) with '
+             'force_gains fixed, 1/s.', non_negative),
+    'k_m': ('Moment error gain (rotation block of eq. 22), dimensionless.', non_negative),
+    'k_vm': ('Angular velocity damping along the moment directions, 1/s.', non_negative),
+    'k_fdot': ('Force-rate feedback gain (after eq. 18), s.', non_negative),
+    'k_mdot': ('Moment-rate feedback gain, s.', non_negative),
+}
+DESIGN_DESCRIPTIONS = {
+    'finger_stiffness': 'k_s of the finger load cells that the force design assumes (eq. 20), '
+                        "N/m; the simulator's load cells take the same parameter.",
+    'environment_stiffness': 'k_e of the surface along the force directions (eq. 20), N/m; '
+                             'a task may give its own.',
+    'force_rise_time_s': 'Designed 10-90 % rise time of the force loop (eq. 19 + 21), s; a task '
+                         'may give its own.',
+    'force_damping_ratio': 'Designed damping ratio zeta of the force loop.',
+    'force_accel_limit_mps2': 'Largest acceleration the designed loop may ask for a force step '
+                              "of the task's size, m/s^2 (0: no limit).",
+}
+
+
+def gain_specs() -> list:
+    """Return the servo gains and the force design (cosmos_control.gains: defaults, rule)."""
+    specs = [ParamSpec(name, DEFAULT_GAINS[name], *GAIN_DESCRIPTIONS[name])
+             for name in DEFAULT_GAINS]
+    specs.append(ParamSpec('force_gains', 'designed', 'designed: K_f and K_vf from eq. 19-21 '
+                           'along each force axis at the current configuration; fixed: k_f '
+                           'and k_vf.', one_of(*FORCE_GAIN_MODES)))
+    specs += [ParamSpec(name, DEFAULT_FORCE_DESIGN[name], DESIGN_DESCRIPTIONS[name],
+                        non_negative if name == 'force_accel_limit_mps2' else positive)
+              for name in DEFAULT_FORCE_DESIGN]
+    return specs
+
+
+def check_gains(values) -> None:
+    """Shared rates; gains and a force design the sampled servo can run (eq. 9, 21)."""
+    check_rates(values)
+    period = 1.0 / values['servo_rate_hz']
+    try:
+        check_sampled_gains(values, period, 'parameter')
+        design_omega_n(values['force_rise_time_s'], values['force_damping_ratio'], period,
+                       field="parameter 'force_rise_time_s'")
+    except ValueError as err:
+        raise ParameterError(str(err)) from None
+
+
+def describe_gains(gains) -> str:
+    """One line for the log: the gains in force and, when designed, the design."""
+    text = (f'gains kp {gains.kp_position:g}/{gains.kp_orientation:g} 1/s^2, kv '
+            f'{gains.kv_position:g}/{gains.kv_orientation:g} 1/s (translation/rotation)')
+    d = gains.design
+    if d is None:
+        return (f'{text}; force gains fixed: k_f {gains.K_f[0, 0]:g}, k_vf '
+                f'{gains.K_vf[0, 0]:g} 1/s')
+    axes = '; '.join(
+        f'{"xyz"[i]}_f: m_eff {d.m_effective[i]:.4g} kg, k_f {d.k_f[i]:.4g}, k_vf '
+        f'{d.k_vf[i]:.4g} 1/s{" (limited)" if d.limited[i] else ""}'
+        for i in range(3) if d.m_effective[i] > 0.0)
+    return (f'{text}; force gains designed (eq. 19-21, k_zf {d.k_zf:.5g} N/m, omega_n '
+            f'{d.omega_design:.4g} rad/s, zeta {d.zeta:g}): {axes}')
+
 
 class DynamicsNode(Node):
     """High-level processor: dynamic coefficients and task decoding."""
 
-    def __init__(self):
-        super().__init__('dynamics')
+    def __init__(self, **node_options):
+        super().__init__('dynamics', **node_options)
         self.status = Status(self)
+        self.ready = ReadyLine(self)
         specs = shared_rate_specs() + model_specs() + [
             ParamSpec('locked_joints', list(LOCKED_JOINTS),
                       'URDF joints held at zero in the controller model (the finger load '
@@ -72,23 +143,18 @@ class DynamicsNode(Node):
             ParamSpec('max_speed_mps', 1.0, 'Largest |twist_d| linear and predicted peak speed '
                       'of the servo (eq. 9) towards the first target, m/s.', positive),
             ParamSpec('max_angular_speed_rps', 3.0, 'The same for rotation, rad/s.', positive),
-            ParamSpec('kp_position', 400.0, 'k_p the servos use when a task has no gains (for '
-                      'the predicted peak speed; keep equal to position_servo), 1/s^2.',
-                      positive),
-            ParamSpec('kv_position', 40.0, 'k_v likewise, 1/s.', positive),
-            ParamSpec('kp_orientation', 400.0, 'k_p likewise for rotation, 1/s^2.', positive),
-            ParamSpec('kv_orientation', 40.0, 'k_v likewise for rotation, 1/s.', positive),
             ParamSpec('singularity_warning', 0.02, 'The status warns of a singularity while '
                       'the smallest singular value of J0 is below this.', positive),
-        ]
+        ] + gain_specs()
         self.params = declare_parameters(self, specs, on_change=self._on_params,
-                                         cross_check=check_rates)
+                                         cross_check=check_gains)
         model = load_model(self.params['urdf_path'], locked_joints=self.params['locked_joints'])
         self.osm = OperationalSpaceModel(model, frame=self.params['contact_frame'])
         self._on_params({})
 
         self.task_msg = None          # TaskSpec in force (validated)
         self.task = None              # its DecodedTask
+        self.force_before = np.zeros(3)   # N, R0: what the task before it commanded
         self.revision = 0
         self.decided = OrderedDict()  # stamp (ns, not 0) -> its decision (DiagnosticStatus)
         self.last_tick = None         # tick of the latest coefficients
@@ -99,6 +165,7 @@ class DynamicsNode(Node):
         self.holding = False
         self.joint_msg = None
         self.singular = False
+        self.gains_to_log = None      # an accepted user specification's revision
         self.holds = HoldRequester(self, self.status)
         self.monitor = SampleMonitor('/joint_states', self.params['max_bad_samples'])
         self.pub = self.create_publisher(DynamicCoefficients, '/dynamics/coefficients',
@@ -158,7 +225,8 @@ class DynamicsNode(Node):
         limits = TaskLimits(servo_period_s=self.period_ns * 1e-9, **{
             name: self.params[name] for name in (
                 'max_force_n', 'max_moment_nm', 'max_speed_mps', 'max_angular_speed_rps',
-                'kp_position', 'kv_position', 'kp_orientation', 'kv_orientation')})
+                'kp_position', 'kv_position', 'kp_orientation', 'kv_orientation',
+                'force_damping_ratio')})
         q = None
         if self.joint_msg is not None:
             q = np.asarray(self.joint_msg.position, dtype=float)
@@ -175,10 +243,13 @@ class DynamicsNode(Node):
         self.task_decision(msg, False, reason)
 
     def accept(self, msg: TaskSpec, task, log: bool = True) -> None:
+        # the force step this task asks for starts from what the one before commanded
+        self.force_before = commanded_force(self.task)
         self.task_msg, self.task = msg, task
         self.revision += 1
         text = f'task specification {self.revision} accepted: {task.mode}'
         if log:
+            self.gains_to_log = self.revision     # at its first update (gains_in_force)
             self.get_logger().info(text)
             self.status.report(Status.OK, f'task specification {self.revision} accepted',
                                mode=task.mode)
@@ -218,10 +289,20 @@ class DynamicsNode(Node):
             Omega, Omega_tilde = np.eye(6), np.zeros((6, 6))
         else:
             Omega, Omega_tilde = spec.Omega, spec.Omega_tilde
+        gains = resolve_gains(self.params, self.task, coeffs.Lambda0_inv,
+                              self.period_ns * 1e-9, self.osm.Lambda0_bound, self.force_before)
+        if self.revision == self.gains_to_log:
+            self.gains_to_log = None
+            self.get_logger().info(f'task specification {self.revision}: '
+                                   f'{describe_gains(gains)}')
         # One message refilled at every update (last_msg is always the latest).
         self.last_msg = coefficients_to_msg(coeffs, self.task_msg, Omega, Omega_tilde,
-                                            self.revision, msg.header.stamp, self.out_msg)
+                                            self.revision, msg.header.stamp, gains,
+                                            self.out_msg)
         self.pub.publish(self.last_msg)
+        if not self.ready.done:
+            self.ready(f'first coefficients published (tick {tick}; every {self.decimation} '
+                       'ticks)')
         if self.timing is not None:
             self.timing.mark(TickRecorder.PUBLISH, tick)
 

@@ -29,8 +29,8 @@ from __future__ import annotations
 from cosmos_control import load_model, OperationalSpaceModel, SampleMonitor
 from cosmos_control.sensing import BiasEstimator, ForceRateEstimator, LowPassFilter, wrench_to_base
 from cosmos_nodes.common import (check_rates, CONTROL_QOS, declare_parameters, guarded,
-                                 HoldRequester, in_range, joint_state_problem,
-                                 model_specs, one_of, ParamSpec, period_ns, positive, run_node,
+                                 HoldRequester, in_range, joint_state_problem, model_specs, one_of,
+                                 ParamSpec, period_ns, positive, ReadyLine, run_node,
                                  shared_rate_specs, stamp_to_ns, Status, tick_of)
 from cosmos_nodes.conversions import array_to_wrench, wrench_to_array
 from cosmos_nodes.timing import TickRecorder
@@ -50,6 +50,7 @@ class ForceSensorNode(Node):
     def __init__(self):
         super().__init__('force_sensor')
         self.status = Status(self)
+        self.ready = ReadyLine(self)
         specs = shared_rate_specs() + model_specs() + [
             ParamSpec('source', 'finger', "Which sensor feeds the controller: 'finger' (three "
                       "load cells, forces only) or 'wrist' (six-axis force wrist).",
@@ -221,6 +222,9 @@ class ForceSensorNode(Node):
             pub.publish(out)
             outs.append(out)
         self.last_out = outs
+        if not self.ready.done:
+            self.ready(f'first wrench published (tick {tick}; source {source}, low-pass '
+                       f'{self.params["cutoff_hz"]:g} Hz)')
         if self.timing is not None:
             self.timing.mark(TickRecorder.PUBLISH, tick)
 

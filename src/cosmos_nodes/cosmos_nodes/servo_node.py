@@ -13,6 +13,10 @@ latest B_tilde, C_tilde and the CURRENT qd (eq. 11), g from the latest coefficie
 contact-frame pose is computed at servo rate from the current q (cheap forward kinematics);
 the twist is J0 qd with the latest J0 and the current qd.
 
+The gains come with the coefficients: the dynamics node's choice for this update (the
+task's own, or its parameters with K_f and K_vf designed from eq. 19-21 at this
+configuration; cosmos_control.resolve_gains), as 3 x 3 matrices in R0 for the force gains.
+
 Mode impact_transition applies eq. 18 (pure dissipation along the force directions); when
 transition_duration_s > 0 the servo changes to eq. 17 / eq. 22 itself once contact has been
 sensed for that long (both servos see the same wrench stream, so they change on the same tick).
@@ -20,7 +24,8 @@ With impact_transition_control false the first sensed contact goes straight to e
 
 The desired pose moves with the specification's twist_d from the tick it took effect (the
 stamp of the first coefficients that carry it): x_d(t) = pose_d + twist_d t
-(cosmos_control.moving_reference), so one specification describes a constant-velocity motion.
+(cosmos_control.moving_reference), for twist_duration_s when it is given, so one
+specification describes a constant-velocity motion (and where it stops).
 
 Safety (README 'Safety'): every input is checked on arrival (names, sizes, finite values,
 stamps going backwards); a bad sample is dropped and counted. In lockstep the servo waits for
@@ -45,16 +50,15 @@ from __future__ import annotations
 
 import collections
 
-from cosmos_control import (check_sampled_gains, ImpactTransition, load_model,
-                            moving_reference, OperationalSpaceModel, SampleMonitor)
 from cosmos_control import control_laws as laws
+from cosmos_control import (ImpactTransition, load_model, moving_reference,
+                            OperationalSpaceModel, SampleMonitor)
 from cosmos_interfaces.msg import DynamicCoefficients
-from cosmos_nodes.common import (check_rates, COEFFICIENT_HISTORY, coefficients_due,
-                                 CONTROL_QOS, decimation, declare_parameters, guarded,
-                                 HoldRequester, in_range, JOINT_NAMES, joint_state_problem,
-                                 model_specs, non_negative, one_of, ParameterError, ParamSpec,
-                                 period_ns, positive, run_node, shared_rate_specs, stamp_to_ns,
-                                 Status, tick_of)
+from cosmos_nodes.common import (check_rates, COEFFICIENT_HISTORY, coefficients_due, CONTROL_QOS,
+                                 decimation, declare_parameters, guarded, HoldRequester, in_range,
+                                 JOINT_NAMES, joint_state_problem, model_specs, non_negative,
+                                 one_of, ParamSpec, period_ns, positive, ReadyLine, run_node,
+                                 shared_rate_specs, stamp_to_ns, Status, tick_of)
 from cosmos_nodes.conversions import (coefficients_from_msg, decode_task,
                                       SerializedCoefficients, wrench_to_array)
 from cosmos_nodes.timing import TickRecorder
@@ -63,35 +67,10 @@ import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-BLOCKS = {
-    # block: (node name, gain parameters (kp, kv, k_force, k_velocity_damping, k_rate))
-    'translation': ('position_servo', ('kp_position', 'kv_position', 'k_f', 'k_vf', 'k_fdot')),
-    'rotation': ('orientation_servo',
-                 ('kp_orientation', 'kv_orientation', 'k_m', 'k_vm', 'k_mdot')),
-}
+#: block -> node name. The gains come with the coefficients (the dynamics node's parameters,
+#: the task's own, or designed from eq. 19-21: cosmos_control.resolve_gains).
+BLOCKS = {'translation': 'position_servo', 'rotation': 'orientation_servo'}
 LOCKED_JOINTS = ('finger_load_cell_x', 'finger_load_cell_y', 'finger_load_cell_z')
-
-
-def gain_specs(block: str) -> list:
-    if block == 'translation':
-        return [
-            ParamSpec('kp_position', 400.0, 'k_p of eq. 9 for translation, 1/s^2.', positive),
-            ParamSpec('kv_position', 40.0, 'k_v of eq. 9 for translation, 1/s.', positive),
-            ParamSpec('k_f', 1.0, 'Force error gain K_f of eq. 22 (dimensionless).',
-                      non_negative),
-            ParamSpec('k_vf', 60.0, 'Velocity damping K_vf along force directions '
-                      '(eq. 16, 18, 22), 1/s.', non_negative),
-            ParamSpec('k_fdot', 0.0, 'Force-rate feedback gain (after eq. 18), s.',
-                      non_negative),
-        ]
-    return [
-        ParamSpec('kp_orientation', 400.0, 'k_p of eq. 9 for rotation, 1/s^2.', positive),
-        ParamSpec('kv_orientation', 40.0, 'k_v of eq. 9 for rotation, 1/s.', positive),
-        ParamSpec('k_m', 1.0, 'Moment error gain (rotation block of eq. 22).', non_negative),
-        ParamSpec('k_vm', 40.0, 'Angular velocity damping along moment directions, 1/s.',
-                  non_negative),
-        ParamSpec('k_mdot', 0.0, 'Moment-rate feedback gain, s.', non_negative),
-    ]
 
 
 def input_safety_specs() -> list:
@@ -117,11 +96,12 @@ class ServoNode(Node):
     """One low-level processor: the translation or the rotation rows of eq. 17."""
 
     def __init__(self, block: str):
-        name, self.gain_names = BLOCKS[block]
+        name = BLOCKS[block]
         super().__init__(name)
         self.block = block
         self.status = Status(self)
-        specs = shared_rate_specs() + model_specs() + gain_specs(block) + [
+        self.ready = ReadyLine(self)
+        specs = shared_rate_specs() + model_specs() + [
             ParamSpec('transition_duration_s', 0.05,
                       'Impact transition (eq. 18) lasts this long after contact is sensed, '
                       'then eq. 17 takes over; 0 keeps eq. 18 until the task changes.',
@@ -142,7 +122,7 @@ class ServoNode(Node):
                       None, True),
         ] + input_safety_specs()
         self.params = declare_parameters(self, specs, on_change=self._on_params,
-                                         cross_check=self._cross_check)
+                                         cross_check=check_rates)
         model = load_model(self.params['urdf_path'], locked_joints=LOCKED_JOINTS)
         self.kinematics = OperationalSpaceModel(model, frame=self.params['contact_frame'])
         self.n = model.nv
@@ -186,21 +166,11 @@ class ServoNode(Node):
                                  g(self.on_coefficients), CONTROL_QOS, raw=True)
         self.create_subscription(WrenchStamped, '/force_sensor/wrench', g(self.on_wrench),
                                  CONTROL_QOS)
-        # The force rate only while this servo's rate gain is not 0 (default 0: a message
-        # less per tick; the sensor publishes the rate only while someone subscribes).
+        # The force rate only while this servo's rate gain (k_fdot / k_mdot, in the
+        # coefficients) is not 0: a message less per tick, and the sensor publishes the
+        # rate only while someone subscribes.
         self.rate_subscription = None
-        if self.params[self.gain_names[4]] != 0.0:
-            self._subscribe_rate()
         self.status.report(Status.OK, 'waiting for coefficients')
-
-    def _cross_check(self, values) -> None:
-        """Shared rates, and gains that give a stable sampled servo (eq. 9)."""
-        check_rates(values)
-        try:
-            check_sampled_gains({n: values[n] for n in self.gain_names[:4]},
-                                1.0 / values['servo_rate_hz'], 'parameter')
-        except ValueError as err:
-            raise ParameterError(str(err)) from None
 
     def _subscribe_rate(self) -> None:
         self.rate_subscription = self.create_subscription(
@@ -321,6 +291,8 @@ class ServoNode(Node):
         out = self.compute(tick, *self.coeff_history[coeff_tick])
         self.last_answered = (tick, out)
         self.pub.publish(out)
+        if not self.ready.done:
+            self.ready(f'first torque published (tick {tick})')
         if self.timing is not None:
             self.timing.mark(TickRecorder.ANSWER, tick, wrench_tick)
 
@@ -370,9 +342,10 @@ class ServoNode(Node):
             self.task_start_ns = stamp_to_ns(coeff_msg.header.stamp)
         t = self.task
         elapsed = max(0.0, (tick * self.period_ns - self.task_start_ns) * 1e-9)
-        position_d, rotation_d = moving_reference(t.position_d, t.rotation_d, t.twist_d, elapsed)
-        gains = t.gains or {}
-        kp, kv, k_force, k_damp, k_rate = (gains.get(n, self.params[n]) for n in self.gain_names)
+        position_d, rotation_d, twist_d = moving_reference(t.position_d, t.rotation_d,
+                                                           t.twist_d, elapsed,
+                                                           t.twist_duration_s)
+        kp, kv, k_force, k_damp, k_rate = c.gains.block(self.block)
         if k_rate != 0.0 and self.rate_subscription is None:
             self._subscribe_rate()      # the rate gain was changed from 0
         position, rotation = self.kinematics.contact_pose(q)
@@ -384,7 +357,7 @@ class ServoNode(Node):
         tau = laws.servo_contribution(
             block=self.block, mode=mode, J0=c.J0, Lambda0=c.Lambda0, Omega=c.Omega,
             Omega_tilde=c.Omega_tilde, position=position, rotation=rotation, twist=twist,
-            position_d=position_d, rotation_d=rotation_d, twist_d=t.twist_d,
+            position_d=position_d, rotation_d=rotation_d, twist_d=twist_d,
             accel_d=t.accel_d, F_d=t.wrench_d, F_s=F_s, Fdot_s=self.wrench_rate,
             kp=kp, kv=kv, k_force=k_force, k_damping=k_damp, k_rate=k_rate)
         if self.params['add_dynamics_compensation']:

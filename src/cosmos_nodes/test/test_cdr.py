@@ -18,7 +18,8 @@ from sensor_msgs.msg import JointState
 FIELDS = ('header.stamp.sec', 'header.stamp.nanosec', 'header.frame_id', 'n', 'q', 'j0',
           'lambda0', 'b_tilde', 'c_tilde', 'g', 'tip_pose.orientation.w', 'omega',
           'omega_tilde', 'task.header.frame_id', 'task.mode', 'task.sigma_f',
-          'task.use_gains', 'task.gains.k_vm', 'task_revision')
+          'task.use_gains', 'task.gains.k_vm', 'task_revision', 'kv_orientation', 'k_vf',
+          'force_gains', 'm_effective', 'zeta')
 
 
 def field(msg, path: str):
@@ -42,6 +43,10 @@ def random_coefficients(rng) -> DynamicCoefficients:
     msg.task.use_gains = bool(rng.integers(0, 2))
     msg.task.gains.k_vm = float(rng.normal())
     msg.task_revision = int(rng.integers(0, 2**32 - 1))
+    msg.kv_orientation = float(rng.normal())
+    msg.force_gains = int(rng.integers(0, 2))
+    msg.m_effective = rng.normal(size=int(rng.integers(0, 4))).tolist()
+    msg.zeta = float(rng.normal())
     return msg
 
 
@@ -89,7 +94,8 @@ def test_serialized_coefficients_match_the_message():
     n = 6
     msg.n = n
     sizes = {'q': n, 'j0': 6 * n, 'lambda0': 36, 'b_tilde': n * (n - 1) // 2 * n,
-             'c_tilde': n * n, 'g': n, 'omega': 36, 'omega_tilde': 36}
+             'c_tilde': n * n, 'g': n, 'omega': 36, 'omega_tilde': 36, 'k_f': 9, 'k_vf': 9,
+             'k_m': 9, 'k_vm': 9}
     for name, size in sizes.items():
         setattr(msg, name, rng.normal(size=size).tolist())
     data = serialize_message(msg)
@@ -101,6 +107,10 @@ def test_serialized_coefficients_match_the_message():
     a, b = coefficients_from_msg(view, n), coefficients_from_msg(msg, n)
     for name in ('q', 'J0', 'Lambda0', 'B_tilde', 'C_tilde', 'g', 'Omega', 'Omega_tilde'):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    for name in ('kp_position', 'kv_position', 'kp_orientation', 'kv_orientation', 'K_f',
+                 'K_vf', 'K_m', 'K_vm', 'k_fdot', 'k_mdot'):
+        np.testing.assert_array_equal(getattr(a.gains, name), getattr(b.gains, name))
+    assert a.gains.K_f.shape == (3, 3) and a.gains.K_f[1, 2] == msg.k_f[5]    # row-major
     msg.j0 = [float('nan')] + list(msg.j0[1:])
     with pytest.raises(ValueError, match='coefficients.j0'):
         coefficients_from_msg(SerializedCoefficients(serialize_message(msg)), n)

@@ -8,7 +8,8 @@ that a user can see from the log line alone what to fix.
 import math
 import re
 
-from cosmos_control import load_puma_model, OperationalSpaceModel
+from cosmos_control import (DEFAULT_FORCE_DESIGN, DEFAULT_GAINS, load_puma_model,
+                            OperationalSpaceModel, resolve_gains)
 from cosmos_interfaces.msg import TaskSpec
 from cosmos_nodes.common import JOINT_NAMES
 from cosmos_nodes.conversions import (coefficients_from_msg, coefficients_to_msg,
@@ -164,14 +165,20 @@ def coefficients(urdf_path):
     return osm.compute(Q0)
 
 
+def designed_gains(coeffs):
+    parameters = {**DEFAULT_GAINS, **DEFAULT_FORCE_DESIGN, 'force_gains': 'designed'}
+    return resolve_gains(parameters, decode_task(contact_task()), coeffs.Lambda0_inv, 0.005)
+
+
 def coefficients_msg(coeffs):
     task = decode_task(contact_task())
     return coefficients_to_msg(coeffs, contact_task(), task.spec.Omega, task.spec.Omega_tilde,
-                               3, JointState().header.stamp)
+                               3, JointState().header.stamp, designed_gains(coeffs))
 
 
 def test_coefficients_round_trip(coefficients):
-    arrays = coefficients_from_msg(coefficients_msg(coefficients), 6)
+    msg = coefficients_msg(coefficients)
+    arrays = coefficients_from_msg(msg, 6)
     task = decode_task(contact_task())
     for name in ('q', 'J0', 'Lambda0', 'B_tilde', 'C_tilde', 'g'):
         np.testing.assert_array_equal(getattr(arrays, name), getattr(coefficients, name),
@@ -179,6 +186,14 @@ def test_coefficients_round_trip(coefficients):
     np.testing.assert_array_equal(arrays.Omega, task.spec.Omega)
     np.testing.assert_array_equal(arrays.Omega_tilde, task.spec.Omega_tilde)
     assert arrays.B_tilde.shape == (6, 15)
+    gains = designed_gains(coefficients)
+    for name in ('K_f', 'K_vf', 'K_m', 'K_vm', 'kp_position', 'kv_orientation', 'k_fdot'):
+        np.testing.assert_array_equal(getattr(arrays.gains, name), getattr(gains, name))
+    # the design travels with them: what a user reads off /dynamics/coefficients
+    assert msg.force_gains == msg.FORCE_GAINS_DESIGNED
+    np.testing.assert_array_equal(msg.m_effective, gains.design.m_effective)
+    assert (msg.k_zf, msg.omega_n, msg.zeta) == (gains.design.k_zf, gains.design.omega_design,
+                                                 gains.design.zeta)
 
 
 def test_coefficients_wrong_n_rejected(coefficients):
@@ -193,7 +208,7 @@ def test_coefficients_wrong_n_rejected(coefficients):
 
 
 @pytest.mark.parametrize('field', ['q', 'j0', 'lambda0', 'b_tilde', 'c_tilde', 'g', 'omega',
-                                   'omega_tilde'])
+                                   'omega_tilde', 'k_f', 'k_vm'])
 def test_coefficients_wrong_length_rejected(coefficients, field):
     msg = coefficients_msg(coefficients)
     values = list(getattr(msg, field))
@@ -206,12 +221,15 @@ def test_coefficients_wrong_length_rejected(coefficients, field):
 
 
 @pytest.mark.parametrize('field', ['q', 'j0', 'lambda0', 'b_tilde', 'c_tilde', 'g', 'omega',
-                                   'omega_tilde'])
+                                   'omega_tilde', 'k_vf', 'kp_position', 'k_mdot'])
 def test_coefficients_nan_rejected(coefficients, field):
     msg = coefficients_msg(coefficients)
-    values = list(getattr(msg, field))
-    values[len(values) // 2] = NAN
-    setattr(msg, field, values)
+    if isinstance(getattr(msg, field), float):
+        setattr(msg, field, NAN)
+    else:
+        values = list(getattr(msg, field))
+        values[len(values) // 2] = NAN
+        setattr(msg, field, values)
     with pytest.raises(ValueError) as err:
         coefficients_from_msg(msg, 6)
     assert field_and_value(str(err.value), f'coefficients.{field}', 'nan'), str(err.value)

@@ -8,15 +8,18 @@ OperationalSpaceModel evaluated directly at the same q.
 
 import math
 
-from cosmos_control import load_puma_model, OperationalSpaceModel
+from cosmos_control import (DEFAULT_FORCE_DESIGN, DEFAULT_GAINS, load_puma_model,
+                            OperationalSpaceModel, resolve_gains)
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
-from cosmos_nodes.common import (CONTROL_QOS, JOINT_NAMES, ns_to_stamp, stamp_to_ns,
-                                 STATUS_QOS, TASK_QOS)
+from cosmos_nodes.common import (CONTROL_QOS, JOINT_NAMES, ns_to_stamp, ParameterError,
+                                 stamp_to_ns, STATUS_QOS, TASK_QOS)
 from cosmos_nodes.conversions import decode_task, hold_task_msg, quaternion_xyzw, vector3
 from cosmos_nodes.dynamics_node import DynamicsNode
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Quaternion
 import numpy as np
+import pytest
+from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
 Q0 = np.array([0.0, 0.5301, -3.2017, 0.0, -0.47, math.pi])
@@ -76,6 +79,11 @@ def test_coefficients_and_task_revisions(harness, urdf_path):
     np.testing.assert_array_equal(held.wrench_d, np.zeros(6))
     np.testing.assert_array_equal(matrix(msg.omega, 6), np.eye(6))
     np.testing.assert_array_equal(matrix(msg.omega_tilde, 6), np.zeros((6, 6)))
+    # free motion: the parameters' gains, nothing designed
+    assert msg.force_gains == DynamicCoefficients.FORCE_GAINS_FIXED
+    assert (msg.kp_position, msg.kv_orientation) == (DEFAULT_GAINS['kp_position'],
+                                                     DEFAULT_GAINS['kv_orientation'])
+    np.testing.assert_array_equal(matrix(msg.k_vf, 3), DEFAULT_GAINS['k_vf'] * np.eye(3))
 
     # --- an invalid specification is refused; the held task stays in force (revision 1)
     bad = TaskSpec()
@@ -113,6 +121,96 @@ def test_coefficients_and_task_revisions(harness, urdf_path):
     np.testing.assert_allclose(matrix(msg.omega, 6), spec.Omega, atol=1e-15)
     np.testing.assert_allclose(matrix(msg.omega_tilde, 6), spec.Omega_tilde, atol=1e-15)
     np.testing.assert_allclose(matrix(msg.omega_tilde, 6)[2, 2], 1.0)
+    # the force gains designed from eq. 19-21 at this configuration, and reported
+    designed = resolve_gains(PARAMETERS, decode_task(good), expected.Lambda0_inv,
+                             TICK_NS * 1e-9)
+    assert msg.force_gains == DynamicCoefficients.FORCE_GAINS_DESIGNED
+    np.testing.assert_allclose(matrix(msg.k_f, 3), designed.K_f, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(matrix(msg.k_vf, 3), designed.K_vf, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(msg.m_effective, designed.design.m_effective, rtol=1e-9)
+    assert msg.k_f[8] > 0.5 and msg.k_f[0] == 0.0      # along z_f only
+
+
+PARAMETERS = {**DEFAULT_GAINS, **DEFAULT_FORCE_DESIGN, 'force_gains': 'designed'}
+
+
+def contact_spec(tip_pose, stamp_ns: int) -> TaskSpec:
+    spec = TaskSpec()
+    spec.mode = TaskSpec.MODE_CONTACT
+    spec.force_frame = Quaternion(x=1.0, y=0.0, z=0.0, w=0.0)      # z_f = -z0
+    spec.sigma_f, spec.sigma_r = [1, 1, 0], [1, 1, 1]
+    spec.pose_d = tip_pose
+    spec.wrench_d.force.z = -10.0
+    ns_to_stamp(stamp_ns, spec.header.stamp)
+    return spec
+
+
+def test_gains_in_force_follow_the_task_and_the_parameters(harness, urdf_path):
+    expected = OperationalSpaceModel(load_puma_model(urdf_path)).compute(Q0)
+    node = harness.add(DynamicsNode())
+    coefficients = harness.record(DynamicCoefficients, '/dynamics/coefficients', CONTROL_QOS)
+    statuses = harness.record(DiagnosticStatus, '/dynamics/task_status', STATUS_QOS)
+    joints = harness.node.create_publisher(JointState, '/joint_states', CONTROL_QOS)
+    tasks = harness.node.create_publisher(TaskSpec, '/task_spec', TASK_QOS)
+    ticks = iter(range(0, 10**6, 2))
+
+    def tick():
+        joints.publish(joint_state(next(ticks) * TICK_NS, Q0))
+
+    def with_revision(spec, revision: int) -> DynamicCoefficients:
+        harness.spin_until(lambda: tasks.get_subscription_count() > 0, what='matched')
+        tasks.publish(spec)
+        harness.spin_until(lambda: coefficients and coefficients[-1].task_revision == revision,
+                           action=tick, what=f'coefficients of revision {revision}')
+        return coefficients[-1]
+
+    harness.spin_until(lambda: coefficients, what='the first coefficients', action=tick)
+    tip = coefficients[-1].tip_pose
+    # a task's own rise time and surface stiffness: designed for them
+    own = contact_spec(tip, 1_000_000_001)
+    own.force_rise_time_s, own.environment_stiffness = 0.03, 2e4
+    msg = with_revision(own, 2)
+    params = dict(PARAMETERS, force_rise_time_s=0.03, environment_stiffness=2e4)
+    designed = resolve_gains(params, decode_task(contact_spec(tip, 0)), expected.Lambda0_inv,
+                             TICK_NS * 1e-9)
+    np.testing.assert_allclose(matrix(msg.k_f, 3), designed.K_f, rtol=1e-9, atol=1e-12)
+    assert msg.k_zf == pytest.approx(1.0 / (1.0 / 5e4 + 1.0 / 2e4))
+    # the task's own gains are fixed: K_f = k_f I
+    fixed = contact_spec(tip, 1_000_000_002)
+    fixed.use_gains = True
+    for name in ('kp_position', 'kv_position', 'kp_orientation', 'kv_orientation', 'k_m',
+                 'k_vm'):
+        setattr(fixed.gains, name, DEFAULT_GAINS[name])
+    fixed.gains.k_f, fixed.gains.k_vf = 2.5, 100.0
+    msg = with_revision(fixed, 3)
+    assert msg.force_gains == DynamicCoefficients.FORCE_GAINS_FIXED
+    np.testing.assert_array_equal(matrix(msg.k_f, 3), 2.5 * np.eye(3))
+    np.testing.assert_array_equal(matrix(msg.k_vf, 3), 100.0 * np.eye(3))
+    # the node set to fixed force gains: its k_f, k_vf
+    result, = node.set_parameters([Parameter('force_gains', value='fixed')])
+    assert result.successful, result.reason
+    msg = with_revision(contact_spec(tip, 1_000_000_003), 4)
+    assert msg.force_gains == DynamicCoefficients.FORCE_GAINS_FIXED
+    np.testing.assert_array_equal(matrix(msg.k_f, 3), DEFAULT_GAINS['k_f'] * np.eye(3))
+    # a rise time the 200 Hz servo cannot give: refused with the limit, nothing changes
+    for name, value, limit in (('force_rise_time_s', 0.005, 'shortest rise time'),
+                               ('force_gains', 'adaptive', "['designed', 'fixed']")):
+        result, = node.set_parameters([Parameter(name, value=value)])
+        assert not result.successful and name in result.reason and limit in result.reason, \
+            result.reason
+    assert node.params['force_rise_time_s'] == DEFAULT_FORCE_DESIGN['force_rise_time_s']
+    short = contact_spec(tip, 1_000_000_004)
+    short.force_rise_time_s = 0.005
+    tasks.publish(short)
+    harness.spin_until(lambda: any('1000000004' in [kv.value for kv in s.values]
+                                   for s in statuses), what='the decision on a 5 ms rise')
+    text = statuses[-1].message
+    assert 'rejected' in text and 'task_spec.force_rise_time_s = 0.005' in text, text
+
+
+def test_a_bad_force_design_parameter_stops_the_start(harness):
+    with pytest.raises(ParameterError, match="'force_rise_time_s'"):
+        DynamicsNode(parameter_overrides=[Parameter('force_rise_time_s', value=0.002)])
 
 
 def started_with_first_coefficients(harness):

@@ -2,15 +2,18 @@
 The servo nodes in this process: the published torque is the library's control law.
 
 The test feeds coefficients (built with conversions.coefficients_to_msg from the library's
-OperationalSpaceModel), a sensed wrench and a joint state, all stamped with the same tick,
-and compares the torque with control_laws.servo_contribution evaluated directly (plus
-b_tilde + g for the position servo, which owns the dynamics compensation).
+OperationalSpaceModel, with the gains the dynamics node would put in them:
+cosmos_control.resolve_gains, force gains designed at that configuration), a sensed wrench
+and a joint state, all stamped with the same tick, and compares the torque with
+control_laws.servo_contribution evaluated directly with those gains (plus b_tilde + g for
+the position servo, which owns the dynamics compensation).
 """
 
 import math
 
 from cosmos_control import control_laws as laws
-from cosmos_control import load_puma_model, OperationalSpaceModel
+from cosmos_control import (DEFAULT_FORCE_DESIGN, DEFAULT_GAINS, load_puma_model,
+                            OperationalSpaceModel, resolve_gains)
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 from cosmos_nodes.common import CONTROL_QOS, JOINT_NAMES, ns_to_stamp, stamp_to_ns
 from cosmos_nodes.conversions import (array_to_wrench, coefficients_to_msg, decode_task,
@@ -25,10 +28,8 @@ Q0 = np.array([0.0, 0.5301, -3.2017, 0.0, -0.47, math.pi])
 QD = np.array([0.1, -0.2, 0.15, 0.05, -0.1, 0.2])
 F_S = np.array([0.5, -0.3, -4.0, 0.01, 0.02, -0.03])      # sensed wrench, R0, N and N m
 TICK_NS = 5_000_000
-GAINS = {   # block: (kp, kv, k_force, k_damping, k_rate) parameter names, as in servo_node
-    'translation': ('kp_position', 'kv_position', 'k_f', 'k_vf', 'k_fdot'),
-    'rotation': ('kp_orientation', 'kv_orientation', 'k_m', 'k_vm', 'k_mdot'),
-}
+#: The dynamics node's default parameters (gains and force design).
+PARAMETERS = {**DEFAULT_GAINS, **DEFAULT_FORCE_DESIGN, 'force_gains': 'designed'}
 TOPICS = {'translation': '/position_servo/torque', 'rotation': '/orientation_servo/torque'}
 
 
@@ -52,6 +53,11 @@ def contact_task(position, rotation) -> TaskSpec:
     msg.wrench_d.force.z = -10.0
     msg.wrench_d.torque.z = 0.2
     return msg
+
+
+def gains_at(coeffs, task):
+    """Return the gains the dynamics node sends with these coefficients (designed K_f)."""
+    return resolve_gains(PARAMETERS, task, coeffs.Lambda0_inv, TICK_NS * 1e-9)
 
 
 def stamped(t_ns: int, msg):
@@ -80,10 +86,12 @@ def test_torque_is_the_control_law(harness, urdf_path, block):
     task_msg = contact_task(coeffs.position, coeffs.rotation)
     task = decode_task(task_msg)
     Omega, Omega_tilde = task.spec.Omega, task.spec.Omega_tilde
+    gains = gains_at(coeffs, task)
+    assert gains.design is not None and gains.K_f[2, 2] > 0.0      # designed along z
     coeff_msg = coefficients_to_msg(coeffs, task_msg, Omega, Omega_tilde, 1,
-                                    joint_state(0).header.stamp)
+                                    joint_state(0).header.stamp, gains)
 
-    servo = harness.add(ServoNode(block))
+    harness.add(ServoNode(block))
     torques = harness.record(JointState, TOPICS[block], CONTROL_QOS)
     pubs = {
         'joints': harness.node.create_publisher(JointState, '/joint_states', CONTROL_QOS),
@@ -109,7 +117,7 @@ def test_torque_is_the_control_law(harness, urdf_path, block):
     assert stamp_to_ns(out.header.stamp) == 0
     assert list(out.name) == list(JOINT_NAMES)
 
-    kp, kv, k_force, k_damping, k_rate = (servo.get_parameter(n).value for n in GAINS[block])
+    kp, kv, k_force, k_damping, k_rate = gains.block(block)
     position, rotation = osm.contact_pose(Q0)
     expected = laws.servo_contribution(
         block=block, mode='contact', J0=coeffs.J0, Lambda0=coeffs.Lambda0, Omega=Omega,
@@ -144,15 +152,15 @@ def test_lockstep_tick_uses_the_coefficients_of_the_update_before_it(harness, ur
     wrenches = harness.node.create_publisher(WrenchStamped, '/force_sensor/wrench', CONTROL_QOS)
     for tick, c in ((0, c0), (2, c2)):
         msg = coefficients_to_msg(c, task_msg, Omega, Omega_tilde, 1,
-                                  joint_state(tick * TICK_NS).header.stamp)
+                                  joint_state(tick * TICK_NS).header.stamp, gains_at(c, task))
         harness.spin_until(lambda t=tick: t in servo.coeff_history,
                            action=lambda m=msg: coefficient_pub.publish(m),
                            what=f'the coefficients of tick {tick} taken')
-    kp, kv, k_force, k_damping, k_rate = (servo.get_parameter(n).value
-                                          for n in GAINS['translation'])
     position, rotation = osm.contact_pose(Q0)
 
     def law(c):
+        # the gains travel with the coefficients: those designed at c's configuration
+        kp, kv, k_force, k_damping, k_rate = gains_at(c, task).block('translation')
         tau = laws.servo_contribution(
             block='translation', mode='contact', J0=c.J0, Lambda0=c.Lambda0, Omega=Omega,
             Omega_tilde=Omega_tilde, position=position, rotation=rotation, twist=c.J0 @ QD,

@@ -59,20 +59,20 @@ from __future__ import annotations
 import time
 from typing import Optional
 
-from cosmos_control import HoldController, HoldLatch, load_model, SampleMonitor, TorqueGuard
-from cosmos_nodes.common import (check_rates, CONTROL_QOS, declare_parameters,
-                                 default_urdf_path, existing_file, finite_list, guarded,
-                                 HOLD_REQUEST_TOPIC, in_range, JOINT_NAMES, non_negative,
-                                 ns_to_stamp, one_of, ParameterError, ParamSpec, period_ns,
-                                 positive, run_node, SAFETY_RESET_SERVICE, SAFETY_STATE_QOS,
-                                 SAFETY_STATE_TOPIC, shared_rate_specs,
-                                 stamp_to_ns, Status, STATUS_QOS)
+from cosmos_control import (DEFAULT_FORCE_DESIGN, HoldController, HoldLatch, load_model,
+                            SampleMonitor, TorqueGuard)
+from cosmos_nodes.common import (check_rates, CONTROL_QOS, declare_parameters, default_urdf_path,
+                                 existing_file, finite_list, guarded, HOLD_REQUEST_TOPIC, in_range,
+                                 JOINT_NAMES, non_negative, ns_to_stamp, one_of, ParameterError,
+                                 ParamSpec, period_ns, positive, ReadyLine, run_node,
+                                 SAFETY_RESET_SERVICE, SAFETY_STATE_QOS, SAFETY_STATE_TOPIC,
+                                 shared_rate_specs, stamp_to_ns, Status, STATUS_QOS)
 from cosmos_nodes.conversions import array_to_wrench, vector3
 from cosmos_nodes.timing import TickRecorder
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
-from puma_sim.simulation import default_environment, PumaSimulation, SimulationConfig
+from puma_sim.simulation import default_environment, PumaSimulation, Q_HOME, SimulationConfig
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -95,8 +95,8 @@ def environment_specs() -> list:
     specs = []
     for obj in ENV_OBJECTS:
         d = defaults[obj]
-        specs.append(ParamSpec(f'{obj}.enabled', True, f'Create the {obj}.',
-                               one_of(True, False), True))
+        specs.append(ParamSpec(f'{obj}.enabled', False, f'Create the {obj} (config/cosmos.yaml '
+                               "does: the experiments' scene).", one_of(True, False), True))
         if d.shape == 'box':
             specs += [
                 ParamSpec(f'{obj}.center', list(d.center), f'{obj} box centre in R0, m.',
@@ -156,33 +156,39 @@ def positive_list(length: int):
     return check
 
 
+def parameter_specs() -> list:
+    """Return every parameter of the simulator, with its default (the one place of it)."""
+    return shared_rate_specs() + [
+        ParamSpec('urdf_path', default_urdf_path(), 'Robot description (URDF).',
+                  existing_file, True),
+        ParamSpec('gui', False, 'Open the PyBullet GUI instead of DIRECT.',
+                  one_of(True, False), True),
+        ParamSpec('physics_dt', 0.0005, 'Physics step, s (<= 1 ms; the servo period must '
+                  'be a whole number of steps).', positive, True),
+        ParamSpec('initial_q', list(Q_HOME), 'Initial joint positions, rad (default: the '
+                  'finger tip 5 cm over the table).', finite_list(6), True),
+        ParamSpec('contributions', ['/position_servo/torque', '/orientation_servo/torque'],
+                  'Topics whose joint torques are summed into the applied torque.',
+                  None, True),
+        ParamSpec('lockstep_timeout_s', 2.0, 'Wall time without a complete tick before a '
+                  'lockstep fault is reported, s.', positive),
+        ParamSpec('resend_period_s', 0.02, 'Wall time after which an unanswered tick is '
+                  'published again, s.', positive),
+        ParamSpec('joint_friction', False, 'Coulomb, viscous and static breakaway joint '
+                  'friction (PUMA560.md).', one_of(True, False), True),
+        ParamSpec('finger_stiffness', DEFAULT_FORCE_DESIGN['finger_stiffness'],
+                  'k_s of each finger load cell, N/m.', positive, True),
+    ] + safety_specs() + environment_specs()
+
+
 class PumaSimNode(Node):
     """The simulated PUMA 560: lockstep or real-time torque-controlled plant."""
 
     def __init__(self):
         super().__init__('puma_sim')
         self.status = Status(self)
-        specs = shared_rate_specs() + [
-            ParamSpec('urdf_path', default_urdf_path(), 'Robot description (URDF).',
-                      existing_file, True),
-            ParamSpec('gui', False, 'Open the PyBullet GUI instead of DIRECT.',
-                      one_of(True, False), True),
-            ParamSpec('physics_dt', 0.0005, 'Physics step, s (<= 1 ms; the servo period must '
-                      'be a whole number of steps).', positive, True),
-            ParamSpec('initial_q', [0.0, 0.5301, -3.2017, 0.0, -0.47, 3.141592653589793],
-                      'Initial joint positions, rad.', finite_list(6), True),
-            ParamSpec('contributions', ['/position_servo/torque', '/orientation_servo/torque'],
-                      'Topics whose joint torques are summed into the applied torque.',
-                      None, True),
-            ParamSpec('lockstep_timeout_s', 2.0, 'Wall time without a complete tick before a '
-                      'lockstep fault is reported, s.', positive),
-            ParamSpec('resend_period_s', 0.02, 'Wall time after which an unanswered tick is '
-                      'published again, s.', positive),
-            ParamSpec('joint_friction', False, 'Coulomb, viscous and static breakaway joint '
-                      'friction (PUMA560.md).', one_of(True, False), True),
-            ParamSpec('finger_stiffness', 5.0e4, 'k_s of each finger load cell, N/m.',
-                      positive, True),
-        ] + safety_specs() + environment_specs()
+        self.ready = ReadyLine(self)
+        specs = parameter_specs()
         self.params = declare_parameters(self, specs, cross_check=check_rates)
         self.period_ns = period_ns(self.params)
         self.sim = PumaSimulation(self._sim_config())
@@ -248,6 +254,10 @@ class PumaSimNode(Node):
                               guarded(self, self.status, self.realtime_tick))
         self.status.report(Status.OK, 'running', mode='lockstep' if self.params['lockstep']
                            else 'real time')
+        scene = [obj for obj in ENV_OBJECTS if self.params[f'{obj}.enabled']]
+        self.get_logger().info(
+            f'up: publishing tick 0 ({", ".join(scene) or "free space"}); the graph is '
+            f'complete when every contribution has come ({", ".join(self.sources)})')
 
     def _sim_config(self) -> SimulationConfig:
         p = self.params
@@ -507,6 +517,11 @@ class PumaSimNode(Node):
         if self.guard.rate_limited.any():
             self.counts['rate_limited_ticks'] += 1
         self.applied = self.sim.step(applied)
+        if not self.ready.done and all(v is not None for v in self.latest.values()):
+            mode = 'lockstep' if self.params['lockstep'] else 'real time'
+            self.ready(f'graph complete: tick {self.tick} had every contribution '
+                       f'({", ".join(self.sources)}); ticking ({mode}, '
+                       f'{self.params["servo_rate_hz"]:g} Hz)')
         self.tick += 1
         self.last_progress = time.monotonic()
         if self.fault:
@@ -537,6 +552,8 @@ class PumaSimNode(Node):
             if now - self.last_progress > 1.0:
                 missing = [s for s, v in self.latest.items() if v is None]
                 self.status.report(Status.WARN, f'waiting for first contributions: {missing}')
+                self.get_logger().info(f'tick 0: waiting for the first contributions from '
+                                       f'{missing}', throttle_duration_sec=5.0)
                 self.last_progress = now
         elif (now - self.last_progress > self.params['lockstep_timeout_s']
               and not self.latch.holding):

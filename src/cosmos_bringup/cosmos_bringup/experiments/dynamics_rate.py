@@ -19,7 +19,8 @@ Metrics: RMS and worst tip tracking error |p - p_d(t)| over the line (the same s
 transient in every run, so the growth over the 1000 Hz run is the staleness), the largest
 distance of the path from the 1000 Hz run's path at the same time (the staleness alone),
 how much Lambda0 changes between two updates during the line, and the rise time, overshoot
-and steady-state error of the steps. Gains: the 1000 Hz set-up of experiments.design.
+and steady-state error of the steps. Set-up: the 1000 Hz one of experiments.design
+(config/cosmos_1khz.yaml), the dynamics rate overridden; the gains are the dynamics node's.
 
 What to expect: along a constant-velocity line the decoupled command F_m* is nearly zero, so
 a Lambda0 that is a few per cent off multiplies almost nothing; what acts is the staleness
@@ -33,8 +34,7 @@ from dataclasses import dataclass
 from typing import Dict, Tuple
 
 from cosmos_bringup.experiments import tasks
-from cosmos_bringup.experiments.design import (design_force_gains, FAST_SETUP, PAPER_SETUP,
-                                               Setup)
+from cosmos_bringup.experiments.design import FAST_SETUP, PAPER_SETUP, Setup
 from cosmos_bringup.experiments.metrics import norm_rows, rms, window
 from cosmos_bringup.experiments.report import pyplot, save
 from cosmos_bringup.experiments.step_response import analyse_steps, square_wave, summarise
@@ -46,7 +46,6 @@ TITLE = 'Two-level architecture: dynamics node at 25 Hz ... servo rate'
 
 @dataclass(frozen=True)
 class Config:
-    servo_hz: float = 1000.0
     dynamics_hz: Tuple[float, ...] = (25.0, 50.0, 100.0, 250.0, 1000.0)
     line_length_m: float = 0.15
     line_speed_mps: float = 0.5
@@ -55,8 +54,8 @@ class Config:
     setup: Setup = FAST_SETUP
 
 
-QUICK = Config(servo_hz=200.0, dynamics_hz=(25.0, 200.0), line_length_m=0.1,
-               hold_s=0.1, half_period_s=0.15, setup=PAPER_SETUP)
+QUICK = Config(dynamics_hz=(25.0, 200.0), line_length_m=0.1, hold_s=0.1, half_period_s=0.15,
+               setup=PAPER_SETUP)
 
 
 def coefficient_changes(messages, t0: float, t1: float) -> Dict[str, float]:
@@ -81,33 +80,24 @@ def coefficient_changes(messages, t0: float, t1: float) -> Dict[str, float]:
 
 
 def run_one(ctx, cfg: Config, dynamics_hz: float, q_start, p_start, R_start) -> Dict:
-    k_s = float(tasks.sim_param('finger_stiffness'))
-    k_e = float(tasks.sim_param('table.stiffness'))
-    setup = cfg.setup
-    overrides = tasks.merge(setup.overrides(),
-                            {'/**': {'servo_rate_hz': cfg.servo_hz,
-                                     'dynamics_rate_hz': float(dynamics_hz)}},
-                            {'puma_sim': {'initial_q': q_start.tolist()}})
+    overrides = {'/**': {'dynamics_rate_hz': float(dynamics_hz)},
+                 'puma_sim': {'initial_q': q_start.tolist()}}
     label = f'dynamics_{dynamics_hz:g}hz'
     direction = np.array([0.0, 1.0, 0.0])
-    with ctx.session(label, overrides) as session:
-        c = session.coefficients()
-        design = design_force_gains(c.Lambda0, c.Lambda0_inv, tasks.DOWN, k_s, k_e,
-                                    rise_time_s=setup.rise_time_s)
-        gains = setup.gains(design)
+    with ctx.session(label, overrides, params_files=cfg.setup.paths()) as session:
         ctx.progress(f'{label}: free-motion line {cfg.line_length_m:g} m at '
                      f'{cfg.line_speed_mps:g} m/s')
         twist = np.r_[cfg.line_speed_mps * direction, 0.0, 0.0, 0.0]
         p0, R0 = p_start, R_start
-        line = tasks.move_to(session, p0, R0, gains, settle_s=0.0, twist=twist)
+        line = tasks.move_to(session, p0, R0, settle_s=0.0, twist=twist)
         session.run_for(cfg.line_length_m / cfg.line_speed_mps)
         end = p0 + cfg.line_length_m * direction
-        hold = tasks.move_to(session, end, R0, gains, settle_s=cfg.hold_s)
+        hold = tasks.move_to(session, end, R0, settle_s=cfg.hold_s)
         ctx.progress(f'{label}: back, touch the table, force steps')
         start_touch = np.array([end[0], end[1], tasks.table_top() + 0.01])
-        tasks.move_to(session, start_touch, R0, gains, settle_s=0.3)
-        tasks.touch(session, tasks.DOWN, 10.0, gains, settle_s=0.2)
-        commanded = square_wave(session, tasks.DOWN, gains, 5.0, 15.0, cfg.half_period_s, 2)
+        tasks.move_to(session, start_touch, R0, settle_s=0.3)
+        tasks.touch(session, tasks.DOWN, 10.0, settle_s=0.2)
+        commanded = square_wave(session, tasks.DOWN, 5.0, 15.0, cfg.half_period_s, 2)
         steps, series = analyse_steps(session, tasks.DOWN, commanded, session.sim_time)
         times = session.revision_times()
         tp, positions, _ = session.tip_series()
@@ -130,7 +120,7 @@ def run(ctx) -> None:
     _, p_home, _ = tasks.home()
     q_start, p_start, R_start = tasks.start_above_table(
         0.05, xy=(p_home[0], p_home[1] - cfg.line_length_m / 2.0))
-    ctx.result.parameters.update({'servo_rate_hz': cfg.servo_hz,
+    ctx.result.parameters.update({'servo_rate_hz': cfg.setup.servo_hz,
                                   'dynamics_rates_hz': list(cfg.dynamics_hz),
                                   'line_length_m': cfg.line_length_m,
                                   'line_speed_mps': cfg.line_speed_mps,
@@ -146,7 +136,7 @@ def run(ctx) -> None:
     r = ctx.result
     for run_ in runs:
         hz = run_['dynamics_hz']
-        ticks = int(round(cfg.servo_hz / hz))
+        ticks = int(round(cfg.setup.servo_hz / hz))
         prefix = f'dynamics_{hz:g}hz_'
         r.add(prefix + 'tracking_rms_error_m', run_['tracking_rms_error_m'],
               note=f'coefficients {ticks} servo tick(s) old at most; x'

@@ -14,8 +14,9 @@ transition control is a function of the impact velocity"). For
 each speed: free motion to a start height above the table (more for faster speeds, so that
 the approach reaches its speed), then an impact_transition specification: approach along
 -z0 at the speed (only the velocity is servoed along the force direction), 10 N once in
-contact. Same designed gains in both graphs (experiments.design; eq. 18 then has the
-damping ratio k_vf / (2 sqrt(k_zf / m)) on the contact spring, reported).
+contact. The dynamics node's gains in every graph: K_vf of eq. 18 designed with the force
+loop (eq. 19-21), which gives eq. 18 the damping ratio k_vf / (2 sqrt(k_zf / m)) on the
+contact spring (reported).
 
 Metrics per speed from the TRUE contact force (/puma_sim/contact): peak normal force and
 bounces = losses of contact after the first touch (normal force falling to <= 0.01 N, a
@@ -29,7 +30,7 @@ from dataclasses import dataclass
 from typing import Dict, List, Tuple
 
 from cosmos_bringup.experiments import tasks
-from cosmos_bringup.experiments.design import design_force_gains, transition_damping_ratio
+from cosmos_bringup.experiments.design import transition_damping_ratio
 from cosmos_bringup.experiments.metrics import bounces, max_bounce_free_speed, window
 from cosmos_bringup.experiments.report import pyplot, save
 from cosmos_bringup.experiments.runner import SafeHold
@@ -46,7 +47,6 @@ FORCE_N = 10.0
 class Config:
     speeds_mps: Tuple[float, ...] = (0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0)
     after_contact_s: float = 0.4
-    servo_hz: float = 200.0
     modes: tuple = None        # None: every mode of MODES
 
 
@@ -65,33 +65,30 @@ def start_height(speed: float) -> float:
 def run_mode(ctx, cfg: Config, label: str, transition: bool, end_speed: float,
              q_start) -> List[Dict]:
     """All speeds in one graph; return per-speed series and metrics."""
-    k_s = float(tasks.sim_param('finger_stiffness'))
-    k_e = float(tasks.sim_param('table.stiffness'))
     overrides = tasks.merge(
-        {'/**': tasks.rate_overrides(cfg.servo_hz)},
         {'puma_sim': {'initial_q': list(q_start)}},
         {node: {'impact_transition_control': transition,
                 'transition_end_speed_mps': end_speed}
          for node in ('position_servo', 'orientation_servo')})
     trials = []
     with ctx.session(f'{label}_transition_control', overrides) as session:
-        c = session.coefficients()
-        design = design_force_gains(c.Lambda0, c.Lambda0_inv, tasks.DOWN, k_s, k_e)
-        gains = design.gains()
-        ctx.result.parameters['design'] = design.as_dict()
-        ctx.result.parameters['transition_damping_ratio'] = transition_damping_ratio(design)
         _, p0, R0 = tasks.home()
         marks = []
         for i, speed in enumerate(cfg.speeds_mps, start=1):
             ctx.progress(f'{DESCRIPTIONS[label]}: {speed:g} m/s ({i}/{len(cfg.speeds_mps)})')
             start = np.array([p0[0], p0[1], tasks.table_top() + start_height(speed)])
-            tasks.move_to(session, start, R0, gains, settle_s=0.6)
+            tasks.move_to(session, start, R0, settle_s=0.6)
             revision = session.obs.revision() + 1
             try:
-                revision = tasks.touch(session, tasks.DOWN, FORCE_N, gains,
-                                       approach_speed=speed, settle_s=cfg.after_contact_s,
-                                       position=start, rotation=R0)
+                revision = tasks.touch(session, tasks.DOWN, FORCE_N, approach_speed=speed,
+                                       settle_s=cfg.after_contact_s, position=start,
+                                       rotation=R0)
                 hold = ''
+                if 'gains' not in ctx.result.parameters:
+                    gains = session.gains(tasks.DOWN)
+                    ctx.result.parameters['gains'] = gains
+                    ctx.result.parameters['transition_damping_ratio'] = \
+                        transition_damping_ratio(gains)
             except SafeHold:
                 # The impact threw the arm into a safety limit (README 'Safety'): the
                 # trial's outcome; the drive held the arm, and the next trial starts over.
@@ -125,8 +122,7 @@ def run(ctx) -> None:
     cfg = QUICK if ctx.quick else Config()
     q_start, _, _ = tasks.start_above_table(start_height(cfg.speeds_mps[0]))
     ctx.result.parameters.update({'speeds_mps': list(cfg.speeds_mps), 'force_n': FORCE_N,
-                                  'contact_threshold_n': CONTACT_THRESHOLD_N,
-                                  'servo_rate_hz': cfg.servo_hz})
+                                  'contact_threshold_n': CONTACT_THRESHOLD_N})
     modes = cfg.modes or MODES
     results = {}
     for label, transition, end_speed in modes:

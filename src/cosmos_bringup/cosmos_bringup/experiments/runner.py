@@ -136,9 +136,14 @@ class Session:
     """One graph run: processes, Observer, TopicRecorder; always stopped on exit."""
 
     def __init__(self, ctx: 'ExperimentContext', label: str,
-                 overrides: Optional[Dict[str, Dict[str, Any]]] = None, pace: bool = False):
+                 overrides: Optional[Dict[str, Dict[str, Any]]] = None, pace: bool = False,
+                 params_files: Sequence[str] = ()):
         """
         Prepare a session; the graph starts on entering the context.
+
+        params_files: shipped params files after config/cosmos.yaml (design.Setup.paths());
+        overrides: what varies between the runs of one experiment (a start pose, the
+        plant's friction), in a last params file.
 
         pace: the experiment process becomes one more lockstep contribution (zero torque on
         PACE_TOPIC), answered only after its action has seen the tick, so a specification
@@ -147,6 +152,7 @@ class Session:
         """
         self.ctx = ctx
         self.label = label
+        self.params_files = tuple(params_files)
         overrides = {k: dict(v) for k, v in (overrides or {}).items()}
         self.pace = pace
         self._pace_pub = None
@@ -159,7 +165,6 @@ class Session:
         self.graph = None
         self.obs = None
         self.recorder: Optional[TopicRecorder] = None
-        self.servo_hz = float(self.overrides.get('/**', {}).get('servo_rate_hz', 200.0))
         self._ext_pub = None
         self._resetting = False
 
@@ -169,13 +174,15 @@ class Session:
         log_dir = os.path.join(self.ctx.out_dir, 'logs', self.ctx.name, safe)
         self.ctx.progress(f'{self.label}: starting the graph')
         self.graph, self.obs = start_observed_graph(
-            log_dir, self.overrides, name=f'experiment_{self.ctx.name}')
+            log_dir, self.overrides, name=f'experiment_{self.ctx.name}',
+            params_files=self.params_files)
         try:
             self.recorder = TopicRecorder(self.obs.node, self.ctx.bag)
             self.recorder.discover()
             self.ctx.bag.metadata(f'session {self.label}', {
                 'experiment': self.ctx.name, 'label': self.label,
                 'overrides': json.dumps(_plain(self.overrides)),
+                'params_files': json.dumps([os.path.basename(f) for f in self.params_files]),
                 'started_wall_ns': time.time_ns()})
             self.run_until(lambda: bool(self.obs.joint_states and self.obs.coefficients),
                            'first joint state and coefficients')
@@ -352,6 +359,11 @@ class Session:
         """Library coefficients at the current configuration (controller model)."""
         return self.obs.kin.compute(self.q())
 
+    def gains(self, direction) -> Dict[str, float]:
+        """Return the force-loop gains in force along ``direction`` (gains_in_force)."""
+        from cosmos_bringup.experiments.design import gains_in_force
+        return gains_in_force(self.obs.coefficients[-1], direction)
+
     # ------------------------------------------------------------------ recorded data
     def messages(self, topic: str) -> list:
         """Return the recorded messages of a topic (after catching up with the Observer)."""
@@ -426,8 +438,8 @@ class ExperimentContext:
         return self._bag
 
     def session(self, label: str, overrides: Optional[Dict[str, Dict[str, Any]]] = None,
-                pace: bool = False) -> Session:
-        return Session(self, label, overrides, pace=pace)
+                pace: bool = False, params_files: Sequence[str] = ()) -> Session:
+        return Session(self, label, overrides, pace=pace, params_files=params_files)
 
     def progress(self, text: str) -> None:
         """Say what is happening now (prefixed with experiment index and elapsed time)."""

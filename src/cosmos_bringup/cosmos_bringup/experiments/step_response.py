@@ -7,11 +7,11 @@ to joint stiction effects".
 
 Procedure, per run (a fresh graph each): start with the tip 1 cm above the table, approach
 at 5 cm/s with impact transition control, then command the square wave low <-> high along
--z0 in contact mode (eq. 17 / 22), each level for half_period_s. Gains from the design of
-experiments.design (effective mass along -z0, k_zf of the finger and the table, 15 ms model
-rise time, zeta 0.7). Runs: the paper's 200 Hz servo without and with joint stiction, and a
-1000 Hz servo (finer sampling of the same loop; the force sensor's low-pass cut-off raised
-with the rate from 60 Hz to 200 Hz, still below the load cells' 250 Hz resonance).
+-z0 in contact mode (eq. 17 / 22), each level for half_period_s. The gains are the dynamics
+node's: designed from eq. 19-21 at every update (effective mass along -z0, k_zf of the
+finger and the table, 15 ms rise time, zeta 0.7). Runs: the paper's 200 Hz servo
+(config/cosmos.yaml) without and with joint stiction, and the 1000 Hz set-up
+(config/cosmos_1khz.yaml: a 5 ms loop, the sensor's cut-off raised to 200 Hz).
 
 Metrics per run, from the TRUE contact force (/puma_sim/contact; the sensed force is
 plotted next to it): 10-90 % rise time, overshoot and steady-state error of every step
@@ -25,9 +25,10 @@ from dataclasses import dataclass
 from typing import Dict, List, Sequence, Tuple
 
 from cosmos_bringup.experiments import tasks
-from cosmos_bringup.experiments.design import design_force_gains
+from cosmos_bringup.experiments.design import FAST_SETUP, PAPER_SETUP, Setup
 from cosmos_bringup.experiments.metrics import step_metrics, StepMetrics, window
 from cosmos_bringup.experiments.report import pyplot, save
+from cosmos_control import rise_time_10_90
 import numpy as np
 
 NAME = 'step_response'
@@ -39,10 +40,9 @@ PAPER_STEADY_STATE_ERROR_N = 0.0283495 * 9.80665 * 2.4     # 2.4 oz-force = 0.66
 @dataclass(frozen=True)
 class Run:
     label: str
-    servo_hz: float
+    setup: Setup
     stiction: bool
     targets: bool        # the issue's targets apply (no stiction)
-    cutoff_hz: float = 60.0   # force_sensor low-pass (config: 60 Hz at 200 Hz)
 
 
 @dataclass(frozen=True)
@@ -51,22 +51,22 @@ class Config:
     high_n: float = 15.0
     half_period_s: float = 0.3
     steps: int = 4
-    runs: Tuple[Run, ...] = (Run('200hz', 200.0, False, True),
-                             Run('200hz_stiction', 200.0, True, False),
-                             Run('1000hz', 1000.0, False, True, cutoff_hz=200.0))
+    runs: Tuple[Run, ...] = (Run('200hz', PAPER_SETUP, False, True),
+                             Run('200hz_stiction', PAPER_SETUP, True, False),
+                             Run('1000hz', FAST_SETUP, False, True))
 
 
-QUICK = Config(half_period_s=0.25, steps=2, runs=(Run('200hz', 200.0, False, True),))
+QUICK = Config(half_period_s=0.25, steps=2, runs=(Run('200hz', PAPER_SETUP, False, True),))
 
 
-def square_wave(session, direction, gains: Dict[str, float], low: float, high: float,
-                half_period_s: float, steps: int) -> List[Tuple[int, float]]:
+def square_wave(session, direction, low: float, high: float, half_period_s: float,
+                steps: int, design=None) -> List[Tuple[int, float]]:
     """Command high, low, high, ... (steps levels, from low); return (revision, level)s."""
     out = []
     level = low
     for _ in range(steps):
         level = high if level == low else low
-        revision = tasks.hold_force(session, direction, level, gains)
+        revision = tasks.hold_force(session, direction, level, design=design)
         out.append((revision, level))
         session.run_for(half_period_s)
     return out
@@ -111,27 +111,23 @@ def summarise(steps: Sequence[StepMetrics]) -> Dict[str, float]:
 def run(ctx) -> None:
     cfg = QUICK if ctx.quick else Config()
     q_start, _, _ = tasks.start_above_table(0.01)
-    k_s = float(tasks.sim_param('finger_stiffness'))
-    k_e = float(tasks.sim_param('table.stiffness'))
     ctx.result.parameters.update({'low_n': cfg.low_n, 'high_n': cfg.high_n,
                                   'half_period_s': cfg.half_period_s, 'steps': cfg.steps})
     all_series = {}
     for run_cfg in cfg.runs:
-        overrides = tasks.merge(
-            {'/**': tasks.rate_overrides(run_cfg.servo_hz)},
-            {'puma_sim': {'initial_q': q_start.tolist(), 'joint_friction': run_cfg.stiction}},
-            {'force_sensor': {'cutoff_hz': run_cfg.cutoff_hz}})
-        with ctx.session(run_cfg.label, overrides) as session:
-            c = session.coefficients()
-            design = design_force_gains(c.Lambda0, c.Lambda0_inv, tasks.DOWN, k_s, k_e)
-            ctx.result.parameters[f'{run_cfg.label}_design'] = design.as_dict()
-            ctx.progress(f'{run_cfg.label}: approach and touch (k_f {design.k_f:.3g}, '
-                         f'k_vf {design.k_vf:.3g} 1/s)')
-            tasks.touch(session, tasks.DOWN, cfg.low_n, design.gains())
+        overrides = {'puma_sim': {'initial_q': q_start.tolist(),
+                                  'joint_friction': run_cfg.stiction}}
+        with ctx.session(run_cfg.label, overrides,
+                         params_files=run_cfg.setup.paths()) as session:
+            ctx.progress(f'{run_cfg.label}: approach and touch')
+            tasks.touch(session, tasks.DOWN, cfg.low_n)
+            gains = session.gains(tasks.DOWN)
+            ctx.result.parameters[f'{run_cfg.label}_gains'] = gains
             ctx.progress(f'{run_cfg.label}: square wave {cfg.low_n:g} <-> {cfg.high_n:g} N, '
-                         f'{cfg.steps} steps')
-            commanded = square_wave(session, tasks.DOWN, design.gains(), cfg.low_n,
-                                    cfg.high_n, cfg.half_period_s, cfg.steps)
+                         f'{cfg.steps} steps (designed k_f {gains["k_f"]:.3g}, k_vf '
+                         f'{gains["k_vf"]:.3g} 1/s)')
+            commanded = square_wave(session, tasks.DOWN, cfg.low_n, cfg.high_n,
+                                    cfg.half_period_s, cfg.steps)
             steps, series = analyse_steps(session, tasks.DOWN, commanded, session.sim_time)
         all_series[run_cfg.label] = series
         values = summarise(steps)
@@ -141,7 +137,7 @@ def run(ctx) -> None:
         if run_cfg.targets:
             result.add(prefix + 'rise_time_s', values['rise_time_s'], PAPER_RISE_TIME_S,
                        ('<=', 0.018), note=f'mean of {len(steps)} steps, 10-90 %, '
-                       f'interpolated between {1e3 / run_cfg.servo_hz:g} ms samples')
+                       f'interpolated between {1e3 / run_cfg.setup.servo_hz:g} ms samples')
             result.add(prefix + 'overshoot_pct', values['overshoot_pct'], None, ('<=', 10.0),
                        note='worst step')
             result.add(prefix + 'steady_state_error_n', values['steady_state_error_max_n'],
@@ -160,7 +156,8 @@ def run(ctx) -> None:
         result.add(prefix + 'rise_time_max_s', values['rise_time_max_s'], table=False)
         result.add(prefix + 'steady_state_error_mean_n', values['steady_state_error_n'],
                    table=False)
-        result.add(prefix + 'model_rise_time_s', design.model_rise_time_s, table=False)
+        result.add(prefix + 'model_rise_time_s', rise_time_10_90(gains['omega_n'],
+                                                                 gains['zeta']), table=False)
         result.add(prefix + 'steps', [{'command_n': s.command, 'initial_n': s.initial,
                                        'rise_time_s': s.rise_time_s,
                                        'overshoot_pct': s.overshoot_pct,

@@ -7,16 +7,18 @@ presence of large variation of effective stiffness are also required." Section 6
 the force loop from m_zf and k_zf = (1/k_s + 1/k_e)^-1 (eq. 19-21).
 
 Procedure, per k_e (a fresh graph each, table.stiffness overridden, the paper's 200 Hz
-servo): gains designed for THIS k_e (experiments.design: k_zf from k_s and k_e, the
-effective mass along -z0, 15 ms model rise time, zeta 0.7). The tip starts 1 cm above the
-table and hits it at 0.1 m/s (the paper's bounce-free speed) with impact transition control
-and 10 N, then a square wave 5 <-> 15 N.
+servo): every task tells the dynamics node the surface's stiffness (TaskSpec
+environment_stiffness = k_e), and the node designs the gains for it (eq. 19-21: k_zf from
+k_s and k_e, the effective mass along -z0, 15 ms rise time, zeta 0.7). The tip starts 1 cm
+above the table and hits it at 0.1 m/s (the paper's bounce-free speed) with impact
+transition control and 10 N, then a square wave 5 <-> 15 N.
 
 Two things the plain design needs on soft tables, found by running it:
 - an acceleration limit: a step df on k_zf = 1e3 N/m is 1 cm of travel, and a 15 ms loop
   asks omega_n^2 df / k_zf ~ 200 m/s^2 for it, far past the arm's torques; saturated, the
   loop lost contact and slammed back (k_f 135: 4 bounces at impact, steps never settled).
-  omega_n is therefore capped at sqrt(a_max k_zf / df), a_max = 20 m/s^2 (k_f <= ~12);
+  The dynamics node therefore caps omega_n at sqrt(a_max k_zf / df), with
+  force_accel_limit_mps2 = 20 m/s^2 and df the task's force;
 - the table's damping scaled with sqrt(k_e) (the same damping ratio as config's table):
   config's 500 N s/m on a 1e4 N/m table is a 50 ms viscous lag, and with k_f ~ 12 that
   force-proportional-to-velocity feedback made the 200 Hz loop oscillate without end.
@@ -31,10 +33,9 @@ the size of the smallest command's 10 %) in every step.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, Optional, Tuple
+from typing import Dict, Tuple
 
 from cosmos_bringup.experiments import tasks
-from cosmos_bringup.experiments.design import design_force_gains
 from cosmos_bringup.experiments.impact import CONTACT_THRESHOLD_N
 from cosmos_bringup.experiments.metrics import bounces, window
 from cosmos_bringup.experiments.report import pyplot, save
@@ -45,9 +46,6 @@ NAME = 'stiffness_sweep'
 TITLE = 'Environment stiffness sweep 1e3 - 1e6 N/m (impact and force steps)'
 IMPACT_SPEED_MPS = 0.1
 IMPACT_FORCE_N = 10.0
-#: Acceleration the force loop may ask for on a 10 N step (m/s^2): 6 kg x 20 m/s^2 along
-#: -z0 is ~60 N m on joints 2 and 3 (peak 186 and 89 N m).
-ACCEL_LIMIT_MPS2 = 20.0
 
 
 @dataclass(frozen=True)
@@ -57,8 +55,6 @@ class Config:
     high_n: float = 15.0
     half_period_s: float = 0.3
     steps: int = 2
-    servo_hz: float = 200.0
-    accel_limit_mps2: Optional[float] = ACCEL_LIMIT_MPS2
 
 
 QUICK = Config(stiffnesses=(1e3, 1e6), half_period_s=0.25)
@@ -80,27 +76,21 @@ def contact_damping(k_e: float) -> float:
 
 
 def run_one(ctx, cfg: Config, k_e: float, q_start) -> Dict[str, object]:
-    k_s = float(tasks.sim_param('finger_stiffness'))
     damping = contact_damping(k_e)
-    overrides = tasks.merge({'/**': tasks.rate_overrides(cfg.servo_hz)},
-                            {'puma_sim': {'initial_q': q_start.tolist(),
-                                          'table.stiffness': float(k_e),
-                                          'table.damping': damping}})
+    overrides = {'puma_sim': {'initial_q': q_start.tolist(), 'table.stiffness': float(k_e),
+                              'table.damping': damping}}
+    surface = {'environment_stiffness': float(k_e)}
     label = label_of(k_e)
     with ctx.session(label, overrides) as session:
-        c = session.coefficients()
-        design = design_force_gains(c.Lambda0, c.Lambda0_inv, tasks.DOWN, k_s, k_e,
-                                    accel_limit_mps2=cfg.accel_limit_mps2,
-                                    force_step_n=cfg.high_n - cfg.low_n)
-        gains = design.gains()
-        ctx.progress(f'k_e = {k_e:.0e} N/m: k_zf {design.k_zf:.4g} N/m, k_f {design.k_f:.4g}; '
-                     f'impact at {IMPACT_SPEED_MPS:g} m/s')
-        touch = tasks.touch(session, tasks.DOWN, IMPACT_FORCE_N, gains,
-                            approach_speed=IMPACT_SPEED_MPS, settle_s=0.3)
-        ctx.progress(f'k_e = {k_e:.0e} N/m: square wave')
+        ctx.progress(f'k_e = {k_e:.0e} N/m: impact at {IMPACT_SPEED_MPS:g} m/s')
+        touch = tasks.touch(session, tasks.DOWN, IMPACT_FORCE_N, approach_speed=IMPACT_SPEED_MPS,
+                            settle_s=0.3, design=surface)
+        design = session.gains(tasks.DOWN)
+        ctx.progress(f'k_e = {k_e:.0e} N/m: k_zf {design["k_zf"]:.4g} N/m, designed k_f '
+                     f'{design["k_f"]:.4g}; square wave')
         t_wave = session.sim_time
-        commanded = square_wave(session, tasks.DOWN, gains, cfg.low_n, cfg.high_n,
-                                cfg.half_period_s, cfg.steps)
+        commanded = square_wave(session, tasks.DOWN, cfg.low_n, cfg.high_n,
+                                cfg.half_period_s, cfg.steps, design=surface)
         # the wave starts from the impact's 10 N: the first step is 10 -> 15 N
         steps, series = analyse_steps(session, tasks.DOWN, commanded, session.sim_time)
         times = session.revision_times()
@@ -110,7 +100,7 @@ def run_one(ctx, cfg: Config, k_e: float, q_start) -> Dict[str, object]:
     bounded = bool(np.all(np.abs(force[window(t, times[touch], np.inf)])
                           < 5.0 * max(cfg.high_n, IMPACT_FORCE_N)))
     settled = all(s.steady_state_error < 1.0 for s in steps)
-    return {'k_e': k_e, 'damping': damping, 'design': design.as_dict(), 'steps': steps,
+    return {'k_e': k_e, 'damping': damping, 'design': design, 'steps': steps,
             **values,
             'impact_peak_force_n': float(force[impact].max()),
             'impact_bounces': bounces(t[impact], force[impact], CONTACT_THRESHOLD_N),
@@ -121,8 +111,7 @@ def run(ctx) -> None:
     cfg = QUICK if ctx.quick else Config()
     q_start, _, _ = tasks.start_above_table(0.01)
     ctx.result.parameters.update({'stiffnesses_n_per_m': list(cfg.stiffnesses),
-                                  'impact_speed_mps': IMPACT_SPEED_MPS,
-                                  'servo_rate_hz': cfg.servo_hz})
+                                  'impact_speed_mps': IMPACT_SPEED_MPS})
     runs = [run_one(ctx, cfg, k_e, q_start) for k_e in cfg.stiffnesses]
     r = ctx.result
     for run_ in runs:

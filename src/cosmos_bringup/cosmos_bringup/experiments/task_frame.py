@@ -9,7 +9,8 @@ non-planar surface"; experiments "in arbitrary task frames were conducted".
 incline: the 20 degree inclined plane of config/cosmos.yaml. The finger starts 2 cm above
 its top centre pointing along -normal; approach along -normal (eq. 18, then eq. 17) with
 10 N, then ONE specification: 10 N along -normal, motion in the plane at 5 cm/s along the
-in-plane diagonal of x0 and the up-slope direction (pose_d moves with twist_d). Omega_tilde
+in-plane diagonal of x0 and the up-slope direction (pose_d moves with twist_d for
+incline_distance_m / 5 cm/s, twist_duration_s, then holds). Omega_tilde
 in R0 is then a full 3 x 3 block (n n^T), not a diagonal selection.
 
 cylinder: the cylinder of config/cosmos.yaml (radius 5 cm, axis along x0). The finger starts
@@ -24,8 +25,10 @@ angle between the force direction in force and the true normal is reported.
 
 Metrics from the TRUE contact force and the recorded joint states: normal-force RMS error,
 tracking error in the surface, friction ratio, and (cylinder) the force-direction error.
-Set-up: the 1000 Hz one of experiments.design, because friction along the surface couples
-into the force loop and the paper-rate design leaves the tip soft along it (see sliding.py).
+Set-up: the 1000 Hz one of experiments.design (config/cosmos_1khz.yaml), because friction
+along the surface couples into the force loop and the paper-rate design leaves the tip soft
+along it (see sliding.py). The gains are the dynamics node's, designed along the force
+direction at every update.
 """
 
 from __future__ import annotations
@@ -35,9 +38,8 @@ import math
 from typing import Dict, List
 
 from cosmos_bringup.experiments import tasks
-from cosmos_bringup.experiments.design import (cylinder_point, design_force_gains,
-                                               FAST_SETUP, inverse_kinematics, rot_x,
-                                               Setup)
+from cosmos_bringup.experiments.design import (cylinder_point, FAST_SETUP,
+                                               inverse_kinematics, rot_x, Setup)
 from cosmos_bringup.experiments.metrics import rms, window
 from cosmos_bringup.experiments.report import pyplot, save
 from cosmos_bringup.specs import force_spec
@@ -89,22 +91,11 @@ def cylinder_angle(center, axis, p) -> float:
     return math.atan2(float(r @ side), float(r @ up))
 
 
-def design_and_touch(ctx, session, cfg: Config, label: str, normal, k_s: float,
-                     k_e: float):
-    """
-    Design the force gains at the current pose (eq. 20, 21) and touch the surface with 10 N.
-
-    The force acts along -normal (R0); the design is recorded under '<label>_design'.
-    Returns the gains the session's specifications use.
-    """
-    c = session.coefficients()
-    design = design_force_gains(c.Lambda0, c.Lambda0_inv, -normal, k_s, k_e,
-                                rise_time_s=cfg.setup.rise_time_s)
-    gains = cfg.setup.gains(design)
-    ctx.result.parameters[f'{label}_design'] = design.as_dict()
+def touch_along(ctx, session, label: str, normal) -> None:
+    """Touch the surface along -normal (R0) with 10 N; record the gains in force."""
     ctx.progress(f'{label}: approach along -normal, 10 N')
-    tasks.touch(session, -normal, FORCE_N, gains)
-    return gains
+    tasks.touch(session, -normal, FORCE_N)
+    ctx.result.parameters[f'{label}_gains'] = session.gains(-normal)
 
 
 def run_incline(ctx, cfg: Config) -> Dict[str, object]:
@@ -116,25 +107,22 @@ def run_incline(ctx, cfg: Config) -> Dict[str, object]:
     up_slope = R_incline[:, 1]
     along = np.array([1.0, 0.0, 0.0]) + up_slope
     along /= np.linalg.norm(along)
-    k_s = float(tasks.sim_param('finger_stiffness'))
-    k_e = float(tasks.sim_param('incline.stiffness'))
-    overrides = tasks.merge(cfg.setup.overrides(), {'puma_sim': {'initial_q': q_start.tolist()}})
-    with ctx.session('incline', overrides) as session:
-        gains = design_and_touch(ctx, session, cfg, 'incline', normal, k_s, k_e)
+    overrides = {'puma_sim': {'initial_q': q_start.tolist()}}
+    with ctx.session('incline', overrides, params_files=cfg.setup.paths()) as session:
+        touch_along(ctx, session, 'incline', normal)
         p0, R0 = session.tip_pose()
         ctx.progress(f'incline: move {cfg.incline_distance_m:g} m in the plane')
         twist = np.r_[SPEED_MPS * along, 0.0, 0.0, 0.0]
-        move = tasks.hold_force(session, -normal, FORCE_N, gains, position=p0, rotation=R0,
-                                twist=twist)
-        session.run_for(cfg.incline_distance_m / SPEED_MPS - 0.01)
-        end = p0 + cfg.incline_distance_m * along
-        stop = tasks.hold_force(session, -normal, FORCE_N, gains, position=end, rotation=R0)
-        session.run_for(cfg.hold_s)
+        duration = cfg.incline_distance_m / SPEED_MPS
+        move = tasks.hold_force(session, -normal, FORCE_N, position=p0, rotation=R0,
+                                twist=twist, duration=duration)
+        session.run_for(duration + cfg.hold_s)
         times = session.revision_times()
         omega_tilde = np.asarray(session.messages('/dynamics/coefficients')[-1].omega_tilde)
         tc, w = session.wrench_series('/puma_sim/contact')
         tp, positions, _ = session.tip_series()
-    t0, t1 = times[move], times[stop]
+    t0 = times[move]
+    t1 = t0 + duration
     normal_force = tasks.applied_force(w, -normal)
     tangential = np.linalg.norm(w[:, :3] - np.outer(normal_force, -normal), axis=1)
     desired = p0 + np.outer(np.clip(tp, t0, t1) - t0, twist[:3])
@@ -159,13 +147,12 @@ def run_cylinder(ctx, cfg: Config) -> Dict[str, object]:
     point0, normal0 = cylinder_point(center, axis, radius, theta0)
     q_start = inverse_kinematics(kin, q_home, point0 + 0.02 * normal0,
                                  rot_x(theta0) @ R_home)
-    k_s = float(tasks.sim_param('finger_stiffness'))
-    k_e = float(tasks.sim_param('cylinder.stiffness'))
     updates: List[tuple] = []        # (sim time sent, theta of the force frame, theta_d)
-    overrides = tasks.merge(cfg.setup.overrides(), {'puma_sim': {'initial_q': q_start.tolist()}})
+    overrides = {'puma_sim': {'initial_q': q_start.tolist()}}
     # The specification is streamed from here: pace lockstep by this process.
-    with ctx.session('cylinder', overrides, pace=True) as session:
-        gains = design_and_touch(ctx, session, cfg, 'cylinder', normal0, k_s, k_e)
+    with ctx.session('cylinder', overrides, pace=True,
+                     params_files=cfg.setup.paths()) as session:
+        touch_along(ctx, session, 'cylinder', normal0)
         ctx.progress(f'cylinder: along the surface from {cfg.cylinder_start_deg:g} to '
                      f'{cfg.cylinder_end_deg:g} deg, specification every '
                      f'{cfg.update_period_s * 1e3:g} ms')
@@ -185,7 +172,7 @@ def run_cylinder(ctx, cfg: Config) -> Dict[str, object]:
             spec = force_spec(FORCE_N, -normal_now, point_d, rot_x(theta_d) @ R_home,
                               mode='contact', twist=twist)
             updates.append((t, theta_now, theta_d))
-            return tasks.with_gains(spec, gains)
+            return spec
 
         def update(t: float) -> None:
             if t >= state['next']:

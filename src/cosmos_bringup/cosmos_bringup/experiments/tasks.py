@@ -11,7 +11,7 @@ import functools
 from typing import Dict, Optional, Sequence, Tuple
 
 from cosmos_bringup.experiments.design import inverse_kinematics
-from cosmos_bringup.graph import default_params_file
+from cosmos_bringup.graph import simulator_parameters
 from cosmos_bringup.specs import force_spec, motion_spec
 from cosmos_nodes.conversions import wrench_to_array
 import numpy as np
@@ -20,18 +20,13 @@ DOWN = np.array([0.0, 0.0, -1.0])
 
 
 @functools.lru_cache(maxsize=1)
-def config() -> Dict[str, Dict[str, object]]:
-    """Node name -> parameters of config/cosmos.yaml (with the '/**' section merged in)."""
-    import yaml
-    with open(default_params_file()) as f:
-        data = yaml.safe_load(f)
-    shared = data.get('/**', {}).get('ros__parameters', {})
-    return {node: {**shared, **section.get('ros__parameters', {})}
-            for node, section in data.items()}
+def simulator() -> Dict[str, object]:
+    """Return the simulator's parameters with config/cosmos.yaml (simulator_parameters)."""
+    return simulator_parameters()
 
 
 def sim_param(key: str):
-    return config()['puma_sim'][key]
+    return simulator()[key]
 
 
 @functools.lru_cache(maxsize=1)
@@ -63,11 +58,15 @@ def start_above_table(height: float, xy: Optional[Sequence[float]] = None,
     return inverse_kinematics(controller_model(), q0, p, R0), p, R0
 
 
-def with_gains(spec, gains: Dict[str, float]):
-    """Set the eight gains of a TaskSpec (use_gains = true) and return it."""
-    spec.use_gains = True
-    for name, value in gains.items():
-        setattr(spec.gains, name, float(value))
+def with_design(spec, design: Optional[Dict[str, float]] = None):
+    """
+    Set a TaskSpec's force-design fields and return it (no gains: the dynamics node's).
+
+    design: {'force_rise_time_s': s, 'environment_stiffness': N/m}, any of them; what is
+    not given stays 0, the node's parameter.
+    """
+    for name, value in (design or {}).items():
+        setattr(spec, name, float(value))
     return spec
 
 
@@ -85,11 +84,13 @@ def latest_applied(session, direction) -> float:
     return float(applied_force(w[None, :], direction)[0])
 
 
-def touch(session, direction, newtons: float, gains: Dict[str, float],
-          approach_speed: float = 0.05, settle_s: float = 0.3,
-          position=None, rotation=None, max_sim_s: float = 5.0) -> int:
+def touch(session, direction, newtons: float, approach_speed: float = 0.05,
+          settle_s: float = 0.3, position=None, rotation=None, max_sim_s: float = 5.0,
+          design: Optional[Dict[str, float]] = None) -> int:
     """
     Approach along ``direction`` at approach_speed, impact transition (eq. 18), contact.
+
+    The gains are the dynamics node's (``design``: see with_design), as a user's are.
 
     Returns the revision of the specification; returns once the contact force has reached
     half of ``newtons`` and then ``settle_s`` more of simulated time have passed.
@@ -101,21 +102,27 @@ def touch(session, direction, newtons: float, gains: Dict[str, float],
     R = R0 if rotation is None else rotation
     spec = force_spec(newtons, direction, p, R, mode='impact_transition',
                       twist=np.r_[approach_speed * direction, 0.0, 0.0, 0.0])
-    revision = session.send(with_gains(spec, gains))
+    revision = session.send(with_design(spec, design))
     session.run_until(lambda: latest_applied(session, direction) > 0.5 * newtons,
                       'contact', max_sim_s=max_sim_s)
     session.run_for(settle_s)
     return revision
 
 
-def hold_force(session, direction, newtons: float, gains: Dict[str, float],
-               position=None, rotation=None, twist=None, sigma_f=(1, 1, 0)) -> int:
-    """Send a contact-mode specification (eq. 17 / 22) and return its revision."""
+def hold_force(session, direction, newtons: float, position=None, rotation=None,
+               twist=None, sigma_f=(1, 1, 0), design: Optional[Dict[str, float]] = None,
+               duration: float = 0.0) -> int:
+    """
+    Send a contact-mode specification (eq. 17 / 22) and return its revision.
+
+    duration: s the twist lasts, then the reference holds where it got (0: for ever).
+    """
     p0, R0 = session.tip_pose()
     spec = force_spec(newtons, direction, p0 if position is None else position,
                       R0 if rotation is None else rotation, mode='contact',
                       sigma_f=sigma_f, twist=twist)
-    return session.send(with_gains(spec, gains))
+    spec.twist_duration_s = float(duration)
+    return session.send(with_design(spec, design))
 
 
 #: Longest free-motion step move_to sends at once, m and rad: with k_p = 400 1/s^2
@@ -126,8 +133,7 @@ MAX_STEP_M = 0.08
 MAX_STEP_RAD = 0.3
 
 
-def move_to(session, position, rotation, gains: Dict[str, float], settle_s: float = 0.5,
-            twist=None) -> int:
+def move_to(session, position, rotation, settle_s: float = 0.5, twist=None) -> int:
     """
     Free motion to a pose (eq. 9, 14); run settle_s; return the revision.
 
@@ -144,18 +150,11 @@ def move_to(session, position, rotation, gains: Dict[str, float], settle_s: floa
         np.ceil(np.linalg.norm(turn) / MAX_STEP_RAD), 1))
     for k in range(1, steps):
         waypoint = motion_spec(p0 + (position - p0) * k / steps, R0 @ pin.exp3(turn * k / steps))
-        session.send(with_gains(waypoint, gains))
+        session.send(waypoint)
         session.run_for(0.2)
-    revision = session.send(with_gains(motion_spec(position, rotation, twist=twist), gains))
+    revision = session.send(motion_spec(position, rotation, twist=twist))
     session.run_for(settle_s)
     return revision
-
-
-def rate_overrides(servo_hz: float, dynamics_hz: Optional[float] = None) -> Dict[str, object]:
-    """Return the '/**' overrides of the shared rates (dynamics: 100 Hz or servo rate)."""
-    if dynamics_hz is None:
-        dynamics_hz = min(100.0, servo_hz)
-    return {'servo_rate_hz': float(servo_hz), 'dynamics_rate_hz': float(dynamics_hz)}
 
 
 def merge(*dicts: Dict[str, Dict[str, object]]) -> Dict[str, Dict[str, object]]:

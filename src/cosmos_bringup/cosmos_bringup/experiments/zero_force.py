@@ -10,8 +10,10 @@ is largely due to the effects of joint stiction."
 Procedure, with and without the simulated joint friction (Coulomb, viscous and breakaway,
 PUMA560.md; a fresh graph each): the finger in free space at the home pose; a contact-mode
 specification with f_d = 0 along +x0 (sigma_f = 1 1 0 in a force frame whose z_f is +x0),
-position held along y0, z0 and the orientation held; the force gains of the table design
-(experiments.design). Then /puma_sim/external_force pushes the tip along +x0 with a force
+position held along y0, z0 and the orientation held; the dynamics node designs the force
+gains along +x0 (eq. 19-21) for what pushes the finger there, a hand: the task gives
+environment_stiffness HAND_STIFFNESS_N_PER_M. Then /puma_sim/external_force pushes the tip
+along +x0 with a force
 growing at ramp_n_per_s until the tip has moved stop_displacement_m. The Observer publishes
 the growing push from its own process, so the simulator applies each value a little later
 than it was computed; the force at the onset is therefore taken from the finger sensor,
@@ -28,10 +30,9 @@ ramp's growth over a few ms). The displacement criterion (0.5 mm) is in summary.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, List, Tuple
+from typing import List, Tuple
 
 from cosmos_bringup.experiments import tasks
-from cosmos_bringup.experiments.design import design_force_gains
 from cosmos_bringup.experiments.metrics import crossing_time, value_at, window
 from cosmos_bringup.experiments.report import pyplot, save
 from cosmos_bringup.specs import force_spec
@@ -44,6 +45,10 @@ PAPER_BREAKAWAY_N = 2.5 * 0.0283495 * 9.80665      # 2.5 oz-force = 0.695 N
 DIRECTION = np.array([1.0, 0.0, 0.0])
 ONSET_SPEED_MPS = 0.002
 ONSET_DISPLACEMENT_M = 0.0005
+#: k_e the zero-force task tells the design (eq. 20): a hand pushing the finger. With the
+#: table's 1e5 N/m the light effective mass along x0 (0.13 kg) would make the open loop
+#: faster than any design at 200 Hz (k_f 0, damping capped at 1 / T: a stiffer admittance).
+HAND_STIFFNESS_N_PER_M = 1.0e3
 
 
 @dataclass(frozen=True)
@@ -57,11 +62,11 @@ class Config:
 QUICK = Config(ramp_n_per_s=1.0, max_force_n=6.0, stop_displacement_m=0.002)
 
 
-def push_until_moving(ctx, session, cfg: Config, gains: Dict[str, float]) -> Tuple:
+def push_until_moving(ctx, session, cfg: Config) -> Tuple:
     """Hold zero force along DIRECTION, ramp the push; return (pushes, t_ramp, p_rest)."""
     p0, R0 = session.tip_pose()
     spec = force_spec(0.0, DIRECTION, p0, R0, mode='contact', sigma_f=(1, 1, 0))
-    session.send(tasks.with_gains(spec, gains))
+    session.send(tasks.with_design(spec, {'environment_stiffness': HAND_STIFFNESS_N_PER_M}))
     session.run_for(0.3)
     p_rest, _ = session.tip_pose()
     pushes: List[Tuple[float, float]] = []
@@ -91,9 +96,8 @@ def push_until_moving(ctx, session, cfg: Config, gains: Dict[str, float]) -> Tup
 
 def run(ctx) -> None:
     cfg = QUICK if ctx.quick else Config()
-    k_s = float(tasks.sim_param('finger_stiffness'))
-    k_e = float(tasks.sim_param('table.stiffness'))
     ctx.result.parameters.update({'direction': DIRECTION.tolist(),
+                                  'environment_stiffness': HAND_STIFFNESS_N_PER_M,
                                   'ramp_n_per_s': cfg.ramp_n_per_s,
                                   'onset_speed_mps': ONSET_SPEED_MPS,
                                   'onset_displacement_m': ONSET_DISPLACEMENT_M})
@@ -102,14 +106,12 @@ def run(ctx) -> None:
         # The push ramp is published from here: pace lockstep by this process.
         with ctx.session(label, {'puma_sim': {'joint_friction': stiction}},
                          pace=True) as session:
-            c = session.coefficients()
-            design = design_force_gains(c.Lambda0, c.Lambda0_inv, tasks.DOWN, k_s, k_e)
-            gains = design.gains()
-            m_x = effective_mass(c.Lambda0_inv, DIRECTION)
-            r.parameters[f'{label}_gains'] = gains
+            m_x = effective_mass(session.coefficients().Lambda0_inv, DIRECTION)
             ctx.progress(f'{label}: zero force along +x0, push growing at '
                          f'{cfg.ramp_n_per_s:g} N/s')
-            pushes, t_ramp, p_rest = push_until_moving(ctx, session, cfg, gains)
+            pushes, t_ramp, p_rest = push_until_moving(ctx, session, cfg)
+            gains = session.gains(DIRECTION)
+            r.parameters[f'{label}_gains'] = gains
             t, q, qd = session.joint_series()
             ts, ws = session.wrench_series('/force_sensor/wrench')
         kin = tasks.controller_model()
@@ -128,7 +130,7 @@ def run(ctx) -> None:
         onset_force = None if t_speed is None else value_at(t_speed, ts, sensed_push)
         disp_force = None if t_disp is None else value_at(t_disp, ts, sensed_push)
         commanded_at_onset = None if t_speed is None else value_at(t_speed, push_t, push_f)
-        admittance = (1.0 + design.k_f) / (m_x * design.k_vf)
+        admittance = (1.0 + gains['k_f']) / (m_x * gains['k_vf'])
         prefix = f'{label}_'
         if stiction:
             r.add(prefix + 'breakaway_force_n', onset_force, PAPER_BREAKAWAY_N,
@@ -139,7 +141,7 @@ def run(ctx) -> None:
                   ('<', 0.05), note='push at which the tip first moves at 2 mm/s')
             r.add(prefix + 'predicted_onset_force_n', ONSET_SPEED_MPS / admittance,
                   note=f'2 mm/s / admittance (1 + k_f) / (m k_vf), m = {m_x:.3g} kg along '
-                  f'x0, k_f {design.k_f:.3g}, k_vf {design.k_vf:.3g} 1/s')
+                  f'x0, designed k_f {gains["k_f"]:.3g}, k_vf {gains["k_vf"]:.3g} 1/s')
         r.add(prefix + 'force_at_0.5mm_n', disp_force, table=False)
         r.add(prefix + 'published_push_at_onset_n', commanded_at_onset, table=False)
         r.add(prefix + 'admittance_mps_per_n', admittance, table=False)
