@@ -2,7 +2,7 @@
 #   ros2 run <package> <executable> --ros-args --params-file config/cosmos.yaml \
 #       --params-file config/cosmos_1khz.yaml
 # A 5 ms force loop (k_f ~ 35-50 on the table: what friction coupled into the force loop
-# asks for, README 'Experiments'), motion gains for omega = 50 rad/s, and the sensor's
+# asks for, docs/experiments.md), motion gains for omega = 50 rad/s, and the sensor's
 # low-pass raised to 200 Hz, below the load cells' 250 Hz resonance.
 /**:
   ros__parameters:

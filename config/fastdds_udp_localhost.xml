@@ -8,7 +8,7 @@
   machine. With the shared-memory transport (what rmw_fastrtps uses with
   ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, whatever FASTDDS_BUILTIN_TRANSPORTS says), a
   publish() to a topic whose reader process had just been SIGKILLed blocked the publisher
-  for 1 s and more (the simulator, seen in test/test_safety.py's kill test; README 'Safety').
+  for 1 s and more (the simulator, seen in test/test_safety.py's kill test; docs/safety.md, 'Kill and restart').
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>

@@ -32,7 +32,7 @@ source "$_cosmos_root/install/setup.bash"
 # Only nodes on this machine talk to each other (nothing leaves the host), over UDP on the
 # loopback interface without Fast DDS's shared-memory transport, unless told otherwise:
 # after a node process was killed, publishing to it over shared memory blocked the
-# simulator for 1 s and more (README 'Safety'). rmw_fastrtps replaces the profile's
+# simulator for 1 s and more (docs/safety.md, 'Kill and restart'). rmw_fastrtps replaces the profile's
 # transports when ROS_AUTOMATIC_DISCOVERY_RANGE is LOCALHOST, hence SUBNET with a profile
 # that only has the loopback interface.
 if [ -z "${FASTRTPS_DEFAULT_PROFILES_FILE:-}" ] && [ -z "${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" ]; then

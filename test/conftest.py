@@ -10,15 +10,16 @@ from __future__ import annotations
 import os
 from typing import List
 
-from cosmos_bringup.graph import CosmosGraph  # noqa: E402
-from cosmos_bringup.observer import start_observed_graph  # noqa: E402
-from cosmos_control import load_puma_model, OperationalSpaceModel  # noqa: E402
+from cosmos_bringup.graph import CosmosGraph, start_observed_graph
+from cosmos_control import inverse_kinematics, load_model, OperationalSpaceModel
+from cosmos_description import load_robot
+from cosmos_nodes.runtime import lint_tests_first
 import numpy as np
 import pytest
-import rclpy  # noqa: E402
+import rclpy
 
 REPO = os.path.dirname(os.path.dirname(os.path.realpath(__file__)))
-URDF = os.path.join(REPO, 'urdf', 'puma560.urdf')
+URDF = load_robot().urdf_path
 
 
 @pytest.fixture(scope='session')
@@ -70,19 +71,6 @@ def simulator_params() -> dict:
     return simulator_parameters([os.path.join(REPO, 'config', 'cosmos.yaml')])
 
 
-def inverse_kinematics(kin: OperationalSpaceModel, q0, p_d, R_d, iterations: int = 100):
-    """Newton iterations on the contact pose (test helper, not a controller)."""
-    from cosmos_control import orientation_error
-    q = np.array(q0, dtype=float)
-    for _ in range(iterations):
-        p, R = kin.contact_pose(q)
-        err = np.r_[p - p_d, orientation_error(R, R_d)]
-        if np.linalg.norm(err) < 1e-12:
-            break
-        q = q - np.linalg.solve(kin.compute(q).J0, err)
-    return q
-
-
 def incline_start():
     """Return a configuration 4 cm above the incline's top centre, finger along -normal."""
     params = simulator_params()
@@ -91,10 +79,18 @@ def incline_start():
     R_incline = pin.rpy.rpyToMatrix(roll, pitch, yaw)
     normal = R_incline[:, 2]
     top = np.asarray(params['incline.center']) + normal * params['incline.size'][2] / 2
-    kin = OperationalSpaceModel(load_puma_model(URDF), frame='finger_contact')
+    robot = load_robot()
+    kin = OperationalSpaceModel(load_model(URDF, robot.load_cell_joints),
+                                frame=robot.contact_frame)
     q_home = np.asarray(params['initial_q'])
     _, R_home = kin.contact_pose(q_home)
     p_start = top + 0.04 * normal
     R_start = R_incline @ R_home
-    q = inverse_kinematics(kin, q_home, p_start, R_start)
+    q = inverse_kinematics(kin, q_home, p_start, R_start, position_tolerance=1e-12,
+                           orientation_tolerance=1e-12).q
     return q, p_start, R_start, normal
+
+
+def pytest_collection_modifyitems(config, items):
+    """Run the lint tests first (cosmos_nodes.runtime.lint_tests_first says why)."""
+    lint_tests_first(items)

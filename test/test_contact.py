@@ -10,7 +10,7 @@ static friction (mu = 0.3) holds the tangential position.
 
 from __future__ import annotations
 
-from cosmos_bringup.specs import force_spec
+from cosmos_commander.specs import force_spec
 from cosmos_nodes.conversions import wrench_to_array
 import numpy as np
 

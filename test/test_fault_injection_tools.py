@@ -1,5 +1,5 @@
 """
-Tests of the fault-injection tools (cosmos_bringup.fault_injection, CosmosGraph.restart).
+Tests of the fault-injection tools (fault_injection, CosmosGraph.restart).
 
 The transforms and message helpers are tested without a graph; two graph tests show a
 WrenchRelay in the test process keeping the graph in lockstep, and a killed node restarted.
@@ -11,12 +11,15 @@ import math
 import os
 import random
 
-from cosmos_bringup.fault_injection import (BadSample, compose, drop_random, drop_ticks,
-                                            joint_state, longest_run, spike, torque,
-                                            wrench, WrenchRelay)
-from cosmos_nodes.common import JOINT_NAMES, joint_state_problem, stamp_to_ns, tick_of
+from cosmos_description import load_robot
+from cosmos_nodes.lockstep import stamp_to_ns, tick_of
+from cosmos_nodes.samples import joint_state_problem
+from fault_injection import (BadSample, compose, drop_random, drop_ticks, joint_state, longest_run,
+                             spike, torque, wrench, WrenchRelay)
 import numpy as np
 import pytest
+
+JOINT_NAMES = load_robot().arm_joints
 
 PERIOD_NS = 5_000_000       # 200 Hz
 FAULT_TOPIC = '/fault/force_sensor/wrench'
@@ -191,11 +194,11 @@ def test_bad_joint_states_are_really_bad():
 def test_bad_joint_states_are_refused_by_the_nodes_check():
     template = joint_state(0, position=[0.1 * i for i in range(6)])
     last = joint_state(100, position=template.position)
-    assert joint_state_problem(BadSample.stale(template, 101, 1), last) is None
+    assert joint_state_problem(BadSample.stale(template, 101, 1), last, JOINT_NAMES) is None
     for bad in (BadSample.nan(template, 101), BadSample.inf(template, 101, field='velocity'),
                 BadSample.wrong_length(template, 101), BadSample.wrong_names(template, 101),
                 BadSample.stale(template, 101, 10), BadSample.backwards(template, 100)):
-        assert joint_state_problem(bad, last) is not None
+        assert joint_state_problem(bad, last, JOINT_NAMES) is not None
 
 
 def test_bad_torque_contributions_are_really_bad():

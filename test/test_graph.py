@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import math
 
-from cosmos_bringup.specs import motion_spec
-from cosmos_nodes.common import stamp_to_ns
+from cosmos_commander.specs import motion_spec
+from cosmos_nodes.lockstep import stamp_to_ns
 import numpy as np
 import pytest
 
@@ -86,7 +86,7 @@ def test_bad_task_spec_is_rejected_and_previous_stays(free_graph):
     graph, obs = free_graph
     obs.run_for(0.1, graph)
     revision = obs.revision()
-    before = obs.coefficients[-1].task
+    before = list(obs.coefficients[-1].position_d)
     p0, R0 = obs.tip_pose()
     bad = motion_spec(p0 + np.array([0.0, 0.0, 0.1]), R0)
     bad.force_frame.x, bad.force_frame.y, bad.force_frame.z, bad.force_frame.w = 0, 0, 0, 0.5
@@ -98,8 +98,7 @@ def test_bad_task_spec_is_rejected_and_previous_stays(free_graph):
     assert 'task_spec.force_frame' in reason and '0.5' in reason
     obs.run_for(0.5, graph)
     assert obs.revision() == revision
-    after = obs.coefficients[-1].task
-    assert after.pose_d.position.z == before.pose_d.position.z
+    assert list(obs.coefficients[-1].position_d) == before
     p, _ = obs.tip_pose()
     assert abs(p[2] - p0[2]) < 1e-3      # the arm did not go for the rejected target
     log = open(f'{graph.log_dir}/dynamics.log').read()
@@ -107,10 +106,10 @@ def test_bad_task_spec_is_rejected_and_previous_stays(free_graph):
 
 
 def task_spec_cli(*args: str):
-    """Run `task_spec` (python -m cosmos_bringup.task_cli) against the graph; the result."""
+    """Run `task_spec` (python -m cosmos_commander.task_cli) against the graph; the result."""
     import subprocess
     import sys
-    return subprocess.run([sys.executable, '-m', 'cosmos_bringup.task_cli', *args,
+    return subprocess.run([sys.executable, '-m', 'cosmos_commander.task_cli', *args,
                            '--timeout', '30'], capture_output=True, text=True, timeout=120)
 
 

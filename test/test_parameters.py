@@ -35,7 +35,7 @@ def test_p_after_the_params_file_takes_effect(ros, tmp_path):
     ROS 2 keeps a node's overrides per key ('/**', the node's name) and applies the keys in
     the order they first appear; `-p` lands in '/**'. config/cosmos.yaml has only '/**': the
     later `-p` wins. A file with '/**' and then a section named after the node gives that
-    section the last word over any later `-p` (README, 'Running nodes').
+    section the last word over any later `-p` (README, 'Parameters').
     """
     import rclpy
     node_file = tmp_path / 'node_section.yaml'

@@ -1,5 +1,5 @@
 """
-Fault-injection tests of the whole graph: the safe hold (README 'Safety').
+Fault-injection tests of the whole graph: the safe hold (docs/safety.md).
 
 Every scenario checks, over all recorded joint states (effort = the torque the drive
 applied): every torque finite, within the PUMA peak torque and within the drive's torque-rate
@@ -16,17 +16,19 @@ import math
 import random
 import time
 
-from cosmos_bringup.fault_injection import BadSample, drop_random, drop_ticks, longest_run
-from cosmos_bringup.fault_injection import spike, WrenchRelay
-from cosmos_bringup.specs import force_spec, motion_spec
-from cosmos_nodes.common import stamp_to_ns
+from conftest import URDF
+from cosmos_commander.specs import force_spec, motion_spec
+from cosmos_control import load_model
+from cosmos_description import load_robot
 from cosmos_nodes.conversions import wrench_to_array
+from cosmos_nodes.lockstep import stamp_to_ns
+from fault_injection import BadSample, drop_random, drop_ticks, longest_run, spike, WrenchRelay
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
 
-PEAK_TORQUE = np.array([97.6, 186.4, 89.4, 24.2, 20.1, 21.3])   # N m, PUMA560.md
+PEAK_TORQUE = load_model(URDF, load_robot().load_cell_joints).effortLimit   # N m (the URDF)
 RATE_LIMIT = PEAK_TORQUE / 0.01                                 # N m/s, puma_sim default
 PERIOD = 0.005                                                  # s, 200 Hz
 EPS = 1e-9
@@ -257,7 +259,7 @@ def test_bad_samples_are_dropped_counted_and_named(make_graph, topic, reader, wo
 
 def spoil(template, kind: str, tick: int):
     """Return a bad copy of a WrenchStamped or DynamicCoefficients sample (kind of BAD_KINDS)."""
-    from cosmos_bringup.fault_injection import stamp_tick
+    from fault_injection import stamp_tick
     if isinstance(template, WrenchStamped):
         return getattr(BadSample, kind)(template, tick)
     msg = copy.deepcopy(template)           # DynamicCoefficients
@@ -282,7 +284,7 @@ def spoil(template, kind: str, tick: int):
       'stale': 'backwards'}),
 ])
 def test_bad_sensor_and_coefficient_samples_are_named(make_graph, topic, reader, words):
-    from cosmos_bringup.fault_injection import wrench
+    from fault_injection import wrench
     from cosmos_interfaces.msg import DynamicCoefficients
     graph, obs = make_graph()
     safety = Safety(obs, graph)
@@ -319,7 +321,7 @@ def rotate_about_joint5(obs, graph, speed: float, seconds: float) -> None:
 
 
 def test_singularity_joint_limit_gains_and_exception(make_graph):
-    from cosmos_bringup.specs import with_gains
+    from cosmos_commander.specs import with_gains
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     from rcl_interfaces.srv import SetParameters
     graph, obs = make_graph()
@@ -401,7 +403,7 @@ def test_shuffled_start_and_conflicting_publishers(make_graph):
     p0, R0 = obs.tip_pose()
     targets = [p0 + np.array([0.0, 0.02, 0.0]), p0 + np.array([0.0, -0.02, 0.0])]
     from cosmos_interfaces.msg import TaskSpec
-    from cosmos_nodes.common import TASK_QOS
+    from cosmos_nodes.topics import TASK_QOS
     second = obs.node.create_publisher(TaskSpec, '/task_spec', TASK_QOS)
     before = obs.revision()
     obs.task_pub.publish(motion_spec(targets[0], R0))
@@ -410,8 +412,7 @@ def test_shuffled_start_and_conflicting_publishers(make_graph):
     obs.spin_until(lambda: obs.revision() > before, 20.0, 'a specification taken', graph)
     obs.run_for(1.5, graph)
     # Each specification is taken whole: the one in force is one of the two, not a mix.
-    task = obs.coefficients[-1].task.pose_d.position
-    final = np.array([task.x, task.y, task.z])
+    final = np.asarray(obs.coefficients[-1].position_d)
     assert min(np.linalg.norm(final - t) for t in targets) < 1e-12
     p, _ = obs.tip_pose()
     assert np.linalg.norm(p - final) < 1e-3
@@ -426,7 +427,7 @@ def test_ctrl_c_on_bringup_ends_with_a_hold(ros, tmp_path):
     import sys
 
     from conftest import REPO
-    from cosmos_bringup.observer import Observer
+    from cosmos_commander.observer import Observer
     params = tmp_path / 'cosmos.yaml'
     shutil.copy(os.path.join(REPO, 'config', 'cosmos.yaml'), params)
     log_dir = tmp_path / 'logs'

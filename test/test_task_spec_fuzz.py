@@ -12,20 +12,25 @@ its own) with the same message naming a task_spec field, and accepts every valid
 from __future__ import annotations
 
 from conftest import simulator_params, start_graph, URDF
-from cosmos_bringup.specs import find_decision, Resender
-from cosmos_control import load_puma_model, OperationalSpaceModel, TaskLimits, validate_task
+from cosmos_commander.specs import find_decision, Resender
+from cosmos_control import load_model, OperationalSpaceModel, TaskLimits, validate_task
+from cosmos_description import load_robot
 from cosmos_interfaces.msg import TaskSpec
-from cosmos_nodes.common import CONTROL_QOS, JOINT_NAMES, ns_to_stamp, stamp_to_ns
 from cosmos_nodes.conversions import GAIN_FIELDS, rotation_to_quaternion_msg, task_fields
+from cosmos_nodes.lockstep import ns_to_stamp, stamp_to_ns
+from cosmos_nodes.topics import CONTROL_QOS
 from hypothesis import event, given, HealthCheck, settings, strategies as st
 import numpy as np
 import pinocchio as pin
 import pytest
 from sensor_msgs.msg import JointState
 
+JOINT_NAMES = load_robot().arm_joints
+
 PERIOD_NS = 5_000_000
 Q = np.asarray(simulator_params()['initial_q'], dtype=float)
-KIN = OperationalSpaceModel(load_puma_model(URDF), frame='finger_contact')
+ROBOT = load_robot()
+KIN = OperationalSpaceModel(load_model(URDF, ROBOT.load_cell_joints), frame=ROBOT.contact_frame)
 P0, R0 = KIN.contact_pose(Q)
 NAN, INF = float('nan'), float('inf')
 

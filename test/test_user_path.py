@@ -14,7 +14,7 @@ TRUE contact force (/puma_sim/contact):
   force never falls back to 0.01 N, a thousandth of the command), no safe hold;
 - `move` after an impact rises to its target (it must not keep the approach's velocity);
 - sliding at 5 cm/s pressing 10 N: the normal-force error is the table friction coupled
-  through Lambda0^-1 (experiments.design.coupled_force_error on the recorded states), as
+  through Lambda0^-1 (cosmos_control.coupled_force_error on the recorded states), as
   the demo's sliding experiment reports.
 
 Readiness: every node logs `ready: ...`, the simulator `ready: graph complete`.
@@ -28,10 +28,11 @@ import subprocess
 import time
 
 from conftest import REPO, start_graph
-from cosmos_bringup.experiments.design import coupled_force_error, gains_in_force
-from cosmos_bringup.experiments.metrics import bounces, step_metrics
-from cosmos_nodes.common import stamp_to_ns
+from cosmos_commander.coefficients import gains_in_force
+from cosmos_commander.metrics import bounces, step_metrics
+from cosmos_control import coupled_force_error
 from cosmos_nodes.conversions import wrench_to_array
+from cosmos_nodes.lockstep import stamp_to_ns
 import numpy as np
 import pytest
 
@@ -117,6 +118,8 @@ def test_force_step_and_impacts_as_a_user_drives_them(user_graph):
     # the designed gains are in force and reported (eq. 19-21)
     gains = gains_in_force(obs.coefficients[-1], DOWN)
     assert gains['designed'] and gains['k_f'] > 0.5, gains
+    shown = task_spec(graph, obs, 'show')
+    assert 'impact_transition' in shown and 'force gains designed along z_f' in shown, shown
     # --- the step 10 -> 20 N
     before = obs.revision()
     task_spec(graph, obs, 'force', '--newtons', '20', '--direction', '0', '0', '-1')
@@ -159,7 +162,7 @@ def test_force_step_and_impacts_as_a_user_drives_them(user_graph):
     p, _ = obs.tip_pose()
     assert not obs.holding, obs.hold_reason
     assert np.linalg.norm(p - target) < 1e-3, p - target
-    assert np.allclose(np.array(obs.coefficients[-1].task.twist_d.linear.z), 0.0)
+    assert not np.any(obs.coefficients[-1].twist_d)       # the move carries no velocity
 
 
 def test_sliding_as_a_user_drives_it(user_graph):

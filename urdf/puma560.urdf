@@ -3,7 +3,7 @@
   PUMA 560 with a six-axis force wrist and the Stanford-style finger force sensor.
 
   link1..link6 / joint1..joint6: Armstrong, Khatib & Burdick (1986) parameters in the
-  standard-DH form of Corke's Robotics Toolbox Puma560 (shared/PUMA560.md). URDF link i is DH
+  standard-DH form of Corke's Robotics Toolbox Puma560 (docs/robot.md). URDF link i is DH
   frame i-1 turned by q_i; every axis is z. Base frame on the mounting surface, z up; at
   q = 0 the upper arm is horizontal along +x and the forearm points up (the "L" pose qz).
   Units: m, kg, kg m^2, rad, rad/s, N m.

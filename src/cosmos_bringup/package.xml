@@ -3,18 +3,13 @@
 <package format="3">
   <name>cosmos_bringup</name>
   <version>0.1.0</version>
-  <description>
-    Bring-up of the COSMOS controller on the simulated PUMA 560: installs the top-level
-    config/ and urdf/ into share/cosmos_bringup, runs the demo, and owns the whole-graph
-    tests of the top-level test/ directory.
-  </description>
+  <description>Starts the COSMOS graph as a launch file would (each node with ros2 run and the parameter files of the top-level config/, which it installs; the bringup command), and owns the whole-graph tests of the top-level test/ directory.</description>
   <maintainer email="maintainers@cosmos-control.org">COSMOS maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>cosmos_interfaces</exec_depend>
   <exec_depend>cosmos_cli</exec_depend>
-  <exec_depend>cosmos_control</exec_depend>
+  <exec_depend>cosmos_commander</exec_depend>
   <exec_depend>cosmos_nodes</exec_depend>
   <exec_depend>puma_sim</exec_depend>
 
@@ -22,6 +17,9 @@
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
+  <test_depend>cosmos_control</test_depend>
+  <test_depend>cosmos_description</test_depend>
+  <test_depend>cosmos_interfaces</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -10,9 +10,9 @@ def tree(src, dest, suffixes=None):
     """
     Return data_files entries installing the files below `src` into `dest`.
 
-    `src` is relative to this file (config and urdf are symlinks to the top-level
-    directories). With `suffixes`, only files ending so are installed. A missing or
-    empty directory gives no entries. Sub-directories are kept.
+    `src` is relative to this file (config is a symlink to the top-level directory). With
+    `suffixes`, only files ending so are installed. A missing or empty directory gives no
+    entries. Sub-directories are kept.
     """
     entries = []
     for dirpath, dirnames, filenames in os.walk(os.path.join(here, src), followlinks=True):
@@ -38,19 +38,17 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
     ]
-    + tree('config', 'share/' + package_name + '/config', suffixes=('.yaml', '.yml', '.xml'))
-    + tree('urdf', 'share/' + package_name + '/urdf'),
+    + tree('config', 'share/' + package_name + '/config', suffixes=('.yaml', '.yml', '.xml')),
     install_requires=['setuptools'],
     zip_safe=True,
     maintainer='COSMOS maintainers',
     maintainer_email='maintainers@cosmos-control.org',
-    description='Bring-up of the COSMOS controller: config, URDF, demo, whole-graph tests.',
+    description='Starts the COSMOS graph: the bringup command, config/, whole-graph tests.',
     license='Apache-2.0',
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
             'bringup = cosmos_bringup.graph:main',
-            'task_spec = cosmos_bringup.task_cli:main',
         ],
     },
 )

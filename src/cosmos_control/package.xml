@@ -3,7 +3,7 @@
 <package format="3">
   <name>cosmos_control</name>
   <version>0.1.0</version>
-  <description>Pure control library of COSMOS (Khatib and Burdick): generalized task specification matrices, operational-space dynamic coefficients, the unified motion/force control laws, force-loop gain design and force-sensor signal processing. Depends on numpy and Pinocchio only (no ROS at import).</description>
+  <description>The COSMOS hybrid motion/force controller of Khatib and Burdick as a numpy and Pinocchio library without ROS: task specification matrices, operational-space dynamic coefficients, the unified motion, force and impact control laws split into position and orientation servos, force-loop gain design, inverse kinematics, task validation, force-sensor processing and the safe hold.</description>
   <maintainer email="maintainers@cosmos-control.org">COSMOS ROS 2 maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -14,6 +14,7 @@
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
+  <test_depend>cosmos_description</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -6,7 +6,7 @@ find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
 
-# Gains.msg comes first: TaskSpec.msg uses it, and DynamicCoefficients.msg uses TaskSpec.
+# Gains.msg comes first: TaskSpec.msg uses it.
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Gains.msg"
   "msg/TaskSpec.msg"

@@ -3,7 +3,7 @@
 <package format="3">
   <name>cosmos_nodes</name>
   <version>0.1.0</version>
-  <description>COSMOS processor roles as rclpy nodes: dynamics (high level), position and orientation servos (low level), force-sensor processing.</description>
+  <description>The COSMOS processors as rclpy nodes (dynamics, the high-level processor; position_servo and orientation_servo, the low-level servos; force_sensor, the sensor processing) with the graph's contract they share: topics, QoS, lockstep ticks, parameters, diagnostics.</description>
   <maintainer email="maintainers@cosmos-control.org">COSMOS ROS 2 maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -16,6 +16,9 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>cosmos_interfaces</exec_depend>
   <exec_depend>cosmos_control</exec_depend>
+  <exec_depend>cosmos_description</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>

@@ -7,8 +7,10 @@
     The plant: a torque-controlled PUMA 560 in PyBullet with the Stanford finger force
     sensor (three flexible load cells, paper section 6), a six-axis force wrist, optional
     joint friction (Coulomb, viscous, static breakaway) and a configurable environment
-    (table, inclined plane, cylinder). The simulation module is plain Python (numpy and
-    pybullet); puma_sim_node wraps it as a ROS 2 node.
+    (table, inclined plane, cylinder). The robot's facts come from cosmos_description.
+    The simulation (config, simulation) and the drive's safety rule (drive) are plain
+    Python (numpy, pybullet; numpy and cosmos_control.safety); puma_sim_node wraps them as
+    a ROS 2 node.
   </description>
   <maintainer email="maintainers@cosmos-control.org">COSMOS maintainers</maintainer>
   <license>Apache-2.0</license>
@@ -21,6 +23,7 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>cosmos_control</exec_depend>
+  <exec_depend>cosmos_description</exec_depend>
   <exec_depend>cosmos_nodes</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <!-- pybullet and pin (Pinocchio, tests only) come from PyPI (scripts/requirements.txt). -->

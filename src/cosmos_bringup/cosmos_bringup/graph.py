@@ -65,8 +65,8 @@ def node_environment(base: Optional[Dict[str, str]] = None) -> Dict[str, str]:
     Unbuffered Python output (the logs); and, when the environment chooses neither a Fast
     DDS profile nor a discovery range, what scripts/env.sh chooses: UDP on the loopback
     interface only (config/fastdds_udp_localhost.xml), no shared-memory transport, which
-    blocked the simulator for 1 s and more after a node process was killed (README
-    'Safety').
+    blocked the simulator for 1 s and more after a node process was killed (docs/safety.md,
+    'Kill and restart').
     """
     env = dict(os.environ if base is None else base)
     env.setdefault('PYTHONUNBUFFERED', '1')
@@ -194,7 +194,7 @@ class CosmosGraph:
         """
         import rclpy
 
-        from cosmos_bringup.topics import TOPIC_TYPES, control_qos
+        from cosmos_nodes.topics import CONTROL_QOS, TOPIC_TYPES
         seen = set()
         subs = []
         for _, exe, topic in NODES:
@@ -203,7 +203,7 @@ class CosmosGraph:
             # raw: only the arrival matters, so nothing is deserialized (a sample the
             # message type cannot take, e.g. left by a killed process, cannot stop the wait)
             subs.append(node.create_subscription(
-                TOPIC_TYPES[topic], topic, lambda _m, t=topic: seen.add(t), control_qos(),
+                TOPIC_TYPES[topic], topic, lambda _m, t=topic: seen.add(t), CONTROL_QOS,
                 raw=True))
         wanted = {t for _, exe, t in NODES if exe in [p.name for p in self.processes]}
         deadline = time.monotonic() + timeout
@@ -320,6 +320,41 @@ class CosmosGraph:
 
     def __exit__(self, *exc) -> None:
         self.stop()
+
+
+def start_observed_graph(log_dir: str, overrides=None, order=None, wait: bool = True,
+                         name: str = 'cosmos_observer', urdf: Optional[str] = None,
+                         remaps=None, params_files=()):
+    """
+    Start the graph and an Observer; wait until every node publishes and coefficients flow.
+
+    The caller stops both (observer.destroy(), graph.stop()); on failure here both are
+    stopped before the exception propagates.
+    remaps: CosmosGraph.remaps; a remapped publisher's topic then needs a relay before
+    `wait` can see it publish (start with wait=False, add the relay, then wait).
+    params_files: more params files after config/cosmos.yaml (e.g. config/cosmos_1khz.yaml).
+    """
+    from cosmos_commander.observer import Observer
+    graph = CosmosGraph(params_files=[default_params_file(), *params_files],
+                        overrides=overrides or {}, order=order, log_dir=log_dir,
+                        remaps=remaps or {})
+    observer = None
+    try:
+        graph.start()
+        observer = Observer(name, urdf=urdf)
+        if wait:
+            graph.wait_until_publishing(observer.node, timeout=90.0,
+                                        executor=observer.executor)
+            # Each topic is matched on its own: coefficients seen do not mean joint states
+            # reach this observer yet.
+            observer.spin_until(lambda: observer.coefficients and observer.joint_states, 30.0,
+                                'first coefficients and joint states', graph)
+    except BaseException:
+        if observer is not None:
+            observer.destroy()
+        graph.stop()
+        raise
+    return graph, observer
 
 
 def main(argv=None) -> int:

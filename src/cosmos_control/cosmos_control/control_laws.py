@@ -9,21 +9,32 @@ Conventions
 - Wrenches F_d, F_s (desired and sensed) are the wrench the end effector APPLIES TO THE
   ENVIRONMENT, the same sign as the operational force F of eq. 6 (Gamma = J0^T F): pressing
   down on a table is f = (0, 0, -10) N.
-- Gains are scalars, diagonals ((3,) or (6,)) or full matrices ((3, 3) or (6, 6)) in R0. A
-  gain that is diagonal in the task frame R_f is R_f diag(k) R_f^T in R0; scalar gains per
-  block (``block_gains``) are frame-independent.
+- Gains are scalars, diagonals or full matrices in R0 with as many rows as the command they
+  act on: (3,) or (3, 3) for one block, (6,) or (6, 6) for all six rows. A gain that is
+  diagonal in the task frame R_f is R_f diag(k) R_f^T in R0 (the force gains K_f, K_vf
+  arrive so, 3 x 3); scalar gains are frame-independent.
 - Modes follow cosmos_interfaces/TaskSpec: FREE_MOTION (eq. 14, Omega = I), IMPACT_TRANSITION
   (eq. 18), CONTACT (eq. 17 with eq. 22), plus APPROACH (see ``Mode``).
-- ``coeffs`` arguments need only the attributes ``J0`` (6, n) and ``Lambda0`` (6, 6):
-  ``operational_space.Coefficients`` or any message-decoded equivalent.
+- ``coeffs`` arguments need only the attributes ``J0`` (6, n) and ``Lambda0`` (6, 6),
+  numpy arrays: ``operational_space.Coefficients`` or any message-decoded equivalent.
+
+Rows and blocks
+---------------
+Omega and Omega_tilde are block diagonal (eq. 3, 4), so every law separates into the
+'translation' block (rows 0:3 of each 6-vector, Omega[0:3, 0:3]) and the 'rotation' block
+(rows 3:6). The commands of eq. 9 (``motion_command``), eq. 16 (``damping_command``) and
+eq. 22 (``active_force_command``) compute one block's rows, or all six with block None.
+Their inputs are grouped under the paper's names: ``TaskReference`` (mode, Omega,
+Omega_tilde, x_d, xdot_d, xddot_d, F_d), ``EndEffectorState`` (x, xdot, F_s, Fdot_s) and
+``BlockGains`` (k_p, k_v, K_f, K_vf, K_fdot; defaults: ``gains.DEFAULT_GAINS``).
 
 Two levels for the COSMOS servos: ``block_torque`` takes the decoupled commands F_m*, F_a*,
-F_s*; ``servo_contribution`` computes those for one block from poses, wrenches and scalar
-gains (what a servo processor does each tick) and calls ``block_torque``.
+F_s* (6-vectors); ``servo_contribution`` computes one block's rows of them with the three
+command functions (what a servo processor does each tick) and splits the same way.
 """
 
 import enum
-from typing import Optional, Union
+from typing import NamedTuple, Optional, Union
 
 import numpy as np
 
@@ -33,7 +44,11 @@ from .operational_space import Coefficients, orientation_error
 
 Gain = Union[float, np.ndarray]
 
-_BLOCK_ROWS = {'translation': slice(0, 3), 'rotation': slice(3, 6)}
+#: Rows of each block in a 6-vector [translation; rotation], and in Omega, Omega_tilde.
+BLOCK_ROWS = {'translation': slice(0, 3), 'rotation': slice(3, 6)}
+_ALL_ROWS = slice(0, 6)
+#: format() type characters that ask for Mode's integer value rather than its label.
+_INTEGER_FORMATS = frozenset('bcdnoxX')
 
 
 class Mode(enum.IntEnum):
@@ -44,6 +59,10 @@ class Mode(enum.IntEnum):
     contact is sensed (``transition.ImpactTransition``): motion control in every direction
     (eq. 14), but along the force directions only the velocity error acts, so the finger
     moves towards the surface at the commanded speed instead of stopping at a position.
+
+    ``str(mode)`` and f-string formatting give the ``label`` ('free_motion',
+    'impact_transition', 'contact', 'approach'), so logs and error messages read as words;
+    an integer format (f'{mode:d}') and ``int(mode)`` give the TaskSpec code.
     """
 
     FREE_MOTION = 0
@@ -51,13 +70,27 @@ class Mode(enum.IntEnum):
     CONTACT = 2
     APPROACH = 3
 
+    @property
+    def label(self) -> str:
+        """Return the mode's name in logs and messages: the member name in lower case."""
+        return self.name.lower()
+
+    def __str__(self) -> str:
+        """Return the label (IntEnum's own str is the integer)."""
+        return self.name.lower()
+
+    def __format__(self, format_spec: str) -> str:
+        """Format the label; with an integer type ('d', 'x', ...) the integer value."""
+        if format_spec[-1:] in _INTEGER_FORMATS:
+            return format(int(self), format_spec)
+        return format(self.name.lower(), format_spec)
+
     @classmethod
     def parse(cls, value: Union['Mode', int, str]) -> 'Mode':
         """
-        Return the Mode for a Mode, its integer value or its name (any case).
+        Return the Mode for a Mode, its integer value or its label (any case).
 
-        The ImpactTransition phase names are accepted too: 'approach', 'transition'
-        (= IMPACT_TRANSITION) and 'contact'.
+        The ImpactTransition phase name 'transition' is accepted for IMPACT_TRANSITION.
         """
         if isinstance(value, cls):
             return value
@@ -74,8 +107,75 @@ class Mode(enum.IntEnum):
             except (ValueError, TypeError):
                 pass
         raise ValueError(
-            f'mode: expected one of {[m.name.lower() for m in cls]} or {[int(m) for m in cls]}'
+            f'mode: expected one of {[m.label for m in cls]} or {[int(m) for m in cls]}'
             f', got {value!r}')
+
+
+#: The modes a task specification may have (TaskSpec MODE_*); APPROACH is a phase of one.
+TASK_MODES = (Mode.FREE_MOTION, Mode.IMPACT_TRANSITION, Mode.CONTACT)
+#: Modes without force control: eq. 14 with F_m* alone.
+_MOTION_ONLY = (Mode.FREE_MOTION, Mode.APPROACH)
+
+
+class TaskReference(NamedTuple):
+    """
+    What the task asks of the operational point at one instant (sections 2 and 4), in R0.
+
+    - ``mode``: a ``Mode`` (or what ``Mode.parse`` takes).
+    - ``Omega``, ``Omega_tilde`` (6, 6): the generalized specification matrices of eq. 3,
+      4, block diagonal; Omega = I and Omega_tilde = 0 in free motion.
+    - ``position_d`` (3,) m and ``rotation_d`` (3, 3): x_d, the desired pose (rotation: the
+      operational frame's desired axes in R0).
+    - ``twist_d`` (6,) xdot_d [v; omega] (m/s, rad/s), ``accel_d`` (6,) xddot_d (m/s^2,
+      rad/s^2), ``F_d`` (6,) the desired wrench applied to the environment (N, N m); None
+      is zero.
+    """
+
+    mode: Mode
+    Omega: np.ndarray
+    Omega_tilde: np.ndarray
+    position_d: np.ndarray
+    rotation_d: np.ndarray
+    twist_d: Optional[np.ndarray] = None
+    accel_d: Optional[np.ndarray] = None
+    F_d: Optional[np.ndarray] = None
+
+
+class EndEffectorState(NamedTuple):
+    """
+    The operational point as measured at one instant, in R0.
+
+    - ``position`` (3,) m and ``rotation`` (3, 3): x, the pose of the operational frame.
+    - ``twist`` (6,): xdot = J0 qd, [v; omega] (m/s, rad/s).
+    - ``F_s`` (6,): the sensed wrench the finger applies to the environment (N, N m);
+      ``Fdot_s`` (6,): its rate (N/s, N m/s). None is zero (no force-rate feedback).
+    """
+
+    position: np.ndarray
+    rotation: np.ndarray
+    twist: np.ndarray
+    F_s: Optional[np.ndarray] = None
+    Fdot_s: Optional[np.ndarray] = None
+
+
+class BlockGains(NamedTuple):
+    """
+    The servo gains of one block (or of all six rows), R0 (module docstring: shapes).
+
+    - ``k_p`` (1/s^2), ``k_v`` (1/s): stiffness and damping of eq. 9.
+    - ``K_f`` (dimensionless): force feedback gain of eq. 22 (k_m for the rotation block).
+    - ``K_vf`` (1/s): velocity damping of eq. 16, 18, 22 (k_vm for the rotation block).
+    - ``K_fdot`` (s): force-rate feedback (after eq. 18).
+
+    No defaults here: ``gains.DEFAULT_GAINS`` holds them (``gains.default_block_gains``),
+    ``gains.GainsInForce.block`` gives the gains of one update.
+    """
+
+    k_p: Gain
+    k_v: Gain
+    K_f: Gain
+    K_vf: Gain
+    K_fdot: Gain
 
 
 def _apply_gain(K: Gain, x: np.ndarray, field: str) -> np.ndarray:
@@ -93,6 +193,7 @@ def _apply_gain(K: Gain, x: np.ndarray, field: str) -> np.ndarray:
 
 
 def _vec(value: Optional[np.ndarray], dim: int, field: str) -> np.ndarray:
+    """Return ``value`` as a float (dim,) array, zeros for None; ValueError naming field."""
     if value is None:
         return np.zeros(dim)
     arr = np.asarray(value, dtype=float)
@@ -101,67 +202,98 @@ def _vec(value: Optional[np.ndarray], dim: int, field: str) -> np.ndarray:
     return arr
 
 
+def _rows(block: Optional[str]) -> slice:
+    """Return the rows of ``block`` ('translation', 'rotation'; None: all six)."""
+    if block is None:
+        return _ALL_ROWS
+    return _servo_rows(block)
+
+
+def _servo_rows(block: str) -> slice:
+    """Return the rows of a servo's block; ValueError for anything else."""
+    rows = BLOCK_ROWS.get(block) if isinstance(block, str) else None
+    if rows is None:
+        raise ValueError(f'block: expected one of {sorted(BLOCK_ROWS)}, got {block!r}')
+    return rows
+
+
 def block_gains(k_translation: float, k_rotation: float) -> np.ndarray:
     """Return the diagonal (6,) [k_t, k_t, k_t, k_r, k_r, k_r] (e.g. k_f and k_m of Gains)."""
     return np.array([k_translation] * 3 + [k_rotation] * 3, dtype=float)
 
 
-def motion_command(position: np.ndarray, rotation: np.ndarray, twist: np.ndarray,
-                   position_d: np.ndarray, rotation_d: np.ndarray,
-                   twist_d: Optional[np.ndarray], accel_d: Optional[np.ndarray],
-                   kp_pos: Gain, kv_pos: Gain, kp_rot: Gain, kv_rot: Gain) -> np.ndarray:
+def motion_command(reference: TaskReference, state: EndEffectorState, gains: BlockGains,
+                   block: Optional[str] = None) -> np.ndarray:
     """
-    Return F_m_star (6,) of eq. 9 for the unit-mass decoupled end effector, in R0.
+    Return F_m_star of eq. 9 for the unit-mass decoupled end effector: the block's rows.
 
-    F_m* = xddot_d - k_p (x - x_d) - k_v (xdot - xdot_d), with the orientation error the
-    instantaneous rotation vector delta_phi = log3(R R_d^T) (section 4).
+    F_m* = xddot_d - k_p e - k_v (xdot - xdot_d), with e = x - x_d (translation, m) or the
+    instantaneous rotation vector delta_phi = log3(R R_d^T) (rotation, rad; section 4).
 
-    :param position: operational point in R0 (m); ``rotation``: its orientation in R0.
-    :param twist: [v; omega] (R0, m/s, rad/s). ``twist_d``, ``accel_d`` may be None (0).
-    :param kp_pos: 1/s^2, ``kv_pos``: 1/s (translation); ``kp_rot``, ``kv_rot`` likewise.
-    :returns: [a; alpha] command (m/s^2, rad/s^2).
+    In APPROACH, e is projected on Omega: no position error along the force directions (nor
+    orientation error about the moment directions), only the velocity error, so the finger
+    keeps moving towards the surface at xdot_d.
+
+    :param reference: mode, Omega (APPROACH only), x_d, xdot_d, xddot_d (R0).
+    :param state: x and xdot (R0).
+    :param gains: ``k_p`` (1/s^2) and ``k_v`` (1/s) of the rows.
+    :param block: 'translation' (rows 0:3), 'rotation' (rows 3:6) or None (all six).
+    :returns: [a] or [alpha] (3,) for a block, [a; alpha] (6,) for all rows (m/s^2, rad/s^2).
     """
-    twist = _vec(twist, 6, 'twist')
-    twist_d = _vec(twist_d, 6, 'twist_d')
-    accel_d = _vec(accel_d, 6, 'accel_d')
-    e_position = _vec(position, 3, 'position') - _vec(position_d, 3, 'position_d')
-    delta_phi = orientation_error(rotation, rotation_d)
-    e_twist = twist - twist_d
-    F_m_star = accel_d.copy()
-    F_m_star[:3] -= (_apply_gain(kp_pos, e_position, 'kp_pos')
-                     + _apply_gain(kv_pos, e_twist[:3], 'kv_pos'))
-    F_m_star[3:] -= (_apply_gain(kp_rot, delta_phi, 'kp_rot')
-                     + _apply_gain(kv_rot, e_twist[3:], 'kv_rot'))
-    return F_m_star
+    rows = _rows(block)
+    if block == 'translation':
+        error = (_vec(state.position, 3, 'state.position')
+                 - _vec(reference.position_d, 3, 'reference.position_d'))
+    elif block == 'rotation':
+        error = orientation_error(state.rotation, reference.rotation_d)
+    else:
+        error = np.concatenate((_vec(state.position, 3, 'state.position')
+                                - _vec(reference.position_d, 3, 'reference.position_d'),
+                                orientation_error(state.rotation, reference.rotation_d)))
+    if Mode.parse(reference.mode) is Mode.APPROACH:
+        error = np.asarray(reference.Omega, dtype=float)[rows, rows] @ error
+    e_twist = (_vec(state.twist, 6, 'state.twist')[rows]
+               - _vec(reference.twist_d, 6, 'reference.twist_d')[rows])
+    return (_vec(reference.accel_d, 6, 'reference.accel_d')[rows]
+            - _apply_gain(gains.k_p, error, 'gains.k_p')
+            - _apply_gain(gains.k_v, e_twist, 'gains.k_v'))
 
 
-def active_force_command(F_s: np.ndarray, F_d: np.ndarray, Omega_tilde: np.ndarray,
-                         K_f: Gain, Fdot_s: Optional[np.ndarray] = None,
-                         K_fdot: Gain = 0.0) -> np.ndarray:
+def damping_command(state: EndEffectorState, gains: BlockGains,
+                    block: Optional[str] = None) -> np.ndarray:
     """
-    Return F_a_star (6,) = Omega_tilde (F_d + K_f (F_d - F_s) - K_fdot Fdot_s), in R0.
+    Return F_s_star = -K_vf xdot: the velocity damping vector of eq. 16, the block's rows.
 
-    The force part of eq. 22 (its first term), with the optional force-rate feedback
-    mentioned after eq. 18 (Fdot_s in N/s, K_fdot in s). F_s, F_d: sensed and desired
-    wrench applied to the environment (N, N m). Projecting with Omega_tilde keeps only the
-    force-controlled directions (eq. 17 projects again; Omega_tilde is idempotent).
+    In R0, m/s^2 and rad/s^2 (eq. 17 and 18 multiply it by Lambda0 Omega_tilde);
+    ``gains.K_vf`` in 1/s. Equals the k_vf term of eq. 21/22.
+
+    :param block: 'translation' (rows 0:3), 'rotation' (rows 3:6) or None (all six).
     """
-    F_s = _vec(F_s, 6, 'F_s')
-    F_d = _vec(F_d, 6, 'F_d')
-    command = F_d + _apply_gain(K_f, F_d - F_s, 'K_f')
-    if Fdot_s is not None:
-        command = command - _apply_gain(K_fdot, _vec(Fdot_s, 6, 'Fdot_s'), 'K_fdot')
-    return np.asarray(Omega_tilde, dtype=float) @ command
+    rows = _rows(block)
+    return -_apply_gain(gains.K_vf, _vec(state.twist, 6, 'state.twist')[rows], 'gains.K_vf')
 
 
-def damping_command(twist: np.ndarray, K_vf: Gain) -> np.ndarray:
+def active_force_command(reference: TaskReference, state: EndEffectorState,
+                         gains: BlockGains, block: Optional[str] = None) -> np.ndarray:
     """
-    Return F_s_star (6,) = -K_vf twist: the velocity damping vector of eq. 16-18 (R0).
+    Return F_a_star = Omega_tilde (F_d + K_f (F_d - F_s) - K_fdot Fdot_s): the block's rows.
 
-    Units m/s^2 and rad/s^2 (it is multiplied by Lambda0 Omega_tilde in eq. 17); K_vf in
-    1/s. Equals the k_vf term of eq. 21/22.
+    The force part of eq. 22 (its first term), with the force-rate feedback mentioned after
+    eq. 18 (Fdot_s in N/s, K_fdot in s; none when ``state.Fdot_s`` is None). F_d, F_s:
+    desired and sensed wrench applied to the environment (N, N m, R0). Projecting with
+    Omega_tilde keeps only the force-controlled directions (eq. 17 projects again;
+    Omega_tilde is idempotent).
+
+    :param block: 'translation' (rows 0:3), 'rotation' (rows 3:6) or None (all six).
     """
-    return -_apply_gain(K_vf, _vec(twist, 6, 'twist'), 'K_vf')
+    rows = _rows(block)
+    F_d = _vec(reference.F_d, 6, 'reference.F_d')[rows]
+    F_s = _vec(state.F_s, 6, 'state.F_s')[rows]
+    command = F_d + _apply_gain(gains.K_f, F_d - F_s, 'gains.K_f')
+    if state.Fdot_s is not None:
+        command = command - _apply_gain(
+            gains.K_fdot, _vec(state.Fdot_s, 6, 'state.Fdot_s')[rows], 'gains.K_fdot')
+    return np.asarray(reference.Omega_tilde, dtype=float)[rows, rows] @ command
 
 
 def free_motion_torque(coeffs: Coefficients, F_m_star: np.ndarray, b_tilde: np.ndarray,
@@ -208,17 +340,47 @@ def commanded_torque(mode: Union[Mode, int, str], coeffs: Coefficients, Omega: n
     Return Gamma (n,, N m) for the mode: eq. 14 (Omega = I), eq. 18 or eq. 17.
 
     FREE_MOTION and APPROACH ignore the specification matrices and F_a*, F_s* (APPROACH
-    differs from FREE_MOTION only in F_m*, see ``servo_contribution``); IMPACT_TRANSITION
+    differs from FREE_MOTION only in F_m*, see ``motion_command``); IMPACT_TRANSITION
     ignores F_a*.
     """
     mode = Mode.parse(mode)
-    if mode in (Mode.FREE_MOTION, Mode.APPROACH):
+    if mode in _MOTION_ONLY:
         return free_motion_torque(coeffs, F_m_star, b_tilde, g)
     if mode is Mode.IMPACT_TRANSITION:
         return impact_transition_torque(coeffs, Omega, Omega_tilde, F_m_star, F_s_star,
                                         b_tilde, g)
     return unified_torque(coeffs, Omega, Omega_tilde, F_m_star, F_a_star, F_s_star,
                           b_tilde, g)
+
+
+def _check_block_diagonal(Omega: np.ndarray, Omega_tilde: np.ndarray) -> None:
+    """Refuse an Omega or Omega_tilde that couples translation and rotation (no split)."""
+    for name, matrix in (('Omega', Omega), ('Omega_tilde', Omega_tilde)):
+        # .any() first: the entries' magnitude only for the message (checked every tick)
+        if matrix[:3, 3:].any() or matrix[3:, :3].any():
+            coupling = max(np.abs(matrix[:3, 3:]).max(), np.abs(matrix[3:, :3]).max())
+            raise ValueError(f'{name}: must be block diagonal (eq. 3, 4) to split servos; '
+                             f'largest off-diagonal-block entry {coupling:g}')
+
+
+def _split_torque(rows: slice, coeffs: Coefficients, mode: Mode, Omega: np.ndarray,
+                  Omega_tilde: np.ndarray, F_m_star: np.ndarray, F_a_star: np.ndarray,
+                  F_s_star: np.ndarray) -> np.ndarray:
+    """Return one block's share of eq. 17/18/14 from its rows of F* (``block_torque``)."""
+    if mode in _MOTION_ONLY:
+        y = F_m_star
+        force = None
+    else:
+        Omega = np.asarray(Omega, dtype=float)
+        Omega_tilde = np.asarray(Omega_tilde, dtype=float)
+        _check_block_diagonal(Omega, Omega_tilde)
+        Omega_tilde_rows = Omega_tilde[rows, rows]
+        y = Omega[rows, rows] @ F_m_star + Omega_tilde_rows @ F_s_star
+        force = Omega_tilde_rows @ F_a_star if mode is Mode.CONTACT else None
+    operational = coeffs.Lambda0[:, rows] @ y
+    if force is not None:
+        operational[rows] += force
+    return coeffs.J0.T @ operational
 
 
 def block_torque(block: str, coeffs: Coefficients, Omega: np.ndarray,
@@ -243,97 +405,56 @@ def block_torque(block: str, coeffs: Coefficients, Omega: np.ndarray,
     :raises ValueError: for an unknown block, or an Omega / Omega_tilde that is not block
         diagonal.
     """
-    if block not in _BLOCK_ROWS:
-        raise ValueError(f'block: expected one of {sorted(_BLOCK_ROWS)}, got {block!r}')
+    rows = _servo_rows(block)
     mode = Mode.parse(mode)
-    rows = _BLOCK_ROWS[block]
     F_m = np.asarray(F_m_star, dtype=float)[rows]
-    if mode in (Mode.FREE_MOTION, Mode.APPROACH):
-        y = F_m
-        force = None
-    else:
-        Omega = np.asarray(Omega, dtype=float)
-        Omega_tilde = np.asarray(Omega_tilde, dtype=float)
-        for name, matrix in (('Omega', Omega), ('Omega_tilde', Omega_tilde)):
-            # .any() first: the entries' magnitude only for the message (a servo calls this
-            # every tick, and np.abs(...).max() four times costs about 8 us)
-            if matrix[:3, 3:].any() or matrix[3:, :3].any():
-                coupling = max(np.abs(matrix[:3, 3:]).max(), np.abs(matrix[3:, :3]).max())
-                raise ValueError(f'{name}: must be block diagonal (eq. 3, 4) to split servos; '
-                                 f'largest off-diagonal-block entry {coupling:g}')
-        Omega_tilde_rows = Omega_tilde[rows, rows]
-        y = Omega[rows, rows] @ F_m + Omega_tilde_rows @ np.asarray(F_s_star, dtype=float)[rows]
-        force = (Omega_tilde_rows @ np.asarray(F_a_star, dtype=float)[rows]
-                 if mode is Mode.CONTACT else None)
-    operational = coeffs.Lambda0[:, rows] @ y
-    if force is not None:
-        operational[rows] += force
-    return coeffs.J0.T @ operational
+    if mode in _MOTION_ONLY:
+        return _split_torque(rows, coeffs, mode, Omega, Omega_tilde, F_m, None, None)
+    F_s = np.asarray(F_s_star, dtype=float)[rows]
+    F_a = np.asarray(F_a_star, dtype=float)[rows] if mode is Mode.CONTACT else None
+    return _split_torque(rows, coeffs, mode, Omega, Omega_tilde, F_m, F_a, F_s)
 
 
-def servo_contribution(block: str, mode: Union[Mode, int, str], J0: np.ndarray,
-                       Lambda0: np.ndarray, Omega: np.ndarray, Omega_tilde: np.ndarray,
-                       position: np.ndarray, rotation: np.ndarray, twist: np.ndarray,
-                       position_d: np.ndarray, rotation_d: np.ndarray,
-                       twist_d: Optional[np.ndarray] = None,
-                       accel_d: Optional[np.ndarray] = None,
-                       F_d: Optional[np.ndarray] = None, F_s: Optional[np.ndarray] = None,
-                       Fdot_s: Optional[np.ndarray] = None, kp: Gain = 0.0, kv: Gain = 0.0,
-                       k_force: Gain = 0.0, k_damping: Gain = 0.0,
-                       k_rate: Gain = 0.0) -> np.ndarray:
+def servo_contribution(block: str, coeffs: Coefficients, reference: TaskReference,
+                       state: EndEffectorState, gains: BlockGains) -> np.ndarray:
     """
     Return one COSMOS servo's joint torques (n,, N m): its rows of eq. 17/18/14.
 
     What the position ('translation') or orientation ('rotation') processor computes each
     tick, using only its own three rows and gains:
 
-    - F_m* rows of eq. 9: accel_d - kp e - kv (twist - twist_d), e = position - position_d
-      (translation) or delta_phi = log3(R R_d^T) (rotation). In APPROACH, e is projected
-      on Omega (no position error along the force directions).
-    - F_s* = -k_damping twist (eq. 16), F_a* = Omega_tilde (F_d + k_force (F_d - F_s)
-      - k_rate Fdot_s) (eq. 22 and the force-rate feedback after eq. 18).
-    - then ``block_torque``. b_tilde + g are NOT included: exactly one servo (or the
-      caller) adds them, so the two servos plus b_tilde + g give ``commanded_torque``.
+    - F_m* of eq. 9 (``motion_command``; in APPROACH the position error only along Omega),
+    - F_s* = -K_vf xdot of eq. 16 (``damping_command``; not in FREE_MOTION, APPROACH),
+    - F_a* of eq. 22 with the force-rate feedback (``active_force_command``; CONTACT only),
+    - split as ``block_torque`` does. b_tilde + g are NOT included: exactly one servo (or
+      the caller) adds them, so the two servos plus b_tilde + g give ``commanded_torque``.
 
-    Gains are this block's (1/s^2, 1/s, -, 1/s, s); scalars, (3,) or (3, 3). Poses, twists
-    and wrenches are in R0 at the operational point (module docstring); twist_d, accel_d,
-    F_d, F_s, Fdot_s may be None (zero).
+    :param block: 'translation' (rows 0:3) or 'rotation' (rows 3:6).
+    :param coeffs: ``J0`` (6, n) and ``Lambda0`` (6, 6) arrays (module docstring).
+    :param reference: the task at this tick (R0); ``state``: the measured x, xdot, F_s,
+        Fdot_s (R0); ``gains``: this block's ``BlockGains`` (scalars, (3,) or (3, 3)).
+    :raises ValueError: naming the field, for an unknown block or mode, a wrong shape, or an
+        Omega / Omega_tilde that is not block diagonal.
+
+    Example (the position servo in contact)::
+
+        tau = servo_contribution(
+            'translation', coeffs,
+            TaskReference(Mode.CONTACT, Omega, Omega_tilde, position_d, rotation_d,
+                          twist_d, accel_d, F_d),
+            EndEffectorState(position, rotation, coeffs.J0 @ qd, F_s, Fdot_s),
+            gains_in_force.block('translation'))
     """
-    if block not in _BLOCK_ROWS:
-        raise ValueError(f'block: expected one of {sorted(_BLOCK_ROWS)}, got {block!r}')
-    mode = Mode.parse(mode)
-    rows = _BLOCK_ROWS[block]
-    twist = _vec(twist, 6, 'twist')
-    if block == 'translation':
-        error = _vec(position, 3, 'position') - _vec(position_d, 3, 'position_d')
-    else:
-        error = orientation_error(rotation, rotation_d)
-    Omega = np.asarray(Omega, dtype=float)
-    Omega_tilde = np.asarray(Omega_tilde, dtype=float)
-    if mode is Mode.APPROACH:
-        error = Omega[rows, rows] @ error
-    F_m_star = np.zeros(6)
-    F_m_star[rows] = (_vec(accel_d, 6, 'accel_d')[rows] - _apply_gain(kp, error, 'kp')
-                      - _apply_gain(kv, twist[rows] - _vec(twist_d, 6, 'twist_d')[rows], 'kv'))
-    F_s_star = np.zeros(6)
-    F_s_star[rows] = -_apply_gain(k_damping, twist[rows], 'k_damping')
-    F_a_star = np.zeros(6)
-    if mode is Mode.CONTACT:
-        F_d_rows = _vec(F_d, 6, 'F_d')[rows]
-        F_s_rows = _vec(F_s, 6, 'F_s')[rows]
-        force = (F_d_rows + _apply_gain(k_force, F_d_rows - F_s_rows, 'k_force')
-                 - _apply_gain(k_rate, _vec(Fdot_s, 6, 'Fdot_s')[rows], 'k_rate'))
-        F_a_star[rows] = Omega_tilde[rows, rows] @ force
-    return block_torque(block, _JacobianPair(J0, Lambda0), Omega, Omega_tilde, F_m_star,
-                        F_a_star, F_s_star, mode)
-
-
-class _JacobianPair:
-    """The two coefficients block_torque needs, from separate arrays."""
-
-    def __init__(self, J0: np.ndarray, Lambda0: np.ndarray) -> None:
-        self.J0 = np.asarray(J0, dtype=float)
-        self.Lambda0 = np.asarray(Lambda0, dtype=float)
+    rows = _servo_rows(block)
+    mode = Mode.parse(reference.mode)
+    F_m_star = motion_command(reference, state, gains, block)
+    if mode in _MOTION_ONLY:
+        return _split_torque(rows, coeffs, mode, None, None, F_m_star, None, None)
+    F_s_star = damping_command(state, gains, block)
+    F_a_star = (active_force_command(reference, state, gains, block)
+                if mode is Mode.CONTACT else None)
+    return _split_torque(rows, coeffs, mode, reference.Omega, reference.Omega_tilde,
+                         F_m_star, F_a_star, F_s_star)
 
 
 def saturate(tau: np.ndarray, limits: np.ndarray, method: str = 'clip') -> np.ndarray:

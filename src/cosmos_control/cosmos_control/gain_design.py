@@ -283,3 +283,24 @@ def design_force_gains(Lambda0_inv: np.ndarray, R_f: np.ndarray, sigma_f, k_s: f
             k_vf[i], limited[i] = 1.0 / period, True
     return ForceDesign((R_f * k_f) @ R_f.T, (R_f * k_vf) @ R_f.T, k_f, k_vf, masses, omegas,
                        stiffness, omega, float(zeta), limited)
+
+
+def coupled_force_error(Lambda0_inv: np.ndarray, u, f_tangential, k_f: float) -> float:
+    """
+    Return the steady normal-force error N - N_d (N) that a tangential force causes.
+
+    Along the force direction u (unit, R0) the decoupled end effector of eq. 17 / 22
+    accelerates by u^T Lambda0^-1 (Omega_tilde F_a* - F_c); a tangential contact force f_t
+    (friction, applied by the tip, R0) enters through the off-diagonal u^T Lambda0^-1 f_t.
+    At rest along u, (1 + k_f)(N_d - N) u^T Lambda0^-1 u = u^T Lambda0^-1 f_t, so
+
+        N - N_d = -(u^T Lambda0^-1 f_t) / ((u^T Lambda0^-1 u) (1 + k_f)).
+
+    On the PUMA with its 0.2 m finger a force along the table turns the wrist, so this
+    coupling can exceed the normal direction's own mobility (ratio ~2 at the sliding start).
+    """
+    u = np.asarray(u, dtype=float)
+    u = u / np.linalg.norm(u)
+    Li = np.asarray(Lambda0_inv, dtype=float)[:3, :3]
+    return -float(u @ Li @ np.asarray(f_tangential, dtype=float)) / (
+        float(u @ Li @ u) * (1.0 + k_f))

@@ -15,6 +15,10 @@ gains in force at one update:
    commanded to this one's.
 3. Free motion has no force direction: nothing is designed.
 
+A servo takes its block's share, ``GainsInForce.block(block)``: a
+``control_laws.BlockGains`` (k_p, k_v, K_f, K_vf, K_fdot) for ``servo_contribution``;
+``default_block_gains`` is the same from ``DEFAULT_GAINS``.
+
 The moment gains (rotation block) are always fixed: the finger sensor measures forces only,
 and the paper's design (section 6) is for the force along z_f.
 
@@ -25,10 +29,11 @@ k_vf and k_vm 1/s, k_fdot and k_mdot s, stiffnesses N/m, times s. Matrices in R0
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Mapping, Optional, Tuple
+from typing import Mapping, Optional
 
 import numpy as np
 
+from .control_laws import BlockGains, Mode
 from .gain_design import design_force_gains, ForceDesign
 
 #: The servo gains, with the defaults of the paper's 200 Hz set-up: eq. 9 critically damped
@@ -77,9 +82,17 @@ class GainsInForce:
     k_mdot: float
     design: Optional[ForceDesign] = None     # how K_f, K_vf were designed (None: fixed)
 
-    def block(self, block: str) -> Tuple[float, float, np.ndarray, np.ndarray, float]:
-        """Return one servo's (kp, kv, K_force, K_damping, k_rate): its block's gains."""
-        return tuple(getattr(self, name) for name in _BLOCK_NAMES[block])
+    def block(self, block: str) -> BlockGains:
+        """
+        Return one servo's gains: BlockGains(k_p, k_v, K_f, K_vf, K_fdot) of its block.
+
+        'translation': kp_position, kv_position, K_f, K_vf, k_fdot; 'rotation':
+        kp_orientation, kv_orientation, K_m, K_vm, k_mdot.
+        """
+        names = _BLOCK_NAMES.get(block) if isinstance(block, str) else None
+        if names is None:
+            raise ValueError(f'block: expected one of {sorted(_BLOCK_NAMES)}, got {block!r}')
+        return BlockGains(*(getattr(self, name) for name in names))
 
 
 def fixed_gains(gains: Mapping[str, float], design: Optional[ForceDesign] = None
@@ -94,9 +107,14 @@ def fixed_gains(gains: Mapping[str, float], design: Optional[ForceDesign] = None
                         float(gains['k_fdot']), float(gains['k_mdot']), design)
 
 
+def default_block_gains(block: str) -> BlockGains:
+    """Return the gains of ``block`` ('translation', 'rotation') from ``DEFAULT_GAINS``."""
+    return fixed_gains(DEFAULT_GAINS).block(block)
+
+
 def commanded_force(task) -> np.ndarray:
     """Return the force (3,) N, R0, a task commands along its force directions (0: free)."""
-    if task is None or task.mode == 'free_motion':
+    if task is None or Mode.parse(task.mode) is Mode.FREE_MOTION:
         return np.zeros(3)
     return task.spec.Omega_tilde[:3, :3] @ task.wrench_d[:3]
 
@@ -122,7 +140,7 @@ def resolve_gains(parameters: Mapping, task, Lambda0_inv: np.ndarray, servo_peri
     spec = task.spec
     force_axes = [i for i in range(3) if not spec.sigma_f[i]]
     asked = task.environment_stiffness > 0.0 or task.force_rise_time_s > 0.0
-    if (task.mode == 'free_motion' or not force_axes
+    if (Mode.parse(task.mode) is Mode.FREE_MOTION or not force_axes
             or (parameters['force_gains'] == 'fixed' and not asked)):
         return fixed_gains(parameters)
     k_e = task.environment_stiffness or parameters['environment_stiffness']

@@ -4,7 +4,8 @@ End-effector dynamic model in operational space (Khatib & Burdick, sections 3 an
 Frames and units
 ----------------
 - R0: the model's world frame, URDF ``base_link`` (mounting surface, z up).
-- The operational point is the origin of a URDF frame, ``finger_contact`` for the PUMA.
+- The operational point is the origin of a URDF frame, named by the robot description
+  (cosmos_description's ``contact_frame``: ``finger_contact`` on the PUMA).
 - Twists and the basic Jacobian J0 (eq. 12) are [v; omega]: v the linear velocity of the
   operational point in R0 (m/s), omega the angular velocity in R0 (rad/s); this is
   Pinocchio's ``LOCAL_WORLD_ALIGNED`` convention. Accelerations [a; alpha] are the
@@ -64,10 +65,6 @@ from typing import List, Optional, Sequence, Tuple, Union
 import numpy as np
 import pinocchio as pin
 
-#: The three prismatic joints of the finger force sensor, locked at 0 in the controller.
-PUMA_LOAD_CELL_JOINTS = ('finger_load_cell_x', 'finger_load_cell_y', 'finger_load_cell_z')
-#: Operational point of the PUMA model (URDF frame).
-CONTACT_FRAME = 'finger_contact'
 #: Default eigenvalue floor of Lambda0_inv; Lambda0's eigenvalues stay <= 1 / sigma_min.
 DEFAULT_SIGMA_MIN = 1e-3
 
@@ -95,11 +92,6 @@ def load_model(urdf_path: Union[str, Path], locked_joints: Sequence[str] = (),
     q_ref = pin.neutral(full) if reference_configuration is None else np.asarray(
         reference_configuration, dtype=float)
     return pin.buildReducedModel(full, ids, q_ref)
-
-
-def load_puma_model(urdf_path: Union[str, Path]) -> pin.Model:
-    """Return the 6-dof controller model of the PUMA 560: load-cell joints locked at 0."""
-    return load_model(urdf_path, PUMA_LOAD_CELL_JOINTS)
 
 
 @functools.lru_cache(maxsize=None)
@@ -168,14 +160,16 @@ class OperationalSpaceModel:
     numerically (Lambda0 is then the redundant-arm kinetic energy matrix).
     """
 
-    def __init__(self, model: pin.Model, frame: str = CONTACT_FRAME,
+    def __init__(self, model: pin.Model, frame: str,
                  sigma_min: float = DEFAULT_SIGMA_MIN, method: str = 'bilinear') -> None:
         """
         Prepare scratch data.
 
-        :param model: Pinocchio model (e.g. from ``load_puma_model``), gravity in
-            ``model.gravity`` (R0, m/s^2).
-        :param frame: URDF frame whose origin is the operational point.
+        :param model: Pinocchio model (e.g. ``load_model(robot.urdf_path,
+            robot.load_cell_joints)`` with cosmos_description's ``load_robot()``), gravity
+            in ``model.gravity`` (R0, m/s^2).
+        :param frame: URDF frame whose origin is the operational point (the robot's
+            ``contact_frame``).
         :param sigma_min: eigenvalue floor of Lambda0_inv (> 0); bound 1/sigma_min on
             Lambda0's eigenvalues.
         :param method: how B_tilde, C_tilde are extracted: 'bilinear' (default, Coriolis

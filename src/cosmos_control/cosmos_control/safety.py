@@ -15,7 +15,7 @@ limiting, finiteness check, explicit recovery) and ros2_control (joint limits cl
 - ``HoldLatch``: running / hold, latched with its reason until an explicit reset.
 - ``SampleMonitor``: counts bad or missing input samples; several in a row mean hold.
 
-Units: N m, rad, rad/s, s. Joint order: joint1..joint6.
+Units: N m, rad, rad/s, s. Joint order: the model's (URDF order).
 """
 
 from __future__ import annotations
@@ -24,9 +24,6 @@ from typing import Optional
 
 import numpy as np
 import pinocchio as pin
-
-#: PUMA 560 peak joint torques, N m (shared/PUMA560.md, 'Actuators and limits').
-PUMA_PEAK_TORQUE = np.array([97.6, 186.4, 89.4, 24.2, 20.1, 21.3])
 
 
 def hold_torque(g: np.ndarray, M: np.ndarray, qd: np.ndarray, time_constant: float
@@ -153,20 +150,3 @@ class SampleMonitor:
     def describe(self) -> str:
         return (f'{self.name}: {self.consecutive} bad or missing samples in a row '
                 f'(limit {self.max_consecutive}), last: {self.last_reason}')
-
-
-def stamp_problem(stamp_ns: int, last_ns: Optional[int], now_ns: Optional[int],
-                  max_age_ns: int) -> Optional[str]:
-    """
-    Return why a sample's stamp is unacceptable, or None.
-
-    Going backwards (older than the last accepted sample) or older than now - max_age
-    (stale). ``now_ns`` is the receiver's current simulated time (None: unknown).
-    """
-    if last_ns is not None and stamp_ns < last_ns:
-        return (f'stamp {stamp_ns * 1e-9:.3f} s goes backwards (last accepted '
-                f'{last_ns * 1e-9:.3f} s)')
-    if now_ns is not None and stamp_ns < now_ns - max_age_ns:
-        return (f'stamp {stamp_ns * 1e-9:.3f} s is stale: older than the limit '
-                f'{max_age_ns * 1e-9:.3f} s before {now_ns * 1e-9:.3f} s')
-    return None

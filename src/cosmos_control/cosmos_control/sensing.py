@@ -8,15 +8,18 @@ given a value.
 
 Sign convention of wrenches (project-wide, see cosmos_interfaces/TaskSpec): a wrench
 [f; m] is the force and moment the finger tip APPLIES TO THE ENVIRONMENT; ``wrench_to_base``
-is linear, so it keeps whichever convention its input uses.
+is linear, so it keeps whichever convention its input uses. ``SensingChain`` is where a
+raw reading gets that sign: the pieces chained as the force sensor processor runs them.
 """
 
 import math
-from typing import Optional, Union
+from typing import Optional, Tuple, Union
 
 import numpy as np
 
 Signal = Union[float, np.ndarray]
+#: The finger's load cells measure forces only: the moment part of its applied wrench.
+_NO_MOMENT = np.zeros(3)
 
 
 def _check_rate(cutoff_hz: float, dt: float) -> None:
@@ -239,3 +242,78 @@ def wrench_to_base(R_0s: np.ndarray, p_sensor_0: np.ndarray, p_point_0: np.ndarr
     # lever x f_0 written out: np.cross costs ten times more on 3-vectors (per servo tick)
     m_0 = R @ w[3:] + np.array((y * fz - z * fy, z * fx - x * fz, x * fy - y * fx))
     return np.concatenate((f_0, m_0))
+
+
+#: Force sources: the finger's three load cells, or the six-axis force wrist.
+SENSOR_SOURCES = ('finger', 'wrist')
+
+
+class SensingChain:
+    """
+    The force sensor processor's work per tick (section 5): raw reading -> F_s, Fdot_s in R0.
+
+    Sign convention: F_s is the wrench the finger tip APPLIES TO THE ENVIRONMENT, the sign
+    of F_d in eq. 22 and of the operational force in Gamma = J0^T F (eq. 6). Pressing down
+    on a table with 10 N gives F_s = (0, 0, -10, 0, 0, 0) N, N m.
+
+    - ``source='finger'``: the reading's forces r (N, in the finger sensor frame) are
+      k_s times the load cells' deflections, i.e. the force the ENVIRONMENT exerts on the
+      tip; so the applied wrench in the sensor frame is [-r; 0]. The load cells measure no
+      moment: the reading's moment entries are not used.
+    - ``source='wrist'``: the six-axis wrist's reading [f; m] (sensor frame) is already the
+      applied wrench and is used as it is.
+
+    ``update`` chains, per reading:
+
+    1. tare: reading - bias, on the raw reading (``BiasEstimator`` averaging
+       ``tare_samples`` readings; it starts at construction and again on ``tare()``, the
+       reading passes unchanged until the first average is complete);
+    2. the sign above: the applied wrench in the sensor frame;
+    3. ``wrench_to_base``: forces in R0, the moment about the contact point p_contact;
+    4. ``LowPassFilter`` (second order, ``cutoff_hz``): F_s;
+    5. ``ForceRateEstimator`` (``rate_cutoff_hz``) of the filtered F_s: Fdot_s (N/s, N m/s).
+    """
+
+    def __init__(self, source: str, cutoff_hz: float, rate_cutoff_hz: float, dt: float,
+                 tare_samples: int) -> None:
+        """
+        Build the chain for ``source`` ('finger' or 'wrist'), sampled every ``dt`` s.
+
+        ``cutoff_hz``, ``rate_cutoff_hz``: Hz, below the Nyquist frequency 1 / (2 dt);
+        ``tare_samples``: readings averaged for the bias (>= 1).
+        """
+        if source not in SENSOR_SOURCES:
+            raise ValueError(f'source: expected one of {list(SENSOR_SOURCES)}, got {source!r}')
+        self.source = source
+        self.bias = BiasEstimator(tare_samples)
+        self.set_filters(cutoff_hz, rate_cutoff_hz, dt)
+
+    def set_filters(self, cutoff_hz: float, rate_cutoff_hz: float, dt: float) -> None:
+        """Design the low-pass filter and the rate estimator anew (state restarts; bias kept)."""
+        self.filter = LowPassFilter(cutoff_hz, dt, size=6)
+        self.rate = ForceRateEstimator(rate_cutoff_hz, dt, size=6)
+
+    def tare(self) -> None:
+        """Average the next ``tare_samples`` readings as the new bias (unloaded sensor)."""
+        self.bias.start()
+
+    def update(self, reading: np.ndarray, R_sensor: np.ndarray, p_sensor: np.ndarray,
+               p_contact: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """
+        Process one raw reading; return (F_s, Fdot_s), each (6,) [f; m] in R0.
+
+        :param reading: (6,) [f; m], N and N m, in the sensor frame, as the sensor gives it
+            (class docstring: the sign of each source).
+        :param R_sensor: (3, 3) orientation of the sensor frame in R0 (columns: its axes).
+        :param p_sensor: (3,) m, the sensor frame's origin in R0 (the reading's moment point).
+        :param p_contact: (3,) m, the contact point in R0 that F_s's moment is taken about.
+        :returns: F_s (N, N m), applied to the environment, low-pass filtered, and its rate
+            Fdot_s (N/s, N m/s).
+        """
+        tared = self.bias.update(_sample(reading, 6))
+        if self.source == 'finger':
+            applied = np.concatenate((-tared[:3], _NO_MOMENT))
+        else:
+            applied = tared
+        F_s = self.filter.update(wrench_to_base(R_sensor, p_sensor, p_contact, applied))
+        return F_s, self.rate.update(F_s)

@@ -16,16 +16,17 @@ Checks, in order
 ----------------
 1. Shape and type: every field present, numbers where numbers are expected, the right
    lengths; no unknown field.
-2. ``mode`` is one of ``MODES``; quaternions of unit norm within
-   ``task_specification.QUATERNION_NORM_TOLERANCE``; selection flags exactly 0 or 1
-   (eq. 1); every number finite; kp, kv of eq. 9 finite and > 0, the force gains of
-   eq. 22 finite and >= 0.
+2. ``mode`` is the code of one of ``TASK_MODES`` (TaskSpec MODE_*, decoded to a ``Mode``);
+   quaternions of unit norm within ``task_specification.QUATERNION_NORM_TOLERANCE``;
+   selection flags exactly 0 or 1 (eq. 1); every number finite; kp, kv of eq. 9 finite
+   and > 0, the force gains of eq. 22 finite and >= 0.
 3. With ``TaskLimits``: the magnitudes of the desired force and moment and of the desired
    linear and angular speed.
 4. With ``TaskLimits``, an ``OperationalSpaceModel`` and the current joint positions q:
-   the first target is reachable within the joint limits (``inverse_kinematics``) and
-   close enough to the current pose that the eq. 9 servo's response to it stays within
-   the speed limits (``peak_speed``).
+   the first target is reachable within the joint limits (``kinematics.inverse_kinematics``)
+   and close enough to the current pose that the eq. 9 servo's response to it stays within
+   the speed limits (``servo_analysis.peak_speed``); a task's own gains give a stable
+   sampled servo (``servo_analysis.check_sampled_gains``).
 
 Motion directions
 -----------------
@@ -51,26 +52,28 @@ the scalar system of ``peak_speed`` with d = |delta_p| (m) or |delta_phi| (rad).
 import dataclasses
 import math
 import numbers
-from typing import Mapping, NamedTuple, Optional
+from typing import Mapping, Optional
 
 import numpy as np
 import pinocchio as pin
 
+from .control_laws import Mode, TASK_MODES
 from .gain_design import design_omega_n
 from .gains import DEFAULT_FORCE_DESIGN, DEFAULT_GAINS
+from .kinematics import (
+    IK_EXTRA_RANDOM_SEEDS,
+    IK_ORIENTATION_TOLERANCE,
+    IK_POSITION_TOLERANCE,
+    inverse_kinematics,
+)
 from .operational_space import OperationalSpaceModel
+from .servo_analysis import check_sampled_gains, peak_speed
 from .task_specification import (
     rotation_from_quaternion,
     sigma_from_flags,
     TaskSpecification,
 )
 
-#: TaskSpec.MODE_FREE_MOTION, MODE_IMPACT_TRANSITION, MODE_CONTACT -> library mode name.
-MODES = {
-    0: 'free_motion',
-    1: 'impact_transition',
-    2: 'contact',
-}
 #: Stiffness and damping of eq. 9: must be > 0.
 POSITIVE_GAINS = ('kp_position', 'kv_position', 'kp_orientation', 'kv_orientation')
 #: Gains.msg, in message order; the force gains of eq. 22 (the last four) may be 0.
@@ -97,31 +100,17 @@ FIELD_PATHS = {
 #: Fields that may be left out (0: the dynamics node's parameter; gains: use_gains false).
 OPTIONAL_FIELDS = ('gains', 'twist_duration_s', 'environment_stiffness', 'force_rise_time_s')
 
-#: Inverse kinematics acceptance: position residual (m) and rotation residual (rad).
-IK_POSITION_TOLERANCE = 1e-3
-IK_ORIENTATION_TOLERANCE = 1e-2
-#: Damped least squares: damping lambda^2 (m^2, rad^2 mixed), iterations and seeds.
-IK_DAMPING = 1e-3
-IK_MAX_ITERATIONS = 60
-IK_FIRST_ITERATIONS = 15
-IK_KEPT_SEEDS = 2
-IK_STALL_ITERATIONS = 10
-IK_EXTRA_RANDOM_SEEDS = 4
-#: Largest Cartesian step per iteration (m, rad): keeps the linearisation meaningful.
-IK_MAX_STEP = (0.2, 0.5)
-
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
 
 @dataclasses.dataclass(frozen=True)
 class DecodedTask:
     """
     A validated task specification in library terms (section 2 and 5, 'program decoding').
 
-    All quantities in R0, SI units.
+    All quantities in R0, SI units. ``mode`` is one of ``TASK_MODES``; constructed with
+    anything ``Mode.parse`` takes, it is stored as the Mode.
     """
 
-    mode: str
+    mode: Mode
     spec: TaskSpecification          # Omega, Omega_tilde (eq. 3, 4)
     position_d: np.ndarray           # (3,) m
     rotation_d: np.ndarray           # (3, 3)
@@ -132,6 +121,13 @@ class DecodedTask:
     twist_duration_s: float = 0.0        # s the twist lasts, then the reference holds (0: always)
     environment_stiffness: float = 0.0   # N/m, k_e of the force design (0: the node's)
     force_rise_time_s: float = 0.0       # s, rise time of the force design (0: the node's)
+
+    def __post_init__(self) -> None:
+        """Store the mode as a Mode; refuse one that is no task mode (APPROACH)."""
+        mode = Mode.parse(self.mode)
+        if mode not in TASK_MODES:
+            raise ValueError(f'mode = {mode}: a task has one of {[m.label for m in TASK_MODES]}')
+        object.__setattr__(self, 'mode', mode)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -180,21 +176,6 @@ class TaskLimits:
             object.__setattr__(self, field.name, float(value))
 
 
-class IKResult(NamedTuple):
-    """
-    Outcome of ``inverse_kinematics``.
-
-    ``q`` (nq,) rad: the best configuration found, within the joint limits;
-    ``converged``: residuals below the tolerances; ``position_error`` (m) and
-    ``orientation_error`` (rad): the residuals |p_t - p(q)| and |log3(R_t R(q)^T)|.
-    """
-
-    q: np.ndarray
-    converged: bool
-    position_error: float
-    orientation_error: float
-
-
 def _is_real(value) -> bool:
     """Tell whether ``value`` is a real number (bools are not)."""
     return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
@@ -222,15 +203,16 @@ def _vector(path: str, value, size: int) -> np.ndarray:
     return array
 
 
-def _mode(value) -> str:
-    """Return the mode name of a TaskSpec mode code."""
+def _mode(value) -> Mode:
+    """Return the Mode of a TaskSpec mode code (an integer, one of ``TASK_MODES``)."""
     integral = isinstance(value, (numbers.Integral, np.integer)) and not isinstance(
         value, (bool, np.bool_))
-    if not integral or int(value) not in MODES:
+    codes = [int(mode) for mode in TASK_MODES]
+    if not integral or int(value) not in codes:
         shown = int(value) if integral else repr(value)
-        raise ValueError(f'task_spec.mode = {shown}: must be one of '
-                         f'{sorted(MODES)} ({", ".join(MODES.values())})')
-    return MODES[int(value)]
+        raise ValueError(f'task_spec.mode = {shown}: must be one of {codes} '
+                         f'({", ".join(mode.label for mode in TASK_MODES)})')
+    return Mode(int(value))
 
 
 def _gains(value) -> dict:
@@ -303,222 +285,6 @@ def _magnitude_limit(path: str, vector: np.ndarray, limit: float, limit_name: st
                          f'exceeds the limit {limit_name} = {limit:g} {unit}')
 
 
-def peak_speed(distance: float, kp: float, kv: float) -> float:
-    """
-    Return the peak speed of the eq. 9 servo moving a unit mass by a step ``distance``.
-
-    Eq. 9 with the decoupled unit-mass end effector (xddot = F*, eq. 14) and a target x_d
-    stepped by d at rest (xdot_d = xddot_d = 0) is, along the step direction,
-
-        xddot = -kv xdot - kp (x - d),    x(0) = 0, xdot(0) = 0,
-
-    with omega_n = sqrt(kp), zeta = kv / (2 sqrt(kp)). Its speed v(t) rises from 0 and
-    reaches its largest value where dv/dt = 0 for the first time:
-
-    - under-damped, zeta < 1: v = d omega_n / s e^(-zeta omega_n t) sin(s omega_n t),
-      s = sqrt(1 - zeta^2); the peak is at s omega_n t = arccos(zeta) and
-      v_peak = d omega_n exp(-zeta arccos(zeta) / s)  (= d omega_n for zeta = 0);
-    - critically damped, zeta = 1: v = d omega_n^2 t e^(-omega_n t), the peak is at
-      t = 1/omega_n and v_peak = d omega_n / e = d sqrt(kp) / e;
-    - over-damped, zeta > 1: v = d omega_n / s e^(-zeta omega_n t) sinh(s omega_n t),
-      s = sqrt(zeta^2 - 1); the peak is at s omega_n t = arccosh(zeta) and
-      v_peak = d omega_n exp(-zeta arccosh(zeta) / s)  (-> d kp / kv for zeta >> 1).
-
-    Both exponents tend to -1 as zeta -> 1, so v_peak is continuous in the gains.
-
-    :param distance: |d| (m for translation, rad for a fixed-axis rotation); >= 0.
-    :param kp: 1/s^2, ``kv``: 1/s, both > 0 (eq. 9).
-    :returns: the peak speed (m/s or rad/s), >= 0.
-    """
-    distance, kp, kv = float(distance), float(kp), float(kv)
-    if not (math.isfinite(distance) and distance >= 0.0):
-        raise ValueError(f'distance = {distance!r}: must be a finite number >= 0')
-    for name, value in (('kp', kp), ('kv', kv)):
-        if not (math.isfinite(value) and value > 0.0):
-            raise ValueError(f'{name} = {value!r}: must be a finite number > 0')
-    omega_n = math.sqrt(kp)
-    zeta = kv / (2.0 * omega_n)
-    if abs(zeta - 1.0) < 1e-7:   # the closed forms lose digits there; error O(|zeta - 1|)
-        exponent = -1.0
-    elif zeta < 1.0:
-        exponent = -zeta * math.acos(zeta) / math.sqrt(1.0 - zeta * zeta)
-    else:
-        exponent = -zeta * math.acosh(zeta) / math.sqrt(zeta * zeta - 1.0)
-    return distance * omega_n * math.exp(exponent)
-
-
-def _seeds(q: np.ndarray, lower: np.ndarray, upper: np.ndarray):
-    """Yield IK seeds: q clamped to the limits, mid-range, then fixed pseudo-random ones."""
-    yield np.clip(q, lower, upper)
-    yield 0.5 * (lower + upper)
-    rng = np.random.default_rng(0)   # fixed: the same seeds, so the same verdict, each call
-    for _ in range(IK_EXTRA_RANDOM_SEEDS):
-        yield rng.uniform(lower, upper)
-
-
-class _DampedLeastSquares:
-    """One damped-least-squares descent from one seed (``inverse_kinematics``)."""
-
-    def __init__(self, model, data, frame_id: int, seed: np.ndarray, position: np.ndarray,
-                 rotation: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
-        """Start at ``seed`` (within the limits) towards the pose (position, rotation)."""
-        self.model, self.data, self.frame_id = model, data, frame_id
-        self.position, self.rotation, self.lower, self.upper = position, rotation, lower, upper
-        self.q = seed.copy()
-        self.costs = []
-        self.best = None
-        self.done = False
-        self.damping = IK_DAMPING * np.eye(6)
-
-    def run(self, iterations: int) -> IKResult:
-        """Take up to ``iterations`` steps; return the best result so far."""
-        model, data, frame_id = self.model, self.data, self.frame_id
-        lower, upper = self.lower, self.upper
-        q = self.q
-        for _ in range(iterations):
-            if self.done:
-                break
-            pin.computeJointJacobians(model, data, q)
-            placement = pin.updateFramePlacement(model, data, frame_id)
-            error = np.concatenate((self.position - placement.translation,
-                                    pin.log3(self.rotation @ placement.rotation.T)))
-            e_pos = math.sqrt(error[:3] @ error[:3])
-            e_rot = math.sqrt(error[3:] @ error[3:])
-            cost = e_pos / IK_POSITION_TOLERANCE + e_rot / IK_ORIENTATION_TOLERANCE
-            if self.best is None or cost < self.cost:
-                self.best = IKResult(q.copy(), False, e_pos, e_rot)
-            if e_pos < IK_POSITION_TOLERANCE and e_rot < IK_ORIENTATION_TOLERANCE:
-                self.best = IKResult(q.copy(), True, e_pos, e_rot)
-                self.done = True
-                break
-            self.costs.append(cost)
-            # stalled: less than 5 % better than IK_STALL_ITERATIONS steps ago
-            if (len(self.costs) > IK_STALL_ITERATIONS
-                    and cost > 0.95 * self.costs[-1 - IK_STALL_ITERATIONS]):
-                self.done = True
-                break
-            scale = min(1.0, IK_MAX_STEP[0] / max(e_pos, 1e-12),
-                        IK_MAX_STEP[1] / max(e_rot, 1e-12))
-            J = pin.getFrameJacobian(model, data, frame_id, _LWA)
-            target = scale * error
-            J_free = J
-            free = np.ones(q.shape[0], dtype=bool)
-            for _ in range(3):
-                # joints that would cross a limit go to it and are frozen; the others are
-                # solved again for what is left of the step
-                dq = J_free.T @ np.linalg.solve(J_free @ J_free.T + self.damping, target)
-                q_next = q + dq
-                crossing = free & ((q_next > upper) | (q_next < lower))
-                if not crossing.any():
-                    break
-                to_limit = np.where(crossing, np.clip(q_next, lower, upper) - q, 0.0)
-                target = target - J @ to_limit
-                free &= ~crossing
-                J_free = J * free
-                q = q + to_limit
-            q = np.clip(q_next, lower, upper)
-        self.q = q
-        if len(self.costs) >= IK_MAX_ITERATIONS:
-            self.done = True
-        return self.best
-
-    @property
-    def cost(self) -> float:
-        """Return the weighted residual of the best configuration so far."""
-        return (self.best.position_error / IK_POSITION_TOLERANCE
-                + self.best.orientation_error / IK_ORIENTATION_TOLERANCE)
-
-
-def reach_bound(model: OperationalSpaceModel) -> Optional[float]:
-    """
-    Return an upper bound (m) on the distance from joint 1's origin to the operational point.
-
-    For a serial chain of revolute joints the distance between consecutive joint origins
-    is constant, so by the triangle inequality the operational point stays within the sum
-    of those distances plus its offset from the last joint (R0, any q). None when the
-    model is not such a chain (a prismatic joint, a branch): no bound is then used.
-    """
-    pin_model = model.model
-    n = pin_model.njoints
-    revolute = all(pin_model.joints[i].shortname().startswith('JointModelR')
-                   for i in range(1, n))
-    chain = all(pin_model.parents[i] == i - 1 for i in range(1, n))
-    frame = pin_model.frames[model.frame_id]
-    parent = frame.parentJoint if hasattr(frame, 'parentJoint') else frame.parent
-    if not (n > 1 and revolute and chain and parent == n - 1):
-        return None
-    return float(sum(np.linalg.norm(pin_model.jointPlacements[i].translation)
-                     for i in range(2, n)) + np.linalg.norm(frame.placement.translation))
-
-
-def inverse_kinematics(model: OperationalSpaceModel, q: np.ndarray, position: np.ndarray,
-                       rotation: np.ndarray) -> IKResult:
-    """
-    Find a configuration within the joint limits placing the operational frame at a pose.
-
-    Damped least squares on J0 (eq. 12, [v; omega] in R0): each step
-    dq = J0^T (J0 J0^T + lambda^2 I)^-1 e with e = [p_t - p(q); log3(R_t R(q)^T)] (R0; m,
-    rad), the Cartesian step capped at ``IK_MAX_STEP``; joints that would cross a limit
-    are moved to it and frozen for the step, the others solved again for the rest, so q
-    stays within [model.lowerPositionLimit, upperPositionLimit]. Converged when
-    |p_t - p(q)| < IK_POSITION_TOLERANCE (1 mm) and |log3(R_t R(q)^T)| <
-    IK_ORIENTATION_TOLERANCE (0.01 rad).
-
-    Seeds: q clamped to the limits, the middle of the joint ranges and
-    IK_EXTRA_RANDOM_SEEDS fixed pseudo-random in-limit configurations (the same every
-    call, so the verdict is deterministic). Each gets IK_FIRST_ITERATIONS steps, then the
-    IK_KEPT_SEEDS best continue up to IK_MAX_ITERATIONS more; a descent stops early when
-    its residual improved by less than 5 % in IK_STALL_ITERATIONS steps. So a reachable
-    target is not refused because of one local minimum. A target farther from joint 1
-    than ``reach_bound`` is refused without iterating. Cost: typically well under 1 ms for
-    a reachable target near q, about 5 ms for an unreachable one within the reach bound.
-    Uses its own Pinocchio Data, not the model's scratch (thread-safe with the model's
-    own computations).
-
-    :param model: the arm; its ``model`` (pin.Model) gives the joint limits (rad) and
-        ``frame_id`` the operational frame.
-    :param q: (nq,) rad, the configuration to start from (may lie outside the limits).
-    :param position: (3,) m in R0; ``rotation``: (3, 3), the target frame's axes in R0.
-    :returns: the converged solution of the first seed that converges, else the best
-        (smallest residual) configuration over all seeds.
-    """
-    pin_model = model.model
-    lower = np.asarray(pin_model.lowerPositionLimit, dtype=float)
-    upper = np.asarray(pin_model.upperPositionLimit, dtype=float)
-    q = np.asarray(q, dtype=float)
-    if q.shape != (pin_model.nq,) or not np.isfinite(q).all():
-        raise ValueError(f'q = {q.tolist()}: expected {pin_model.nq} finite joint positions '
-                         f'(rad)')
-    position = np.asarray(position, dtype=float)
-    rotation = np.asarray(rotation, dtype=float)
-    data = pin_model.createData()
-    bound = reach_bound(model)
-    if bound is not None:
-        origin = pin_model.jointPlacements[1].translation
-        distance = float(np.linalg.norm(position - origin))
-        if distance > bound + IK_POSITION_TOLERANCE:
-            # Out of reach for every configuration: no seed can converge.
-            pin.framesForwardKinematics(pin_model, data, np.clip(q, lower, upper))
-            current = data.oMf[model.frame_id]
-            return IKResult(np.clip(q, lower, upper), False,
-                            float(np.linalg.norm(position - current.translation)),
-                            float(np.linalg.norm(pin.log3(rotation @ current.rotation.T))))
-    # Every seed gets IK_FIRST_ITERATIONS steps (a reachable target near a seed converges
-    # in fewer); the IK_KEPT_SEEDS best then continue up to IK_MAX_ITERATIONS steps.
-    runs = []
-    for seed in _seeds(q, lower, upper):
-        run = _DampedLeastSquares(pin_model, data, model.frame_id, seed, position, rotation,
-                                  lower, upper)
-        if run.run(IK_FIRST_ITERATIONS).converged:
-            return run.best
-        runs.append(run)
-    runs.sort(key=lambda run: run.cost)
-    for run in runs[:IK_KEPT_SEEDS]:
-        if run.run(IK_MAX_ITERATIONS).converged:
-            return run.best
-    return min(runs, key=lambda run: run.cost).best
-
-
 def _servo_gains(gains: Optional[dict], limits: TaskLimits):
     """Return (kp_pos, kv_pos, kp_rot, kv_rot) of eq. 9: the task's own, else the limits'."""
     source = gains if gains is not None else dataclasses.asdict(limits)
@@ -534,7 +300,7 @@ def _check_first_target(task: DecodedTask, limits: TaskLimits, model: Operationa
     if q_array.shape != (nq,) or not np.isfinite(q_array).all():
         raise ValueError(f'q = {q_array.tolist()}: expected {nq} finite joint positions '
                          f'(rad)')
-    Omega = np.eye(6) if task.mode == 'free_motion' else task.spec.Omega
+    Omega = np.eye(6) if task.mode is Mode.FREE_MOTION else task.spec.Omega
     position, rotation = model.contact_pose(q_array)
     delta_p = Omega[:3, :3] @ (task.position_d - position)
     delta_phi = Omega[3:, 3:] @ pin.log3(task.rotation_d @ rotation.T)
@@ -596,7 +362,8 @@ def validate_task(fields: Mapping, limits: Optional[TaskLimits] = None,
     """
     Check a whole task specification and decode it (module docstring: checks, frames).
 
-    :param fields: mapping with the keys 'mode' (int, a key of ``MODES``), 'force_frame'
+    :param fields: mapping with the keys 'mode' (int, a TaskSpec MODE_* code: the value of
+        one of ``TASK_MODES``), 'force_frame'
         and 'moment_frame' (quaternions x, y, z, w: orientation of R_f, R_r in R0),
         'sigma_f' and 'sigma_r' (3 flags each, eq. 1), 'position_d' (3, m),
         'orientation_d' (quaternion x, y, z, w), 'twist_d' ([v; omega], m/s, rad/s),
@@ -667,53 +434,7 @@ def validate_task(fields: Mapping, limits: Optional[TaskLimits] = None,
     return task
 
 
-def sampled_servo_radius(kp: float, kv: float, period: float) -> float:
-    """
-    Return the spectral radius of the eq. 9 servo on the decoupled unit mass, sampled.
-
-    xdd = F* = -kp x - kv xd, computed from the state at t_k and held over one period T
-    (zero-order hold): x_{k+1} = x_k + T xd_k + T^2 / 2 F*_k, xd_{k+1} = xd_k + T F*_k.
-    Stable (every error decays) when the radius is < 1. kp = 0 is a pure damping loop
-    (the force directions' K_vf of eq. 18 / 22): stable when kv T < 2.
-    """
-    T = float(period)
-    A = np.array([[1.0 - 0.5 * T * T * kp, T - 0.5 * T * T * kv],
-                  [-T * kp, 1.0 - T * kv]])
-    if kp == 0.0:
-        return abs(1.0 - T * kv)
-    return float(np.max(np.abs(np.linalg.eigvals(A))))
-
-
-#: Gain pairs of Gains.msg checked for a stable sampled servo: (stiffness, damping).
-SAMPLED_PAIRS = (('kp_position', 'kv_position'), ('kp_orientation', 'kv_orientation'),
-                 (None, 'k_vf'), (None, 'k_vm'))
-
-
-def check_sampled_gains(gains: Mapping, period: float, field: str) -> None:
-    """
-    Raise ValueError unless every gain pair gives a stable sampled servo at ``period``.
-
-    ``gains``: any of the Gains.msg names (missing pairs are skipped); ``field`` names the
-    input in the message, e.g. 'task_spec.gains' or 'parameter'.
-    """
-    for kp_name, kv_name in SAMPLED_PAIRS:
-        if kv_name not in gains or (kp_name is not None and kp_name not in gains):
-            continue
-        kp = 0.0 if kp_name is None else float(gains[kp_name])
-        kv = float(gains[kv_name])
-        radius = sampled_servo_radius(kp, kv, period)
-        # A damping-only loop without damping (kv = 0, radius 1) is not unstable: eq. 22's
-        # force feedback acts alone there.
-        if radius >= 1.0 and (kp_name is not None or kv > 0.0):
-            names = f'{kp_name} = {kp:g}, {kv_name}' if kp_name else kv_name
-            raise ValueError(
-                f'{field}.{names} = {kv:g}: the eq. 9 servo sampled every {period:g} s is '
-                f'unstable (spectral radius {radius:.3g}, limit < 1)')
-
-
 __all__ = [
-    'DecodedTask', 'FIELD_PATHS', 'OPTIONAL_FIELDS', 'GAIN_FIELDS', 'IK_ORIENTATION_TOLERANCE',
-    'IK_POSITION_TOLERANCE', 'IKResult', 'inverse_kinematics', 'MODES', 'peak_speed',
-    'POSITIVE_GAINS', 'check_sampled_gains', 'sampled_servo_radius', 'TaskLimits',
-    'validate_task',
+    'DecodedTask', 'FIELD_PATHS', 'GAIN_FIELDS', 'OPTIONAL_FIELDS', 'POSITIVE_GAINS',
+    'TaskLimits', 'validate_task',
 ]

@@ -1,48 +1,45 @@
 """Shared fixtures: the PUMA model, seeded random configurations, singular configurations."""
 
 import math
-import os
-from pathlib import Path
 
-from cosmos_control import load_puma_model, OperationalSpaceModel
+from cosmos_control import load_model, OperationalSpaceModel
+from cosmos_description import load_robot, Robot
 import numpy as np
 import pinocchio as pin
 import pytest
 
-# PUMA 560 standard-DH lengths (shared/PUMA560.md), m.
+# PUMA 560 standard-DH lengths (docs/robot.md), m.
 A2, A3, D3, D4 = 0.4318, 0.0203, 0.15005, 0.4318
 #: q3 at which the forearm (elbow -> wrist centre) is aligned with the upper arm.
 ELBOW_SINGULAR_Q3 = -math.atan2(D4, A3)
 
 
-def _find_urdf() -> Path:
-    """Locate urdf/puma560.urdf: $COSMOS_PUMA_URDF, the source tree, or an ament share."""
-    env = os.environ.get('COSMOS_PUMA_URDF')
-    if env:
-        return Path(env)
-    for parent in Path(__file__).resolve().parents:
-        candidate = parent / 'urdf' / 'puma560.urdf'
-        if candidate.is_file():
-            return candidate
-    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
-        for candidate in Path(prefix or '/nonexistent').glob('share/*/urdf/puma560.urdf'):
-            return candidate
-    raise FileNotFoundError('urdf/puma560.urdf not found; set COSMOS_PUMA_URDF')
+@pytest.fixture(scope='session')
+def robot() -> Robot:
+    """Give the PUMA 560 of the robot description (URDF, load cells, contact frame)."""
+    return load_robot()
 
 
 @pytest.fixture(scope='session')
-def urdf_path() -> Path:
-    return _find_urdf()
+def urdf_path(robot):
+    return robot.urdf_path
 
 
 @pytest.fixture(scope='session')
-def puma_model(urdf_path) -> pin.Model:
-    return load_puma_model(urdf_path)
+def puma_model(robot) -> pin.Model:
+    """Give the 6-dof controller model: the finger's load-cell joints locked at 0."""
+    return load_model(robot.urdf_path, robot.load_cell_joints)
 
 
 @pytest.fixture(scope='session')
-def osm(puma_model) -> OperationalSpaceModel:
-    return OperationalSpaceModel(puma_model)
+def osm(puma_model, robot) -> OperationalSpaceModel:
+    return OperationalSpaceModel(puma_model, robot.contact_frame)
+
+
+@pytest.fixture(scope='session')
+def limits_of(puma_model):
+    """Give the joint limits (lower, upper), rad."""
+    return puma_model.lowerPositionLimit.copy(), puma_model.upperPositionLimit.copy()
 
 
 @pytest.fixture
@@ -111,3 +108,15 @@ def finite_difference_jdot_qd(osm: OperationalSpaceModel, q: np.ndarray, qd: np.
     J_plus = osm.compute(pin.integrate(model, q, h * qd)).J0
     J_minus = osm.compute(pin.integrate(model, q, -h * qd)).J0
     return (J_plus - J_minus) / (2.0 * h) @ qd
+
+
+def sampled_growth(kp, kv, T, steps=2000):
+    """Return how much the unit-mass eq. 9 loop, sampled with a held command, grows."""
+    x, v, size = (0.0, 1.0, 1.0) if kp is None else (1.0, 0.0, 1.0)
+    for _ in range(steps):
+        u = -(kp or 0.0) * x - kv * v
+        x, v = x + T * v + 0.5 * T * T * u, v + T * u
+        size = abs(v) if kp is None else math.hypot(x, v * T)   # damping only: the speed
+        if size > 1e6:
+            break
+    return size

@@ -9,7 +9,15 @@ second-order system) and the others must not move.
 
 import math
 
-from cosmos_control import b_tilde, free_motion_torque, motion_command
+from cosmos_control import (
+    b_tilde,
+    BlockGains,
+    EndEffectorState,
+    free_motion_torque,
+    Mode,
+    motion_command,
+    TaskReference,
+)
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -18,6 +26,8 @@ DT = 1e-4
 DURATION = 0.5
 OMEGA = 20.0                      # rad/s, closed-loop natural frequency of every axis
 KP, KV = OMEGA ** 2, 2.0 * OMEGA  # critically damped (zeta = 1)
+#: The same k_p, k_v on all six rows; eq. 14 has no force gains.
+GAINS = BlockGains(k_p=KP, k_v=KV, K_f=0.0, K_vf=0.0, K_fdot=0.0)
 Q_START = np.array([0.3, 0.6, -2.4, 0.4, 0.9, 0.2])  # well away from singularities
 STEP_POSITION = 0.05              # m
 STEP_ROTATION = 0.1               # rad
@@ -67,8 +77,10 @@ def simulate(osm, position_d, rotation_d, trajectory=None, use_b_tilde=True,
         if k == steps:
             break
         twist = c.J0 @ qd
-        F_m_star = motion_command(c.position, c.rotation, twist, p_d, rotation_d, v_d, a_d,
-                                  KP, KV, KP, KV)
+        reference = TaskReference(Mode.FREE_MOTION, np.eye(6), np.zeros((6, 6)), p_d,
+                                  rotation_d, v_d, a_d)
+        F_m_star = motion_command(reference, EndEffectorState(c.position, c.rotation, twist),
+                                  GAINS)
         coriolis = b_tilde(c, qd) if use_b_tilde else osm.coriolis_centrifugal(q, qd)
         tau = free_motion_torque(c, F_m_star, coriolis, c.g)
         qdd = pin.aba(model, data, q, qd, tau)

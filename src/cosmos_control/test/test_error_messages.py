@@ -3,19 +3,25 @@
 import math
 
 from cosmos_control import (
+    active_force_command,
     block_torque,
+    BlockGains,
     closed_loop_parameters,
+    damping_command,
     effective_mass,
+    EndEffectorState,
     force_frame_from_normal,
     force_loop_gains,
     ForceRateEstimator,
     k_zf,
     LowPassFilter,
     m_zf,
+    Mode,
     motion_command,
     rotation_from_quaternion,
     saturate,
     servo_contribution,
+    TaskReference,
     validate_rotation,
     wrench_to_base,
 )
@@ -29,6 +35,11 @@ R = np.eye(3)
 class _Coeffs:
     J0 = np.eye(6)
     Lambda0 = np.eye(6)
+
+
+REFERENCE = TaskReference(Mode.CONTACT, np.eye(6), np.zeros((6, 6)), np.zeros(3), R)
+STATE = EndEffectorState(np.zeros(3), R, Z6)
+GAINS = BlockGains(1.0, 1.0, 1.0, 1.0, 1.0)
 
 
 def _mixed_omega():
@@ -54,19 +65,20 @@ CASES = [
     (lambda: ForceRateEstimator(10.0, 1e-3, size=2.5), 'size', '2.5'),
     (lambda: wrench_to_base(R, np.zeros(3), np.zeros(3), np.zeros(3)), 'wrench_sensor',
      '(3,)'),
-    (lambda: motion_command(np.zeros(3), R, Z6, np.zeros(3), R, None, None, 1.0,
-                            np.ones((2, 2)), 1.0, 1.0), 'kv_pos', '(2, 2)'),
-    (lambda: motion_command(np.zeros(2), R, Z6, np.zeros(3), R, None, None, 1.0, 1.0,
-                            1.0, 1.0), 'position', '(2,)'),
+    (lambda: motion_command(REFERENCE, STATE, GAINS._replace(k_v=np.ones((2, 2)))),
+     'gains.k_v', '(2, 2)'),
+    (lambda: motion_command(REFERENCE, STATE._replace(position=np.zeros(2)), GAINS),
+     'state.position', '(2,)'),
+    (lambda: damping_command(STATE, GAINS, 'elbow'), 'block', "'elbow'"),
+    (lambda: active_force_command(REFERENCE._replace(F_d=np.ones(5)), STATE, GAINS),
+     'reference.F_d', '(5,)'),
     (lambda: saturate(np.ones(6), [1.0, 1.0, 1.0, 0.0, 1.0, 1.0]), 'limits', '0.0'),
     (lambda: block_torque('translation', _Coeffs(), _mixed_omega(), np.zeros((6, 6)), Z6, Z6,
                           Z6), 'Omega', '0.25'),
-    (lambda: servo_contribution('elbow', 'contact', np.eye(6), np.eye(6), np.eye(6),
-                                np.zeros((6, 6)), np.zeros(3), R, Z6, np.zeros(3), R),
-     'block', "'elbow'"),
-    (lambda: servo_contribution('rotation', 'pushing', np.eye(6), np.eye(6), np.eye(6),
-                                np.zeros((6, 6)), np.zeros(3), R, Z6, np.zeros(3), R),
-     'mode', "'pushing'"),
+    (lambda: servo_contribution('elbow', _Coeffs(), REFERENCE, STATE, GAINS), 'block',
+     "'elbow'"),
+    (lambda: servo_contribution('rotation', _Coeffs(), REFERENCE._replace(mode='pushing'),
+                                STATE, GAINS), 'mode', "'pushing'"),
 ]
 
 

@@ -11,15 +11,19 @@ that gains designed with eq. 20's m_zf give a different, under-damped loop.
 from cosmos_control import (
     active_force_command,
     b_tilde,
+    BlockGains,
     closed_loop_parameters,
     damping_command,
     effective_mass,
+    EndEffectorState,
     force_frame_from_normal,
     force_loop_gains,
     force_step_response,
     k_zf,
     m_zf,
+    Mode,
     motion_command,
+    TaskReference,
     TaskSpecification,
     unified_torque,
 )
@@ -45,6 +49,9 @@ def simulate_force_step(osm, k_f, k_vf):
     p_d, R_d = c.position.copy(), c.rotation.copy()
     spec = TaskSpecification.from_flags(R_f=force_frame_from_normal(NORMAL), sigma_f=(1, 1, 0))
     F_d = np.r_[F_1 * NORMAL, 0.0, 0.0, 0.0]
+    reference = TaskReference(Mode.CONTACT, spec.Omega, spec.Omega_tilde, p_d, R_d, F_d=F_d)
+    # eq. 9 with 400 1/s^2, 40 1/s on all six rows; the force gains on all six
+    gains = BlockGains(k_p=400.0, k_v=40.0, K_f=k_f, K_vf=k_vf, K_fdot=0.0)
     steps = int(round(DURATION / DT))
     forces = np.empty(steps)
     fext = pin.StdVec_Force()
@@ -55,10 +62,10 @@ def simulate_force_step(osm, k_f, k_vf):
         f_applied = K * max((c.position - surface) @ NORMAL, 0.0) * NORMAL
         forces[i] = f_applied @ NORMAL
         twist = c.J0 @ qd
-        F_m_star = motion_command(c.position, c.rotation, twist, p_d, R_d, None, None,
-                                  400.0, 40.0, 400.0, 40.0)
-        F_a_star = active_force_command(np.r_[f_applied, 0, 0, 0], F_d, spec.Omega_tilde, k_f)
-        F_s_star = damping_command(twist, k_vf)
+        state = EndEffectorState(c.position, c.rotation, twist, F_s=np.r_[f_applied, 0, 0, 0])
+        F_m_star = motion_command(reference, state, gains)
+        F_a_star = active_force_command(reference, state, gains)
+        F_s_star = damping_command(state, gains)
         tau = unified_torque(c, spec.Omega, spec.Omega_tilde, F_m_star, F_a_star, F_s_star,
                              b_tilde(c, qd), c.g)
         # the surface pushes back on the finger: -f_applied at the contact point

@@ -4,6 +4,7 @@ import math
 
 from cosmos_control import (
     closed_loop_parameters,
+    coupled_force_error,
     design_force_gains,
     design_omega_n,
     effective_mass,
@@ -214,12 +215,12 @@ def press_down(position) -> dict:
             'wrench_d': [0.0, 0.0, -10.0, 0.0, 0.0, 0.0], 'use_gains': False}
 
 
-def test_resolve_gains_follows_task_then_parameters(osm):
+def test_resolve_gains_follows_task_then_parameters(osm, robot):
     """Follow cosmos_control.gains: task gains fixed; else designed or fixed; free: fixed."""
     from cosmos_control import (DEFAULT_FORCE_DESIGN, DEFAULT_GAINS, resolve_gains,
                                 validate_task)
     params = {**DEFAULT_GAINS, **DEFAULT_FORCE_DESIGN, 'force_gains': 'designed'}
-    c = osm.compute(np.array([0.0, 0.5301, -3.2017, 0.0, -0.47, math.pi]))
+    c = osm.compute(robot.home_q)
     fields = press_down(c.position)
     designed = resolve_gains(params, validate_task(fields), c.Lambda0_inv, 0.005)
     expected = design_force_gains(c.Lambda0_inv, np.diag([1.0, -1.0, -1.0]), [1, 1, 0], 5e4,
@@ -248,13 +249,13 @@ def test_resolve_gains_follows_task_then_parameters(osm):
     assert free.design is None
 
 
-def test_the_acceleration_limit_judges_the_step_from_the_task_before(osm):
+def test_the_acceleration_limit_judges_the_step_from_the_task_before(osm, robot):
     """A steady force (sliding on at 10 N) asks no step; a touch from free motion does."""
     from cosmos_control import (commanded_force, DEFAULT_FORCE_DESIGN, DEFAULT_GAINS,
                                 resolve_gains, validate_task)
     params = {**DEFAULT_GAINS, **DEFAULT_FORCE_DESIGN, 'force_gains': 'designed',
               'force_rise_time_s': 0.005}
-    c = osm.compute(np.array([0.0, 0.5301, -3.2017, 0.0, -0.47, math.pi]))
+    c = osm.compute(robot.home_q)
     fields = press_down(c.position)
     task = validate_task(fields)
     np.testing.assert_allclose(commanded_force(task), [0.0, 0.0, -10.0], atol=1e-12)
@@ -266,3 +267,19 @@ def test_the_acceleration_limit_judges_the_step_from_the_task_before(osm):
     assert steady.design.omega_design == pytest.approx(omega_n_for_rise_time(0.005, 0.7))
     half = resolve_gains(params, task, c.Lambda0_inv, 0.001, force_before=[0, 0, -5.0])
     assert half.design.omega_design == pytest.approx(math.sqrt(20.0 * k / 5.0))
+
+
+def test_coupled_force_error_matches_the_static_balance():
+    """N - N_d from the formula equals solving eq. 17 / 22's z row at rest."""
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(6, 6))
+    Lambda0_inv = A @ A.T + 6.0 * np.eye(6)
+    u = np.array([0.0, 0.0, -1.0])
+    f_t = np.array([2.5, -0.4, 0.0])
+    k_f, N_d = 4.0, 10.0
+    error = coupled_force_error(Lambda0_inv, u, f_t, k_f)
+    # along u at rest: u^T Li [u (N_d + k_f (N_d - N)) - (N u + f_t)] = 0
+    Li = Lambda0_inv[:3, :3]
+    N = N_d + error
+    residual = u @ Li @ (u * (N_d + k_f * (N_d - N)) - (N * u + f_t))
+    assert abs(residual) < 1e-12

@@ -17,7 +17,6 @@ from cosmos_control import (
     mu_and_p,
     OperationalSpaceModel,
     orientation_error,
-    PUMA_LOAD_CELL_JOINTS,
     qd_products,
 )
 import numpy as np
@@ -38,21 +37,23 @@ def classical_acceleration(model, q, qd, qdd, frame='finger_contact') -> np.ndar
     return pin.getFrameClassicalAcceleration(model, data, model.getFrameId(frame), LWA).vector
 
 
-def test_puma_controller_model_is_6_dof(puma_model, urdf_path):
+def test_puma_controller_model_is_6_dof(puma_model, urdf_path, robot):
     assert (puma_model.nq, puma_model.nv) == (6, 6)
     assert list(puma_model.names)[1:] == [f'joint{i}' for i in range(1, 7)]
     assert puma_model.existFrame('finger_contact')
     full = load_model(urdf_path)
-    assert full.nq == 9 and all(full.existJointName(n) for n in PUMA_LOAD_CELL_JOINTS)
+    assert full.nq == 9 and all(full.existJointName(n) for n in robot.load_cell_joints)
     with pytest.raises(ValueError, match="locked_joints.*'no_such_joint'"):
         load_model(urdf_path, ['no_such_joint'])
 
 
 def test_model_refuses_bad_arguments(puma_model, osm):
+    with pytest.raises(TypeError, match='frame'):
+        OperationalSpaceModel(puma_model)     # no default: the robot description names it
     with pytest.raises(ValueError, match="frame.*'tool0'"):
         OperationalSpaceModel(puma_model, frame='tool0')
     with pytest.raises(ValueError, match='sigma_min.*0'):
-        OperationalSpaceModel(puma_model, sigma_min=0.0)
+        OperationalSpaceModel(puma_model, 'finger_contact', sigma_min=0.0)
     with pytest.raises(ValueError, match='q: expected 6'):
         osm.compute(np.zeros(5))
     with pytest.raises(ValueError, match='q: expected 6.*nan'):
@@ -200,7 +201,7 @@ def test_Lambda0_stays_bounded_and_continuous_through_the_wrist_singularity(osm)
 
 def test_clamp_equals_inverse_on_unclamped_eigenvectors(puma_model):
     """With a large sigma_min only the small eigenvalues are replaced."""
-    model = OperationalSpaceModel(puma_model, sigma_min=0.2)
+    model = OperationalSpaceModel(puma_model, 'finger_contact', sigma_min=0.2)
     q = np.array([0.3, 0.6, -2.4, 0.4, 0.9, 0.2])
     c = model.compute(q)
     eigenvalues, V = np.linalg.eigh(c.Lambda0_inv)
@@ -275,14 +276,14 @@ def test_bilinear_and_probe_extraction_agree(puma_model, osm, configurations):
     O(|B_tilde|), so 1e-12 relative.
     """
     assert osm.method == 'bilinear'
-    probe = OperationalSpaceModel(puma_model, method='probe')
+    probe = OperationalSpaceModel(puma_model, 'finger_contact', method='probe')
     for q in configurations(10):
         a, b = osm.compute(q), probe.compute(q)
         scale = np.abs(b.B_tilde).max() + np.abs(b.C_tilde).max()
         np.testing.assert_allclose(a.B_tilde, b.B_tilde, atol=1e-12 * scale)
         np.testing.assert_allclose(a.C_tilde, b.C_tilde, atol=1e-12 * scale)
     with pytest.raises(ValueError, match="method.*'fast'"):
-        OperationalSpaceModel(puma_model, method='fast')
+        OperationalSpaceModel(puma_model, 'finger_contact', method='fast')
 
 
 def test_b_tilde_is_not_the_joint_coriolis_vector(puma_model, osm, configurations, rng):
@@ -346,7 +347,7 @@ def test_redundant_7_dof_model_also_decouples(urdf_path, rng):
     """load_model is generic: leave the z load cell free -> a 7-dof (redundant) arm."""
     model = load_model(urdf_path, ['finger_load_cell_x', 'finger_load_cell_y'])
     assert model.nv == 7
-    osm7 = OperationalSpaceModel(model)
+    osm7 = OperationalSpaceModel(model, 'finger_contact')
     data = model.createData()
     q = np.array([0.3, 0.6, -2.4, 0.4, 0.9, 0.2, 0.001])
     c = osm7.compute(q)

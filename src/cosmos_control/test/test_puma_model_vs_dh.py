@@ -2,7 +2,7 @@
 The URDF arm (link1..link6) against an independent standard-DH PUMA 560 model in numpy.
 
 The DH table (a, alpha, d) and the link inertial parameters are typed in from
-shared/PUMA560.md, not read from the URDF: link i's inertial values are given in URDF link
+docs/robot.md, not read from the URDF: link i's inertial values are given in URDF link
 frame i = DH frame i-1 turned by q_i about its z axis. Link 1 uses the table's own values
 (no mass, inertia (0, 0.35, 0)), not the URDF's physical stand-in (10 kg, 0.35 on every
 axis), which also checks the note that any mass on the axis gives the same M and g.
@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-# Standard DH rows (a, alpha, d), theta_i = q_i (shared/PUMA560.md).
+# Standard DH rows (a, alpha, d), theta_i = q_i (docs/robot.md).
 DH = [
     (0.0, math.pi / 2, 0.67183),
     (0.4318, 0.0, 0.0),
@@ -121,7 +121,7 @@ def test_gravity_constant_is_pinocchio_default(arm_model):
 def test_wrist_centre_at_qz(arm_model):
     data = arm_model.createData()
     pin.framesForwardKinematics(arm_model, data, np.zeros(6))
-    expected = [0.4521, -0.15005, 1.10363]  # shared/PUMA560.md
+    expected = [0.4521, -0.15005, 1.10363]  # docs/robot.md
     np.testing.assert_allclose(data.oMf[arm_model.getFrameId('link6')].translation, expected,
                                atol=1e-12)
     _, _, T_06, _ = dh_model(np.zeros(6), 9.81)
@@ -155,7 +155,7 @@ def test_urdf_arm_matches_dh_model(arm_model, rng):
 
 
 def test_urdf_inertials_match_the_table(urdf_path):
-    """The URDF's link1..link6 inertial blocks carry exactly the PUMA560.md values."""
+    """The URDF's link1..link6 inertial blocks carry exactly the values of docs/robot.md."""
     root = ET.parse(urdf_path).getroot()
     for i, (xyz, rpy, mass, diag) in enumerate(LINKS, start=1):
         inertial = root.find(f"link[@name='link{i}']/inertial")

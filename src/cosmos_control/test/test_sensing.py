@@ -1,8 +1,14 @@
-"""Force-sensor signal processing: filters, rate, tare and the wrench frame change."""
+"""Force-sensor signal processing: filters, rate, tare, the wrench frame change, the chain."""
 
 import math
 
-from cosmos_control import BiasEstimator, ForceRateEstimator, LowPassFilter, wrench_to_base
+from cosmos_control import (
+    BiasEstimator,
+    ForceRateEstimator,
+    LowPassFilter,
+    SensingChain,
+    wrench_to_base,
+)
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -141,3 +147,109 @@ def test_wrench_to_base_agrees_with_pinocchio_force_transform(rng):
         expected = pin.SE3(R_0s, p_sensor - p_point).act(pin.Force(w[:3], w[3:])).vector
         np.testing.assert_allclose(wrench_to_base(R_0s, p_sensor, p_point, w), expected,
                                    atol=1e-12)
+
+
+# ----------------------------------------------------------------------- sensing chain
+
+FINGER_DOWN = pin.exp3(np.array([np.pi, 0.0, 0.0]))     # sensor z along -z0
+
+
+def test_finger_pressing_down_reads_minus_z():
+    """
+    The table pushes the tip up with 10 N: the load cells read the environment's force.
+
+    The sensor's z is -z0, so that force (0, 0, +10) N in R0 reads r = (0, 0, -10) in the
+    sensor frame; the applied wrench is -r, in R0 (0, 0, -10): F_d's sign for pressing.
+    The first reading passes untared (the bias is still being averaged) and starts the
+    filter at its steady state, so it comes out exactly.
+    """
+    chain = SensingChain('finger', 60.0, 30.0, DT, tare_samples=100)
+    p = np.array([0.5, -0.1, 0.3])
+    F_s, Fdot_s = chain.update([0.0, 0.0, -10.0, 0.0, 0.0, 0.0], FINGER_DOWN, p, p)
+    np.testing.assert_allclose(F_s, [0.0, 0.0, -10.0, 0.0, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_array_equal(Fdot_s, np.zeros(6))
+    # the wrist's reading is the applied wrench already: no sign change
+    wrist = SensingChain('wrist', 60.0, 30.0, DT, tare_samples=100)
+    F_s, _ = wrist.update([0.0, 0.0, 10.0, 0.0, 0.0, 0.0], FINGER_DOWN, p, p)
+    np.testing.assert_allclose(F_s, [0.0, 0.0, -10.0, 0.0, 0.0, 0.0], atol=1e-12)
+
+
+def test_frame_change_is_wrench_to_base_of_the_applied_wrench(rng):
+    """Finger [-r; 0] (its moment entries unused) and wrist [f; m], moved to R0 at p_contact."""
+    for _ in range(10):
+        R, p_sensor, p_contact = pin.exp3(rng.normal(size=3)), rng.normal(size=3), \
+            rng.normal(size=3)
+        reading = rng.normal(size=6)
+        finger = SensingChain('finger', 60.0, 30.0, DT, tare_samples=100)
+        np.testing.assert_allclose(
+            finger.update(reading, R, p_sensor, p_contact)[0],
+            wrench_to_base(R, p_sensor, p_contact, np.r_[-reading[:3], 0.0, 0.0, 0.0]),
+            rtol=1e-12, atol=1e-12)
+        wrist = SensingChain('wrist', 60.0, 30.0, DT, tare_samples=100)
+        np.testing.assert_allclose(wrist.update(reading, R, p_sensor, p_contact)[0],
+                                   wrench_to_base(R, p_sensor, p_contact, reading),
+                                   rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize('source', ['finger', 'wrist'])
+def test_chain_equals_the_pieces_with_a_tare(rng, source):
+    """
+    Tare, sign, frame change, low-pass and rate: the pieces one by one, tick by tick.
+
+    As the force sensor node ran them: BiasEstimator on the raw reading, [-r; 0] for the
+    finger, wrench_to_base, LowPassFilter (6,), ForceRateEstimator of its output; a tare
+    in the middle and a moving sensor. The same operations: equal to 1e-12.
+    """
+    chain = SensingChain(source, 40.0, 20.0, DT, tare_samples=20)
+    bias, low_pass, rate = (BiasEstimator(20), LowPassFilter(40.0, DT, size=6),
+                            ForceRateEstimator(20.0, DT, size=6))
+    offset = rng.normal(size=6)
+    for k in range(300):
+        if k == 150:
+            chain.tare()
+            bias.start()
+        R = pin.exp3(np.array([np.pi, 0.0, 0.001 * k]))
+        p_sensor, p_contact = np.array([0.5, 0.0, 0.3 - 1e-4 * k]), np.array([0.5, 0.0, 0.25])
+        load = np.r_[0.0, 0.0, -10.0 * min(1.0, k / 100.0), 0.0, 0.0, 0.0]
+        reading = offset + load + 0.05 * rng.normal(size=6)
+        tared = bias.update(reading)
+        applied = np.r_[-tared[:3], 0.0, 0.0, 0.0] if source == 'finger' else tared
+        F_s = low_pass.update(wrench_to_base(R, p_sensor, p_contact, applied))
+        Fdot_s = rate.update(F_s)
+        got = chain.update(reading, R, p_sensor, p_contact)
+        np.testing.assert_allclose(got[0], F_s, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(got[1], Fdot_s, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(chain.bias.bias, bias.bias, rtol=1e-12)
+
+
+def test_tare_removes_the_unloaded_reading():
+    """After tare_samples unloaded readings the bias is theirs; a load then reads alone."""
+    p = np.zeros(3)
+    chain = SensingChain('finger', 60.0, 30.0, DT, tare_samples=10)
+    offset = np.array([0.3, -1.2, 0.5, 0.0, 0.0, 0.0])
+    for _ in range(10):
+        chain.update(offset, np.eye(3), p, p)
+    assert chain.bias.ready
+    np.testing.assert_allclose(chain.bias.bias, offset, rtol=1e-12)
+    for _ in range(500):                      # 0.5 s: the 60 Hz low-pass has settled
+        F_s, Fdot_s = chain.update(offset + [0.0, 0.0, 10.0, 0.0, 0.0, 0.0], np.eye(3), p, p)
+    np.testing.assert_allclose(F_s, [0.0, 0.0, -10.0, 0.0, 0.0, 0.0], atol=1e-9)
+    np.testing.assert_allclose(Fdot_s, np.zeros(6), atol=1e-6)
+    # new filters (parameters changed) keep the bias; a tare averages again
+    chain.set_filters(30.0, 10.0, DT)
+    F_s, _ = chain.update(offset + [0.0, 0.0, 10.0, 0.0, 0.0, 0.0], np.eye(3), p, p)
+    np.testing.assert_allclose(F_s, [0.0, 0.0, -10.0, 0.0, 0.0, 0.0], atol=1e-12)
+    chain.tare()
+    assert chain.bias.collecting
+
+
+def test_chain_refusals():
+    with pytest.raises(ValueError, match="source:.*'elbow'"):
+        SensingChain('elbow', 60.0, 30.0, DT, 10)
+    with pytest.raises(ValueError, match='cutoff_hz'):
+        SensingChain('finger', 600.0, 30.0, DT, 10)
+    with pytest.raises(ValueError, match='n_samples'):
+        SensingChain('finger', 60.0, 30.0, DT, 0)
+    with pytest.raises(ValueError, match=r'sample: expected shape \(6,\)'):
+        SensingChain('finger', 60.0, 30.0, DT, 10).update(np.ones(3), np.eye(3), np.zeros(3),
+                                                          np.zeros(3))

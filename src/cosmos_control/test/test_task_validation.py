@@ -6,25 +6,23 @@ offending value and the limit. The property tests compare validate_task with an 
 written here from the specification alone (TaskSpec.msg, Gains.msg, the brief's limits).
 """
 
+import dataclasses
 import math
 import re
 
-from conftest import random_configurations
+from conftest import random_configurations, sampled_growth
 from cosmos_control import (
     DecodedTask,
     GAIN_FIELDS,
-    inverse_kinematics,
-    MODES,
+    Mode,
     OperationalSpaceModel,
     peak_speed,
+    reach_bound,
+    TASK_MODES,
     TaskLimits,
     validate_task,
 )
-from cosmos_control.task_validation import (
-    IK_ORIENTATION_TOLERANCE,
-    IK_POSITION_TOLERANCE,
-    reach_bound,
-)
+from cosmos_description import load_robot
 from hypothesis import event, given, HealthCheck, settings, strategies as st
 import numpy as np
 import pinocchio as pin
@@ -79,7 +77,7 @@ def xyzw(R: np.ndarray) -> list:
 def test_valid_contact_task_is_accepted_and_decoded():
     task = validate_task(contact_fields(), DEFAULTS)
     assert isinstance(task, DecodedTask)
-    assert task.mode == 'contact'
+    assert task.mode is Mode.CONTACT and task.mode.label == 'contact'
     np.testing.assert_allclose(task.spec.Omega_tilde[:3, :3], np.diag([0.0, 0.0, 1.0]),
                                atol=1e-12)
     np.testing.assert_allclose(task.spec.Omega + task.spec.Omega_tilde, np.eye(6), atol=1e-12)
@@ -92,9 +90,24 @@ def test_valid_contact_task_is_accepted_and_decoded():
 
 
 def test_modes_are_the_message_constants():
-    assert MODES == {0: 'free_motion', 1: 'impact_transition', 2: 'contact'}
-    for code, name in MODES.items():
-        assert validate_task(contact_fields(mode=code)).mode == name
+    assert [(int(mode), mode.label) for mode in TASK_MODES] == [
+        (0, 'free_motion'), (1, 'impact_transition'), (2, 'contact')]
+    for mode in TASK_MODES:
+        assert validate_task(contact_fields(mode=int(mode))).mode is mode
+
+
+def test_mode_error_and_decoded_task_mode_read_as_before():
+    """The mode error text is the one MODES gave; a DecodedTask keeps its mode a Mode."""
+    assert rejection(contact_fields(mode=7)) == (
+        'task_spec.mode = 7: must be one of [0, 1, 2] (free_motion, impact_transition, '
+        'contact)')
+    task = validate_task(contact_fields())
+    assert f'task specification 3 accepted: {task.mode}' == \
+        'task specification 3 accepted: contact'
+    by_label = dataclasses.replace(task, mode='free_motion')
+    assert by_label.mode is Mode.FREE_MOTION
+    with pytest.raises(ValueError, match='approach'):
+        dataclasses.replace(task, mode=Mode.APPROACH)
 
 
 def test_gains_are_ignored_unless_used():
@@ -227,65 +240,7 @@ def test_model_checks_need_model_q_and_limits(osm):
         validate_task(contact_fields(), DEFAULTS, osm, np.zeros(5))
 
 
-# ------------------------------------------------------------------------ peak speed
-
-def integrated_peak_speed(d: float, kp: float, kv: float) -> float:
-    """Integrate xdd = -kv xd - kp (x - d) from rest (RK4) past the speed maximum."""
-    fastest = max(math.sqrt(kp), kv)
-    dt = 2e-4 / fastest
-    x, v, v_max = 0.0, 0.0, 0.0
-
-    def f(x, v):
-        return v, -kv * v - kp * (x - d)
-
-    while True:
-        k1 = f(x, v)
-        k2 = f(x + 0.5 * dt * k1[0], v + 0.5 * dt * k1[1])
-        k3 = f(x + 0.5 * dt * k2[0], v + 0.5 * dt * k2[1])
-        k4 = f(x + dt * k3[0], v + dt * k3[1])
-        x += dt / 6.0 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-        v += dt / 6.0 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
-        v_max = max(v_max, v)
-        if v < (1.0 - 1e-3) * v_max:     # v has a single maximum from rest
-            return v_max
-
-
-@pytest.mark.parametrize('zeta', [0.0, 0.05, 0.3, 0.7, 0.999, 1.0 - 1e-8, 1.0, 1.0 + 1e-8,
-                                  1.001, 1.5, 4.0, 20.0])
-@pytest.mark.parametrize('kp', [4.0, 400.0])
-def test_peak_speed_matches_the_integrated_eq_9_servo(kp, zeta):
-    kv = 2.0 * zeta * math.sqrt(kp)
-    if kv == 0.0:          # undamped: the formula's limit, d omega_n
-        assert peak_speed(0.3, kp, 1e-12) == pytest.approx(0.3 * math.sqrt(kp), rel=1e-9)
-        return
-    expected = integrated_peak_speed(0.3, kp, kv)
-    assert peak_speed(0.3, kp, kv) == pytest.approx(expected, rel=1e-6)
-
-
-def test_peak_speed_closed_forms():
-    # critically damped: d sqrt(kp) / e; the default gains are critically damped
-    assert peak_speed(0.1, 400.0, 40.0) == pytest.approx(0.1 * 20.0 / math.e, rel=1e-12)
-    # strongly over-damped: the slow pole, v -> d kp / kv
-    assert peak_speed(0.1, 1.0, 1e4) == pytest.approx(0.1 * 1.0 / 1e4, rel=1e-6)
-    # continuous across zeta = 1 and linear in d
-    assert peak_speed(1.0, 400.0, 40.0 * (1 - 1e-6)) == pytest.approx(20.0 / math.e, rel=1e-5)
-    assert peak_speed(1.0, 400.0, 40.0 * (1 + 1e-6)) == pytest.approx(20.0 / math.e, rel=1e-5)
-    assert peak_speed(0.0, 400.0, 40.0) == 0.0
-
-
-@pytest.mark.parametrize('args, field', [((-1.0, 1.0, 1.0), 'distance'),
-                                         ((1.0, 0.0, 1.0), 'kp'), ((1.0, 1.0, NAN), 'kv')])
-def test_peak_speed_rejects_bad_arguments(args, field):
-    with pytest.raises(ValueError, match=field):
-        peak_speed(*args)
-
-
 # ---------------------------------------------------------- reachability and speed
-
-@pytest.fixture(scope='module')
-def limits_of(osm):
-    return osm.model.lowerPositionLimit.copy(), osm.model.upperPositionLimit.copy()
-
 
 def hold_fields(osm, q, **changes) -> dict:
     """Return a free-motion task holding the pose at q, with ``changes`` applied."""
@@ -297,34 +252,17 @@ def hold_fields(osm, q, **changes) -> dict:
     return fields
 
 
-Q0 = np.array([0.0, 0.5301, -3.2017, 0.0, -0.47, math.pi])
+Q0 = load_robot().home_q  # the description's home pose
 
 
-def test_ik_reaches_random_in_limit_poses_from_nearby(osm, limits_of, rng):
+def test_targets_the_ik_reaches_from_nearby_are_accepted(osm, limits_of, rng):
+    """The targets of test_kinematics' nearby-seed test, through validate_task."""
     lower, upper = limits_of
     for _ in range(60):
         q_target = rng.uniform(lower, upper)
-        position, rotation = osm.contact_pose(q_target)
         q = np.clip(q_target + rng.uniform(-0.3, 0.3, 6), lower, upper)
-        result = inverse_kinematics(osm, q, position, rotation)
-        assert result.converged, (q_target, result)
-        assert np.all(result.q >= lower) and np.all(result.q <= upper)
-        p, R = osm.contact_pose(result.q)
-        assert np.linalg.norm(p - position) < IK_POSITION_TOLERANCE
-        assert np.linalg.norm(pin.log3(R @ rotation.T)) < IK_ORIENTATION_TOLERANCE
         # the same target through validate_task (speed check out of the way)
         validate_task(hold_fields(osm, q_target), NO_SPEED_LIMIT, osm, q)
-
-
-def test_ik_mostly_reaches_random_poses_from_unrelated_configurations(osm, limits_of, rng):
-    """Far from the start several IK branches compete; the extra seeds find most."""
-    lower, upper = limits_of
-    found = 0
-    for _ in range(60):
-        position, rotation = osm.contact_pose(rng.uniform(lower, upper))
-        found += inverse_kinematics(osm, rng.uniform(lower, upper), position,
-                                    rotation).converged
-    assert found >= 51, found        # measured 90 % on 300 such targets
 
 
 def test_point_2_m_away_is_refused(osm):
@@ -580,18 +518,6 @@ def over(values, limit):
     return magnitude > limit
 
 
-def sampled_growth(kp, kv, T, steps=2000):
-    """Return how much the unit-mass eq. 9 loop, sampled with a held command, grows."""
-    x, v, size = (0.0, 1.0, 1.0) if kp is None else (1.0, 0.0, 1.0)
-    for _ in range(steps):
-        u = -(kp or 0.0) * x - kv * v
-        x, v = x + T * v + 0.5 * T * T * u, v + T * u
-        size = abs(v) if kp is None else math.hypot(x, v * T)   # damping only: the speed
-        if size > 1e6:
-            break
-    return size
-
-
 def oracle(fields, limits):
     """
     Return (invalid paths, borderline) for a fields dict, from the specification alone.
@@ -681,7 +607,7 @@ def test_property_field_checks_agree_with_the_oracle(fields, limits):
         return
     assert not bad or borderline, f'accepted although {sorted(bad)} are invalid'
     assert isinstance(task, DecodedTask)
-    assert task.mode == MODES[fields['mode']]
+    assert task.mode is Mode(int(fields['mode']))
     np.testing.assert_array_equal(task.position_d, np.asarray(fields['position_d'], float))
     np.testing.assert_allclose(task.spec.Omega + task.spec.Omega_tilde, np.eye(6),
                                atol=1e-12)
@@ -760,19 +686,6 @@ def test_property_first_target_reachability_and_speed(osm, seed, dq, mode, force
     assert not (far and distance > 2.0), 'accepted a target 3 m above the workspace'
 
 
-@pytest.mark.parametrize('kp,kv,period', [(400.0, 40.0, 0.005), (40000.0, 4000.0, 0.005),
-                                          (4000.0, 126.0, 0.001), (1e4, 100.0, 0.005),
-                                          (100.0, 300.0, 0.005), (100.0, 420.0, 0.005)])
-def test_sampled_servo_radius_predicts_the_simulated_loop(kp, kv, period):
-    from cosmos_control import sampled_servo_radius
-    radius = sampled_servo_radius(kp, kv, period)
-    growth = sampled_growth(kp, kv, period, steps=400)
-    assert (radius < 1.0) == (growth < 1.0), (radius, growth)
-    # after 400 steps the state has the size radius^400 up to a constant factor
-    if 1e-12 < growth < 1e6:
-        assert abs(math.log(growth) / 400 - math.log(radius)) < 0.02
-
-
 def test_gains_the_sampled_servo_cannot_stabilise_are_refused():
     gains = dict.fromkeys(GAIN_FIELDS, 2.0)
     gains.update(kp_position=40000.0, kv_position=4000.0)   # 100 x the servo's defaults
@@ -817,7 +730,7 @@ def test_a_duration_bounds_the_motion_and_its_end_must_be_reachable(osm):
         assert 'task_spec.twist_duration_s' in text and '>= 0 (0: for ever)' in text, text
     # with the gains of a task it stays allowed (it is no force design)
     validate_task(contact_fields(use_gains=True, twist_duration_s=2.0))
-    q = np.array([0.0, 0.5301, -3.2017, 0.0, -0.47, math.pi])
+    q = Q0
     p, R = osm.contact_pose(q)
     free = {'mode': 0, 'force_frame': [0, 0, 0, 1.0], 'sigma_f': [1, 1, 1],
             'moment_frame': [0, 0, 0, 1.0], 'sigma_r': [1, 1, 1], 'position_d': p,

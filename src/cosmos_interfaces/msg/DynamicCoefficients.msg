@@ -1,6 +1,7 @@
 # Configuration-dependent dynamic coefficients of eq. 10, 11, 14, computed by the high-level
-# processor (dynamics node) for one configuration q, plus the decoded task (section 5).
-# Matrices are flattened row-major. Frames: R0 for J0, Lambda0, Omega, the tip pose.
+# processor (dynamics node) for one configuration q, with the decoded task and the gains in
+# force (section 5): everything a servo uses, and nothing else. Matrices are flattened
+# row-major. Frames: R0 for J0, Lambda0, Omega, the tip pose and the task.
 std_msgs/Header header        # stamp: the sim time of the joint state q was taken from
 uint32 n                      # number of joints
 float64[] q                   # rad, the configuration these coefficients belong to
@@ -12,11 +13,19 @@ float64[] g                   # n, gravity joint torques g(q) (N m)
 geometry_msgs/Pose tip_pose   # contact frame pose in R0
 float64[] omega               # 6 x 6 Omega of eq. 3
 float64[] omega_tilde         # 6 x 6 Omega_tilde of eq. 4
-TaskSpec task                 # the task specification in force (already validated)
 uint32 task_revision          # increments each time a new specification is accepted
 
+# The task in force, decoded (eq. 9, 22); the whole specification is on /dynamics/task.
+uint8 mode                    # TaskSpec.MODE_*
+float64[] position_d          # 3, m: x_d when the specification took effect
+float64[] rotation_d          # 3 x 3: its orientation (R0 <- desired frame)
+float64[] twist_d             # 6, [v; omega] (m/s, rad/s): the reference moves on with it
+float64 twist_duration_s      # s the twist lasts, then the reference holds (0: for ever)
+float64[] accel_d             # 6, xddot_d of eq. 9 (m/s^2, rad/s^2)
+float64[] wrench_d            # 6, F_d of eq. 22 [f; m] (N, N m), applied to the environment
+
 # The gains in force for this update (eq. 9, 16, 18, 22), chosen by the dynamics node (its
-# parameters are the servos' gains): the task's own (task.use_gains), else the node's; the
+# parameters are the servos' gains): the task's own (use_gains), else the node's; the
 # force gains K_f, K_vf designed from eq. 19-21 at THIS configuration unless fixed. 3 x 3
 # matrices row-major in R0; the servos apply them along Omega_tilde only.
 float64 kp_position           # 1/s^2, k_p of eq. 9, translation

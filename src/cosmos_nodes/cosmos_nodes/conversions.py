@@ -10,14 +10,15 @@ import array
 from dataclasses import dataclass
 from typing import Optional
 
-# DecodedTask, MODES and the gain names live in the library; re-exported for existing users.
+# DecodedTask and the gain names live in the library; re-exported for existing users.
 from cosmos_control import (  # noqa: F401
     DecodedTask,
     GAIN_FIELDS,
     GainsInForce,
-    MODES,
+    Mode,
     OperationalSpaceModel,
     POSITIVE_GAINS,
+    TASK_MODES,
     TaskLimits,
     validate_task,
 )
@@ -109,13 +110,14 @@ def _doubles(values) -> array.array:
     return array.array('d', np.ascontiguousarray(values, dtype=float).tobytes())
 
 
-def coefficients_to_msg(coeffs, task_msg: TaskSpec, Omega, Omega_tilde, revision: int,
+def coefficients_to_msg(coeffs, task: DecodedTask, Omega, Omega_tilde, revision: int,
                         stamp, gains: GainsInForce,
                         out: Optional[DynamicCoefficients] = None) -> DynamicCoefficients:
     """
     Fill a DynamicCoefficients (``out``, refilled in place, or a new one) and return it.
 
-    ``gains``: the gains in force (cosmos_control.resolve_gains), with their design.
+    ``task``: the specification in force, decoded (validate_task); ``gains``: the gains in
+    force (cosmos_control.resolve_gains), with their design.
 
     Refilling one message saves building its nested messages (TaskSpec, Pose, Header) at
     every update, which cost more than the rest of the conversion (scripts/benchmark).
@@ -136,8 +138,14 @@ def coefficients_to_msg(coeffs, task_msg: TaskSpec, Omega, Omega_tilde, revision
     rotation_to_quaternion_msg(coeffs.rotation, msg.tip_pose.orientation)
     msg.omega = _doubles(Omega)
     msg.omega_tilde = _doubles(Omega_tilde)
-    msg.task = task_msg
     msg.task_revision = int(revision)
+    msg.mode = int(task.mode)
+    msg.position_d = _doubles(task.position_d)
+    msg.rotation_d = _doubles(task.rotation_d)
+    msg.twist_d = _doubles(task.twist_d)
+    msg.twist_duration_s = float(task.twist_duration_s)
+    msg.accel_d = _doubles(task.accel_d)
+    msg.wrench_d = _doubles(task.wrench_d)
     for name in SCALAR_GAINS:
         setattr(msg, name, getattr(gains, name))
     for field, name in MATRIX_GAINS.items():
@@ -178,14 +186,14 @@ class SerializedCoefficients:
     A DynamicCoefficients received raw, read from its bytes (cosmos_nodes.cdr).
 
     Has the attributes coefficients_from_msg and the servos use: header.stamp, n, the
-    float64 arrays (read-only numpy views into the bytes) and task_revision; ``task`` (the
-    TaskSpec) is deserialized only when asked for, i.e. when the revision changes. Reading
-    costs about a sixth of rclpy's deserialization, which builds every nested message.
+    float64 arrays (read-only numpy views into the bytes), the task's scalars and
+    task_revision.
     """
 
     ARRAYS = ('q', 'j0', 'lambda0', 'b_tilde', 'c_tilde', 'g', 'omega', 'omega_tilde',
+              'position_d', 'rotation_d', 'twist_d', 'accel_d', 'wrench_d',
               'k_f', 'k_vf', 'k_m', 'k_vm')
-    SCALARS = ('n', 'task_revision') + SCALAR_GAINS
+    SCALARS = ('n', 'task_revision', 'mode', 'twist_duration_s') + SCALAR_GAINS
     _layout = None
 
     def __init__(self, data: bytes) -> None:
@@ -200,14 +208,6 @@ class SerializedCoefficients:
                                      fields['header.stamp.nanosec']))
         for name in self.SCALARS + self.ARRAYS:
             setattr(self, name, fields[name])
-        self._task = None
-
-    @property
-    def task(self) -> TaskSpec:
-        if self._task is None:
-            from rclpy.serialization import deserialize_message
-            self._task = deserialize_message(self.data, DynamicCoefficients).task
-        return self._task
 
 
 @dataclass
@@ -223,6 +223,41 @@ class CoefficientArrays:
     Omega: np.ndarray
     Omega_tilde: np.ndarray
     gains: GainsInForce
+
+
+@dataclass(frozen=True)
+class ServoTask:
+    """The task a servo follows, as the coefficients carry it (R0, SI; eq. 9, 22)."""
+
+    revision: int
+    mode: Mode
+    position_d: np.ndarray       # (3,) m
+    rotation_d: np.ndarray       # (3, 3)
+    twist_d: np.ndarray          # (6,)
+    twist_duration_s: float      # s (0: for ever)
+    accel_d: np.ndarray          # (6,)
+    wrench_d: np.ndarray         # (6,) F_d, N and N m
+
+
+def task_from_msg(msg) -> ServoTask:
+    """Return the decoded task a DynamicCoefficients carries; ValueError names the field."""
+    shapes = {'position_d': (3,), 'rotation_d': (3, 3), 'twist_d': (6,), 'accel_d': (6,),
+              'wrench_d': (6,)}
+    arrays = {}
+    for field, shape in shapes.items():
+        values = _finite(f'coefficients.{field}', getattr(msg, field))
+        if values.size != int(np.prod(shape)):
+            raise ValueError(f'coefficients.{field} has {values.size} values: expected '
+                             f'{int(np.prod(shape))}')
+        arrays[field] = values.reshape(shape)
+    mode = int(msg.mode)
+    if mode not in TASK_MODES:
+        raise ValueError(f'coefficients.mode = {mode}: must be one of '
+                         f'{[int(m) for m in TASK_MODES]}')
+    duration = float(msg.twist_duration_s)
+    if not (np.isfinite(duration) and duration >= 0.0):
+        raise ValueError(f'coefficients.twist_duration_s = {duration}: must be finite, >= 0')
+    return ServoTask(int(msg.task_revision), Mode(mode), twist_duration_s=duration, **arrays)
 
 
 def coefficients_from_msg(msg: DynamicCoefficients, n_expected: int) -> CoefficientArrays:
@@ -254,13 +289,3 @@ def coefficients_from_msg(msg: DynamicCoefficients, n_expected: int) -> Coeffici
     return CoefficientArrays(arrays['q'], arrays['j0'], arrays['lambda0'], arrays['b_tilde'],
                              arrays['c_tilde'], arrays['g'], arrays['omega'],
                              arrays['omega_tilde'], gains)
-
-
-def joint_vector(msg, field: str, names, values) -> np.ndarray:
-    """Check a JointState's names/order and one array field; return it as numpy."""
-    if list(msg.name) != list(names):
-        raise ValueError(f'joint_states.name = {list(msg.name)}: expected {list(names)}')
-    array = np.asarray(values, dtype=float)
-    if array.shape != (len(names),):
-        raise ValueError(f'joint_states.{field} has {array.size} values: expected {len(names)}')
-    return _finite(f'joint_states.{field}', array)

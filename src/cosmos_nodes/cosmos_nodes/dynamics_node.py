@@ -6,8 +6,8 @@ it computes the configuration-dependent coefficients J0, Lambda0, B_tilde, C_til
 contact-frame pose for the latest joint state (eq. 10, 11, 12, 14) and decodes the current
 task specification into Omega and Omega_tilde (eq. 3, 4: 'run time program decoding').
 In lockstep the servos use the coefficients of tick k from tick k + 1 on
-(common.coefficients_due), so this node works beside a tick's chain, not in it; it reads
-/joint_states keeping two samples (common.DYNAMICS_JOINT_QOS), since tick k + 1 may then
+(lockstep.coefficients_due), so this node works beside a tick's chain, not in it; it reads
+/joint_states keeping two samples (topics.DYNAMICS_JOINT_QOS), since tick k + 1 may then
 arrive before it has taken tick k.
 
 Task specifications are checked as a whole (cosmos_control.validate_task: numbers, frames,
@@ -17,7 +17,7 @@ for the speed limits) against the latest joint state before any part takes effec
 decision is published on /dynamics/task_status (accepted or rejected, with the reason naming
 field, value and limit) and a rejected one leaves the previous specification in force.
 
-Safety (README 'Safety'): while the simulator holds (/safety/state) the task in force is a
+Safety (docs/safety.md): while the simulator holds (/safety/state) the task in force is a
 free-motion hold of the current pose, renewed every update, and user specifications are
 refused; after /safety/reset that hold stays in force until a new specification arrives, so
 nothing resumes motion by itself. Near a singularity (Lambda0's inverse clamped, eq. 12) the
@@ -26,7 +26,10 @@ exception in a callback request the hold.
 
 Subscribes: /joint_states (sensor_msgs/JointState), /task_spec (cosmos_interfaces/TaskSpec),
             /safety/state (diagnostic_msgs/DiagnosticStatus).
-Publishes:  /dynamics/coefficients (cosmos_interfaces/DynamicCoefficients),
+Publishes:  /dynamics/coefficients (cosmos_interfaces/DynamicCoefficients: the coefficients,
+            the decoded task and the gains in force, what a servo uses),
+            /dynamics/task (cosmos_interfaces/TaskSpec, latched: the specification in force,
+            on every change),
             /dynamics/task_status (diagnostic_msgs/DiagnosticStatus: OK accepted / WARN
             rejected; values: revision, stamp of the specification; a specification sent
             again with the same non-zero stamp gets the same decision again and is not
@@ -38,23 +41,24 @@ from __future__ import annotations
 from collections import OrderedDict
 
 from cosmos_control import (check_sampled_gains, commanded_force, DEFAULT_FORCE_DESIGN,
-                            DEFAULT_GAINS, design_omega_n, FORCE_GAIN_MODES, load_model,
-                            OperationalSpaceModel, resolve_gains, SampleMonitor, TaskLimits)
+                            DEFAULT_GAINS, design_omega_n, FORCE_GAIN_MODES, Mode,
+                            OperationalSpaceModel, resolve_gains, TaskLimits)
+from cosmos_description import load_robot
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
-from cosmos_nodes.common import (check_rates, CONTROL_QOS, decimation, declare_parameters,
-                                 DYNAMICS_JOINT_QOS, guarded, HoldRequester, in_range,
-                                 joint_state_problem, model_specs, non_negative, one_of,
-                                 ParameterError, ParamSpec, period_ns, positive, ReadyLine,
-                                 SAFETY_STATE_QOS, SAFETY_STATE_TOPIC, shared_rate_specs,
-                                 stamp_to_ns, Status, STATUS_QOS, TASK_READER_QOS, tick_of)
 from cosmos_nodes.conversions import coefficients_to_msg, decode_task, hold_task_msg
+from cosmos_nodes.diagnostics import Status
+from cosmos_nodes.lockstep import decimation, stamp_to_ns, tick_of, TickAnswers
+from cosmos_nodes.node import CosmosNode
+from cosmos_nodes.parameters import (check_rates, input_safety_spec, model_specs, non_negative,
+                                     one_of, ParameterError, ParamSpec, positive)
+from cosmos_nodes.runtime import run_node
+from cosmos_nodes.samples import joint_state_problem
 from cosmos_nodes.timing import TickRecorder
+from cosmos_nodes.topics import (CONTROL_QOS, DYNAMICS_JOINT_QOS, SAFETY_STATE_QOS,
+                                 SAFETY_STATE_TOPIC, STATUS_QOS, TASK_QOS, TASK_READER_QOS)
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 import numpy as np
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
-
-LOCKED_JOINTS = ('finger_load_cell_x', 'finger_load_cell_y', 'finger_load_cell_z')
 
 GAIN_DESCRIPTIONS = {
     'kp_position': ('k_p of eq. 9, translation, 1/s^2.', positive),
@@ -87,12 +91,14 @@ def gain_specs() -> list:
     """Return the servo gains and the force design (cosmos_control.gains: defaults, rule)."""
     specs = [ParamSpec(name, DEFAULT_GAINS[name], *GAIN_DESCRIPTIONS[name])
              for name in DEFAULT_GAINS]
+    specs.append(ParamSpec('finger_stiffness', load_robot().finger_stiffness,
+                           DESIGN_DESCRIPTIONS['finger_stiffness'], positive))
     specs.append(ParamSpec('force_gains', 'designed', 'designed: K_f and K_vf from eq. 19-21 '
                            'along each force axis at the current configuration; fixed: k_f '
                            'and k_vf.', one_of(*FORCE_GAIN_MODES)))
     specs += [ParamSpec(name, DEFAULT_FORCE_DESIGN[name], DESIGN_DESCRIPTIONS[name],
                         non_negative if name == 'force_accel_limit_mps2' else positive)
-              for name in DEFAULT_FORCE_DESIGN]
+              for name in DEFAULT_FORCE_DESIGN if name != 'finger_stiffness']
     return specs
 
 
@@ -124,19 +130,12 @@ def describe_gains(gains) -> str:
             f'{d.omega_design:.4g} rad/s, zeta {d.zeta:g}): {axes}')
 
 
-class DynamicsNode(Node):
+class DynamicsNode(CosmosNode):
     """High-level processor: dynamic coefficients and task decoding."""
 
     def __init__(self, **node_options):
-        super().__init__('dynamics', **node_options)
-        self.status = Status(self)
-        self.ready = ReadyLine(self)
-        specs = shared_rate_specs() + model_specs() + [
-            ParamSpec('locked_joints', list(LOCKED_JOINTS),
-                      'URDF joints held at zero in the controller model (the finger load '
-                      'cells: the controller treats the finger as rigid).', None, True),
-            ParamSpec('max_bad_samples', 5, 'Bad joint states in a row that mean hold.',
-                      in_range(1, 1000)),
+        specs = model_specs() + [
+            input_safety_spec(),
             ParamSpec('max_force_n', 50.0, 'Largest |force| of a task wrench_d, N.', positive),
             ParamSpec('max_moment_nm', 5.0, 'Largest |moment| of a task wrench_d, N m.',
                       positive),
@@ -146,10 +145,10 @@ class DynamicsNode(Node):
             ParamSpec('singularity_warning', 0.02, 'The status warns of a singularity while '
                       'the smallest singular value of J0 is below this.', positive),
         ] + gain_specs()
-        self.params = declare_parameters(self, specs, on_change=self._on_params,
-                                         cross_check=check_gains)
-        model = load_model(self.params['urdf_path'], locked_joints=self.params['locked_joints'])
-        self.osm = OperationalSpaceModel(model, frame=self.params['contact_frame'])
+        super().__init__('dynamics', specs, on_change=self._on_params, cross_check=check_gains,
+                         **node_options)
+        self.osm = OperationalSpaceModel(self.load_model(self.params['urdf_path']),
+                                         frame=self.params['contact_frame'])
         self._on_params({})
 
         self.task_msg = None          # TaskSpec in force (validated)
@@ -158,28 +157,23 @@ class DynamicsNode(Node):
         self.revision = 0
         self.decided = OrderedDict()  # stamp (ns, not 0) -> its decision (DiagnosticStatus)
         self.last_tick = None         # tick of the latest coefficients
-        self.last_seen_tick = None    # tick of the latest joint state
-        self.last_msg = None
+        self.ticks = TickAnswers()    # the answer to a re-sent tick: the latest coefficients
         self.out_msg = DynamicCoefficients()
-        self.timing = TickRecorder.from_environment(self.get_name())   # benchmark only
         self.holding = False
         self.joint_msg = None
         self.singular = False
         self.gains_to_log = None      # an accepted user specification's revision
-        self.holds = HoldRequester(self, self.status)
-        self.monitor = SampleMonitor('/joint_states', self.params['max_bad_samples'])
+        self.monitor = self.monitor_of('/joint_states')
         self.pub = self.create_publisher(DynamicCoefficients, '/dynamics/coefficients',
                                          CONTROL_QOS)
+        self.pub_task = self.create_publisher(TaskSpec, '/dynamics/task', TASK_QOS)
         self.pub_task_status = self.create_publisher(DiagnosticStatus, '/dynamics/task_status',
                                                      STATUS_QOS)
         self.create_subscription(DiagnosticStatus, SAFETY_STATE_TOPIC,
-                                 guarded(self, self.status, self.on_safety_state),
-                                 SAFETY_STATE_QOS)
-        self.create_subscription(JointState, '/joint_states',
-                                 guarded(self, self.status, self.on_joint_state),
+                                 self.guard(self.on_safety_state), SAFETY_STATE_QOS)
+        self.create_subscription(JointState, '/joint_states', self.guard(self.on_joint_state),
                                  DYNAMICS_JOINT_QOS)
-        self.create_subscription(TaskSpec, '/task_spec',
-                                 guarded(self, self.status, self.on_task_spec),
+        self.create_subscription(TaskSpec, '/task_spec', self.guard(self.on_task_spec),
                                  TASK_READER_QOS)
         self.status.report(Status.OK, 'waiting for joint states')
         self.get_logger().info(
@@ -188,11 +182,6 @@ class DynamicsNode(Node):
 
     def _on_params(self, changed) -> None:
         self.decimation = decimation(self.params)
-        self.period_ns = period_ns(self.params)
-
-    def on_callback_error(self, err: Exception) -> None:
-        """Request the hold after an exception in a callback (guarded)."""
-        self.holds.request(f'exception in a callback: {err!r}')
 
     def on_safety_state(self, msg: DiagnosticStatus) -> None:
         holding = any(kv.key == 'state' and kv.value == 'hold' for kv in msg.values)
@@ -204,7 +193,7 @@ class DynamicsNode(Node):
     def task_decision(self, msg: TaskSpec, accepted: bool, text: str) -> None:
         status = DiagnosticStatus(
             level=DiagnosticStatus.OK if accepted else DiagnosticStatus.WARN,
-            name=self.get_name(), message=text, hardware_id='puma560')
+            name=self.get_name(), message=text, hardware_id=self.robot.name)
         stamp = stamp_to_ns(msg.header.stamp)
         status.values = [KeyValue(key='revision', value=str(self.revision)),
                          KeyValue(key='stamp', value=str(stamp))]
@@ -243,10 +232,13 @@ class DynamicsNode(Node):
         self.task_decision(msg, False, reason)
 
     def accept(self, msg: TaskSpec, task, log: bool = True) -> None:
+        """Put ``task`` in force; ``log``: a user's (decided and logged)."""
         # the force step this task asks for starts from what the one before commanded
         self.force_before = commanded_force(self.task)
         self.task_msg, self.task = msg, task
         self.revision += 1
+        if log or not self.holding:
+            self.pub_task.publish(msg)      # the hold's renewals during a hold are not sent
         text = f'task specification {self.revision} accepted: {task.mode}'
         if log:
             self.gains_to_log = self.revision     # at its first update (gains_in_force)
@@ -256,22 +248,20 @@ class DynamicsNode(Node):
             self.task_decision(msg, True, text)
 
     def on_joint_state(self, msg: JointState) -> None:
-        problem = joint_state_problem(msg, self.joint_msg)
+        problem = joint_state_problem(msg, self.joint_msg, self.joint_names)
         if problem is not None:
-            return self.holds.drop(self.monitor, problem, '/joint_states')
+            return self.drop(self.monitor, problem, '/joint_states')
         self.monitor.good()
         self.joint_msg = msg
         tick = tick_of(msg.header.stamp, self.period_ns)
         due = tick % self.decimation == 0 if self.params['lockstep'] else (
             self.last_tick is None or tick - self.last_tick >= self.decimation)
-        resent = tick == self.last_seen_tick
-        self.last_seen_tick = tick
-        if resent:
+        if self.ticks.see(tick):
             # The simulator re-sent a tick nobody answered (it may be a tick between two
             # updates): a subscriber may have missed our coefficients (e.g. it started
             # late), so send the latest again.
-            if self.last_msg is not None:
-                self.pub.publish(self.last_msg)
+            if self.ticks.answer is not None:
+                self.pub.publish(self.ticks.answer)
             return
         if not due:
             return
@@ -285,7 +275,7 @@ class DynamicsNode(Node):
         self.watch_singularity(coeffs, tick)
         self.last_tick = tick
         spec = self.task.spec
-        if self.task.mode == 'free_motion':
+        if self.task.mode is Mode.FREE_MOTION:
             Omega, Omega_tilde = np.eye(6), np.zeros((6, 6))
         else:
             Omega, Omega_tilde = spec.Omega, spec.Omega_tilde
@@ -295,11 +285,11 @@ class DynamicsNode(Node):
             self.gains_to_log = None
             self.get_logger().info(f'task specification {self.revision}: '
                                    f'{describe_gains(gains)}')
-        # One message refilled at every update (last_msg is always the latest).
-        self.last_msg = coefficients_to_msg(coeffs, self.task_msg, Omega, Omega_tilde,
-                                            self.revision, msg.header.stamp, gains,
-                                            self.out_msg)
-        self.pub.publish(self.last_msg)
+        # One message refilled at every update (the answer kept is always the latest).
+        out = coefficients_to_msg(coeffs, self.task, Omega, Omega_tilde, self.revision,
+                                  msg.header.stamp, gains, self.out_msg)
+        self.ticks.record(tick, out)
+        self.pub.publish(out)
         if not self.ready.done:
             self.ready(f'first coefficients published (tick {tick}; every {self.decimation} '
                        'ticks)')
@@ -322,7 +312,6 @@ class DynamicsNode(Node):
 
 
 def main(args=None):
-    from cosmos_nodes.common import run_node
     run_node(DynamicsNode, args)
 
 

@@ -2,8 +2,9 @@
 force_sensor: COSMOS sensor processing (low-level system, section 5).
 
 Raw readings -> the wrench F_s the finger tip applies to the environment, in R0 at the
-contact point: bias removal (the ~/tare service), low-pass filtering (cut-off
-cutoff_hz), frame transformation with the current configuration, and a force-rate estimate.
+contact point: bias removal (the ~/tare service), the sensor's sign, frame transformation
+with the current configuration, low-pass filtering (cut-off cutoff_hz) and a force-rate
+estimate: cosmos_control.SensingChain, the pure chain this node feeds.
 
 Sources (parameter 'source'):
   finger: /finger_sensor/raw, three load-cell forces r (N) in the `finger` frame, r = k_s *
@@ -19,42 +20,38 @@ Publishes:  /force_sensor/wrench, /force_sensor/wrench_rate (geometry_msgs/Wrenc
             subscriber), /diagnostics.
 Safety: a raw reading that is not finite, beyond the sensor's range (range_n, range_nm) or
 stamped before the last one, and a bad joint state, are dropped on arrival and counted (a
-re-sent tick once); max_bad_samples in a
-row or an exception in a callback request the safe hold (/safety/hold_request).
+re-sent tick once); max_bad_samples in a row or an exception in a callback request the safe
+hold (/safety/hold_request).
 Services:   ~/tare (std_srvs/Trigger): average the next tare_samples readings as the bias.
 """
 
 from __future__ import annotations
 
-from cosmos_control import load_model, OperationalSpaceModel, SampleMonitor
-from cosmos_control.sensing import BiasEstimator, ForceRateEstimator, LowPassFilter, wrench_to_base
-from cosmos_nodes.common import (check_rates, CONTROL_QOS, declare_parameters, guarded,
-                                 HoldRequester, in_range, joint_state_problem, model_specs, one_of,
-                                 ParamSpec, period_ns, positive, ReadyLine, run_node,
-                                 shared_rate_specs, stamp_to_ns, Status, tick_of)
+from cosmos_control import OperationalSpaceModel, SensingChain, SENSOR_SOURCES
 from cosmos_nodes.conversions import array_to_wrench, wrench_to_array
+from cosmos_nodes.diagnostics import Status
+from cosmos_nodes.lockstep import stamp_to_ns, tick_of, TickAnswers
+from cosmos_nodes.node import CosmosNode
+from cosmos_nodes.parameters import (check_rates, in_range, input_safety_spec, model_specs, one_of,
+                                     ParameterError, ParamSpec, positive)
+from cosmos_nodes.runtime import run_node
+from cosmos_nodes.samples import joint_state_problem
 from cosmos_nodes.timing import TickRecorder
+from cosmos_nodes.topics import CONTROL_QOS
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
-LOCKED_JOINTS = ('finger_load_cell_x', 'finger_load_cell_y', 'finger_load_cell_z')
-SENSOR_FRAMES = {'finger': 'finger', 'wrist': 'wrist_ft_sensor'}
 
-
-class ForceSensorNode(Node):
+class ForceSensorNode(CosmosNode):
     """Raw sensor readings to the applied wrench in R0."""
 
     def __init__(self):
-        super().__init__('force_sensor')
-        self.status = Status(self)
-        self.ready = ReadyLine(self)
-        specs = shared_rate_specs() + model_specs() + [
+        specs = model_specs() + [
             ParamSpec('source', 'finger', "Which sensor feeds the controller: 'finger' (three "
                       "load cells, forces only) or 'wrist' (six-axis force wrist).",
-                      one_of('finger', 'wrist')),
+                      one_of(*SENSOR_SOURCES)),
             ParamSpec('cutoff_hz', 60.0, 'Low-pass cut-off of the wrench, Hz (below Nyquist of '
                       'servo_rate_hz).', positive),
             ParamSpec('rate_cutoff_hz', 30.0, 'Cut-off of the force-rate estimate, Hz.',
@@ -64,40 +61,37 @@ class ForceSensorNode(Node):
             ParamSpec('range_n', 200.0, 'Sensor range: a raw force component beyond it is a '
                       'bad reading, N.', positive),
             ParamSpec('range_nm', 20.0, 'Sensor range for moments (wrist), N m.', positive),
-            ParamSpec('max_bad_samples', 5, 'Bad readings or joint states in a row that mean '
-                      'hold.', in_range(1, 1000)),
+            input_safety_spec(),
         ]
-        self.params = declare_parameters(self, specs, on_change=self._on_params,
-                                         cross_check=self._cross_check)
-        model = load_model(self.params['urdf_path'], locked_joints=LOCKED_JOINTS)
+        super().__init__('force_sensor', specs, on_change=self._on_params,
+                         cross_check=self._cross_check)
+        self.sensor_frames = self.robot.sensor_frames
+        model = self.load_model(self.params['urdf_path'])
         self.kinematics = OperationalSpaceModel(model, frame=self.params['contact_frame'])
         # every sensor frame is in the model (frame_poses names one that is not)
-        self.kinematics.frame_poses(np.zeros(model.nq), SENSOR_FRAMES.values())
-        self.bias = BiasEstimator(self.params['tare_samples'])
+        self.kinematics.frame_poses(np.zeros(model.nq), self.sensor_frames.values())
+        self.chain = None             # cosmos_control.SensingChain: tare, sign, frame, filters
         self._on_params({})
 
         self.raw = {'finger': None, 'wrist': None}
         self.readings = {'finger': None, 'wrist': None}    # checked raw[source] as arrays
         self.joint_msg = None
-        self.holds = HoldRequester(self, self.status)
-        self.monitor = SampleMonitor('force_sensor inputs', self.params['max_bad_samples'])
+        self.monitor = self.monitor_of('force_sensor inputs')
         self.bad_tick = None
-        self.last_tick = None
-        self.last_out = None
-        self.timing = TickRecorder.from_environment(self.get_name())   # benchmark only
+        self.ticks = TickAnswers()    # the wrench (and rate) of the tick answered
         # The two output messages are refilled every tick (publish() serializes at once;
-        # building a nested message costs more than filling it); last_out refers to them.
+        # building a nested message costs more than filling it); the answer refers to them.
         self.out_msgs = (WrenchStamped(), WrenchStamped())
         for out in self.out_msgs:
             out.header.frame_id = 'base_link'
         self.pub = self.create_publisher(WrenchStamped, '/force_sensor/wrench', CONTROL_QOS)
         self.pub_rate = self.create_publisher(WrenchStamped, '/force_sensor/wrench_rate',
                                               CONTROL_QOS)
-        g = lambda cb: guarded(self, self.status, cb)  # noqa: E731
-        self.raw_callbacks = {'finger': g(self.on_finger), 'wrist': g(self.on_wrist)}
+        self.raw_callbacks = {'finger': self.guard(self.on_finger),
+                              'wrist': self.guard(self.on_wrist)}
         self.raw_subscription = None
         self._subscribe_source()
-        self.create_subscription(JointState, '/joint_states', g(self.on_joint_state),
+        self.create_subscription(JointState, '/joint_states', self.guard(self.on_joint_state),
                                  CONTROL_QOS)
         self.create_service(Trigger, '~/tare', self.on_tare)
         self.status.report(Status.OK, f'source {self.params["source"]}')
@@ -107,17 +101,17 @@ class ForceSensorNode(Node):
         nyquist = values['servo_rate_hz'] / 2.0
         for name in ('cutoff_hz', 'rate_cutoff_hz'):
             if values[name] >= nyquist:
-                from cosmos_nodes.common import ParameterError
                 raise ParameterError(f"parameter '{name}' = {values[name]!r}: must be below "
                                      f'servo_rate_hz / 2 = {nyquist}')
 
     def _on_params(self, changed) -> None:
-        self.period_ns = period_ns(self.params)
-        dt = self.period_ns * 1e-9
-        self.filter = LowPassFilter(self.params['cutoff_hz'], dt, size=6)
-        self.rate = ForceRateEstimator(self.params['rate_cutoff_hz'], dt, size=6)
-        if 'source' in changed or 'tare_samples' in changed:
-            self.bias = BiasEstimator(self.params['tare_samples'])
+        p, dt = self.params, self.period_ns * 1e-9
+        if self.chain is None or 'source' in changed or 'tare_samples' in changed:
+            # a new sensor, or a new tare: the bias is taken afresh
+            self.chain = SensingChain(p['source'], p['cutoff_hz'], p['rate_cutoff_hz'], dt,
+                                      p['tare_samples'])
+        else:
+            self.chain.set_filters(p['cutoff_hz'], p['rate_cutoff_hz'], dt)
         if 'source' in changed:
             self._subscribe_source()
 
@@ -135,7 +129,7 @@ class ForceSensorNode(Node):
             WrenchStamped, f'/{source}_sensor/raw', self.raw_callbacks[source], CONTROL_QOS)
 
     def on_tare(self, request, response):
-        self.bias.start()
+        self.chain.tare()
         response.success = True
         response.message = (f'averaging the next {self.params["tare_samples"]} '
                             f'{self.params["source"]} readings as the bias')
@@ -168,50 +162,39 @@ class ForceSensorNode(Node):
         self.raw[source], self.readings[source] = msg, reading
         self.try_publish()
 
-    def on_callback_error(self, err: Exception) -> None:
-        """Request the hold after an exception in a callback (guarded)."""
-        self.holds.request(f'exception in a callback: {err!r}')
-
     def bad_sample(self, tick, problem: str) -> None:
         """Drop a bad input and count it once per tick; several in a row: hold."""
         if tick is not None and tick == self.bad_tick:
             return      # the same sample re-sent
         self.bad_tick = tick
-        self.holds.drop(self.monitor, problem)
+        self.drop(self.monitor, problem)
 
     def on_joint_state(self, msg: JointState) -> None:
-        problem = joint_state_problem(msg, self.joint_msg)
+        problem = joint_state_problem(msg, self.joint_msg, self.joint_names)
         if problem is not None:
             return self.bad_sample(None, f'/joint_states: {problem}')
         self.joint_msg = msg
-        self.try_publish(resend=True)
+        self.ticks.see(tick_of(msg.header.stamp, self.period_ns))
+        self.try_publish(trigger=True)
 
-    def try_publish(self, resend: bool = False) -> None:
-        """Publish F_s for the pending tick; resend: answer a repeated joint state again."""
+    def try_publish(self, trigger: bool = False) -> None:
+        """Publish F_s for the pending tick; trigger: answer a re-sent joint state again."""
         source = self.params['source']
         raw = self.raw[source]
         if raw is None or self.joint_msg is None:
             return
         tick = tick_of(self.joint_msg.header.stamp, self.period_ns)
-        if tick == self.last_tick:
-            if resend and self.last_out is not None and self.params['lockstep']:
-                for pub, out in zip((self.pub, self.pub_rate), self.last_out):
+        if not self.ticks.due(tick):
+            if trigger and self.params['lockstep']:
+                for pub, out in zip((self.pub, self.pub_rate), self.ticks.answer):
                     pub.publish(out)    # a re-sent tick: the same answer again
             return
         if self.params['lockstep'] and tick_of(raw.header.stamp, self.period_ns) != tick:
             return
-        reading = self.bias.update(self.readings[source])
         q = np.asarray(self.joint_msg.position, dtype=float)    # checked on arrival
         (p_sensor, R_sensor), (p_contact, _) = self.kinematics.frame_poses(
-            q, (SENSOR_FRAMES[source], self.kinematics.frame))
-        if source == 'finger':
-            applied_sensor = np.concatenate([-reading[:3], np.zeros(3)])
-        else:
-            applied_sensor = reading
-        F_s = wrench_to_base(R_sensor, p_sensor, p_contact, applied_sensor)
-        F_s = self.filter.update(F_s)
-        Fdot = self.rate.update(F_s)
-        self.last_tick = tick
+            q, (self.sensor_frames[source], self.kinematics.frame))
+        F_s, Fdot = self.chain.update(self.readings[source], R_sensor, p_sensor, p_contact)
         outs = []
         for pub, out, values in ((self.pub, self.out_msgs[0], F_s),
                                  (self.pub_rate, self.out_msgs[1], Fdot)):
@@ -221,7 +204,7 @@ class ForceSensorNode(Node):
             array_to_wrench(values, out.wrench)
             pub.publish(out)
             outs.append(out)
-        self.last_out = outs
+        self.ticks.record(tick, outs)
         if not self.ready.done:
             self.ready(f'first wrench published (tick {tick}; source {source}, low-pass '
                        f'{self.params["cutoff_hz"]:g} Hz)')

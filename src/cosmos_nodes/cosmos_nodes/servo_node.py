@@ -27,14 +27,14 @@ stamp of the first coefficients that carry it): x_d(t) = pose_d + twist_d t
 (cosmos_control.moving_reference), for twist_duration_s when it is given, so one
 specification describes a constant-velocity motion (and where it stops).
 
-Safety (README 'Safety'): every input is checked on arrival (names, sizes, finite values,
+Safety (docs/safety.md): every input is checked on arrival (names, sizes, finite values,
 stamps going backwards); a bad sample is dropped and counted. In lockstep the servo waits for
 the exact inputs of a tick: the wrench of that tick, and the coefficients of the last update
-tick before it (common.coefficients_due: the dynamics node is off the tick's critical
-path, as COSMOS's high-level processor was); when the simulator has re-sent the tick
-missing_input_resends times and an input is still missing, the tick is answered with the
-latest one (coefficients: the newest before the due ones) and the sample counts as
-missing: with the wrench as long as it is at most max_input_age_ticks old, with the
+tick before it (lockstep.coefficients_due: the dynamics node is off the tick's critical
+path, as COSMOS's high-level processor was; lockstep.choose_inputs); when the simulator has
+re-sent the tick missing_input_resends times and an input is still missing, the tick is
+answered with the latest one (coefficients: the newest before the due ones) and the sample
+counts as missing: with the wrench as long as it is at most max_input_age_ticks old, with the
 coefficients for coefficient_timeout_s (the high-level processor may be lost).
 max_bad_samples bad or missing samples in a row, an input older than its limit, or an
 exception in a callback make the servo request the safe hold on /safety/hold_request (the
@@ -51,33 +51,33 @@ from __future__ import annotations
 import collections
 
 from cosmos_control import control_laws as laws
-from cosmos_control import (ImpactTransition, load_model, moving_reference,
-                            OperationalSpaceModel, SampleMonitor)
+from cosmos_control import ImpactTransition, Mode, moving_reference, OperationalSpaceModel
 from cosmos_interfaces.msg import DynamicCoefficients
-from cosmos_nodes.common import (check_rates, COEFFICIENT_HISTORY, coefficients_due, CONTROL_QOS,
-                                 decimation, declare_parameters, guarded, HoldRequester, in_range,
-                                 JOINT_NAMES, joint_state_problem, model_specs, non_negative,
-                                 one_of, ParamSpec, period_ns, positive, ReadyLine, run_node,
-                                 shared_rate_specs, stamp_to_ns, Status, tick_of)
-from cosmos_nodes.conversions import (coefficients_from_msg, decode_task,
-                                      SerializedCoefficients, wrench_to_array)
+from cosmos_nodes.conversions import (coefficients_from_msg, SerializedCoefficients, task_from_msg,
+                                      wrench_to_array)
+from cosmos_nodes.diagnostics import Status
+from cosmos_nodes.lockstep import (choose_inputs, COEFFICIENT_HISTORY, decimation, stamp_to_ns,
+                                   tick_of, TickAnswers)
+from cosmos_nodes.node import CosmosNode
+from cosmos_nodes.parameters import (check_rates, in_range, input_safety_spec, model_specs,
+                                     non_negative, one_of, ParamSpec, positive)
+from cosmos_nodes.runtime import run_node
+from cosmos_nodes.samples import joint_state_problem
 from cosmos_nodes.timing import TickRecorder
+from cosmos_nodes.topics import CONTROL_QOS
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 #: block -> node name. The gains come with the coefficients (the dynamics node's parameters,
 #: the task's own, or designed from eq. 19-21: cosmos_control.resolve_gains).
 BLOCKS = {'translation': 'position_servo', 'rotation': 'orientation_servo'}
-LOCKED_JOINTS = ('finger_load_cell_x', 'finger_load_cell_y', 'finger_load_cell_z')
 
 
 def input_safety_specs() -> list:
-    """Parameters of the input checks (module docstring)."""
+    """Return the parameters of the input checks (module docstring)."""
     return [
-        ParamSpec('max_bad_samples', 5, 'Bad or missing samples of one input in a row that '
-                  'mean hold.', in_range(1, 1000)),
+        input_safety_spec(),
         ParamSpec('max_input_age_ticks', 4, 'Oldest wrench a tick may be answered with, '
                   'control ticks.', in_range(0, 1000)),
         ParamSpec('coefficient_timeout_s', 0.1, 'How long the last dynamic coefficients may '
@@ -92,16 +92,13 @@ def input_safety_specs() -> list:
     ]
 
 
-class ServoNode(Node):
+class ServoNode(CosmosNode):
     """One low-level processor: the translation or the rotation rows of eq. 17."""
 
     def __init__(self, block: str):
         name = BLOCKS[block]
-        super().__init__(name)
         self.block = block
-        self.status = Status(self)
-        self.ready = ReadyLine(self)
-        specs = shared_rate_specs() + model_specs() + [
+        specs = model_specs() + [
             ParamSpec('transition_duration_s', 0.05,
                       'Impact transition (eq. 18) lasts this long after contact is sensed, '
                       'then eq. 17 takes over; 0 keeps eq. 18 until the task changes.',
@@ -121,51 +118,46 @@ class ServoNode(Node):
                       'Add b_tilde + g (eq. 11, 14) to this contribution (exactly one servo).',
                       None, True),
         ] + input_safety_specs()
-        self.params = declare_parameters(self, specs, on_change=self._on_params,
-                                         cross_check=check_rates)
-        model = load_model(self.params['urdf_path'], locked_joints=LOCKED_JOINTS)
+        super().__init__(name, specs, on_change=self._on_params, cross_check=check_rates)
+        model = self.load_model(self.params['urdf_path'])
         self.kinematics = OperationalSpaceModel(model, frame=self.params['contact_frame'])
         self.n = model.nv
-        self._on_params({})
         self.transition = ImpactTransition(self.params['transition_duration_s'],
                                            self.params['contact_threshold_n'],
                                            self.params['impact_transition_control'],
                                            self.params['transition_end_speed_mps'])
+        self._on_params({})
 
         self.joint_msg = None
-        self.coeff_msg = None         # the latest coefficients
-        # The last few coefficients by tick: a servo answers tick k with those of
-        # coefficients_due(k), while those of tick k itself may already be here.
+        # The last few coefficients by tick, each with its arrays: a servo answers tick k
+        # with those of coefficients_due(k), while those of tick k itself may be here.
         self.coeff_history = collections.OrderedDict()
+        self.latest_coeffs = None     # the newest message (stamps must not go backwards)
         self.wrench_msg = None
         self.wrench_values = None     # wrench_msg as a (6,) array
-        self.holds = HoldRequester(self, self.status)
-        self.monitors = {k: SampleMonitor(k, self.params['max_bad_samples']) for k in (
+        self.monitors = {k: self.monitor_of(k) for k in (
             '/joint_states', '/dynamics/coefficients', '/force_sensor/wrench',
             '/force_sensor/wrench_rate')}
-        self.resends = (None, 0)      # (tick, re-sends of it seen)
+        self.ticks = TickAnswers()    # the torque of the tick answered, for its re-sends
         self.injected = -1            # fault_injection_exception_tick already raised for
         self.wrench_rate = np.zeros(6)
-        self.last_answered = None     # (tick, torque msg)
-        self.timing = TickRecorder.from_environment(name)   # benchmark only
         # The torque message is refilled every tick (publish() serializes at once; building
-        # a nested message costs three times more); last_answered refers to it.
+        # a nested message costs three times more); the answer kept refers to it.
         self.out_msg = JointState()
         self.out_msg.header.frame_id = name
-        self.out_msg.name = list(JOINT_NAMES)
-        self.task_revision = None
+        self.out_msg.name = list(self.joint_names)
+        self.task = None              # conversions.ServoTask in force
         self.task_start_ns = 0
 
         self.pub = self.create_publisher(JointState, f'/{name}/torque', CONTROL_QOS)
-        g = lambda cb: guarded(self, self.status, cb)  # noqa: E731
-        self.create_subscription(JointState, '/joint_states', g(self.on_joint_state),
+        self.create_subscription(JointState, '/joint_states', self.guard(self.on_joint_state),
                                  CONTROL_QOS)
         # Raw: read the arrays from the bytes (SerializedCoefficients) instead of letting
-        # rclpy build the whole message with its nested TaskSpec every time.
+        # rclpy build every array of the message each time (docs/performance.md).
         self.create_subscription(DynamicCoefficients, '/dynamics/coefficients',
-                                 g(self.on_coefficients), CONTROL_QOS, raw=True)
-        self.create_subscription(WrenchStamped, '/force_sensor/wrench', g(self.on_wrench),
-                                 CONTROL_QOS)
+                                 self.guard(self.on_coefficients), CONTROL_QOS, raw=True)
+        self.create_subscription(WrenchStamped, '/force_sensor/wrench',
+                                 self.guard(self.on_wrench), CONTROL_QOS)
         # The force rate only while this servo's rate gain (k_fdot / k_mdot, in the
         # coefficients) is not 0: a message less per tick, and the sensor publishes the
         # rate only while someone subscribes.
@@ -174,32 +166,26 @@ class ServoNode(Node):
 
     def _subscribe_rate(self) -> None:
         self.rate_subscription = self.create_subscription(
-            WrenchStamped, '/force_sensor/wrench_rate',
-            guarded(self, self.status, self.on_wrench_rate), CONTROL_QOS)
+            WrenchStamped, '/force_sensor/wrench_rate', self.guard(self.on_wrench_rate),
+            CONTROL_QOS)
 
     def _on_params(self, changed) -> None:
         self.decimation = decimation(self.params)
-        self.period_ns = period_ns(self.params)
-        if hasattr(self, 'transition'):
-            self.transition.duration = self.params['transition_duration_s']
-            self.transition.threshold = self.params['contact_threshold_n']
-            self.transition.enabled = self.params['impact_transition_control']
-            self.transition.end_speed = self.params['transition_end_speed_mps']
+        self.transition.duration = self.params['transition_duration_s']
+        self.transition.threshold = self.params['contact_threshold_n']
+        self.transition.enabled = self.params['impact_transition_control']
+        self.transition.end_speed = self.params['transition_end_speed_mps']
 
     # ------------------------------------------------------------------ inputs
     def bad_sample(self, topic: str, problem: str) -> None:
         """Drop a bad sample and count it; several in a row: request the hold."""
-        self.holds.drop(self.monitors[topic], problem, topic)
-
-    def on_callback_error(self, err: Exception) -> None:
-        """Request the hold after an exception in a callback (guarded): the graph holds."""
-        self.holds.request(f'exception in a callback: {err!r}')
+        self.drop(self.monitors[topic], problem, topic)
 
     def on_shutdown(self) -> None:
         self.holds.request('shutting down')
 
     def on_joint_state(self, msg: JointState) -> None:
-        problem = joint_state_problem(msg, self.joint_msg)
+        problem = joint_state_problem(msg, self.joint_msg, self.joint_names)
         if problem is not None:
             return self.bad_sample('/joint_states', problem)
         self.monitors['/joint_states'].good()
@@ -208,9 +194,9 @@ class ServoNode(Node):
         if 0 <= inject <= tick and inject != self.injected:
             self.injected = inject      # once per value set
             raise RuntimeError(f'fault injection: exception at tick {tick}')
-        self.resends = (tick, self.resends[1] + 1 if self.resends[0] == tick else 0)
+        self.ticks.see(tick)
         self.joint_msg = msg
-        self.try_answer(resend=True)
+        self.try_answer(trigger=True)
 
     def on_coefficients(self, msg) -> None:
         """Take coefficients: serialized bytes (the subscription) or a DynamicCoefficients."""
@@ -220,11 +206,12 @@ class ServoNode(Node):
             coeffs = coefficients_from_msg(msg, self.n)
         except ValueError as err:
             return self.bad_sample('/dynamics/coefficients', str(err))
-        if self.coeff_msg is not None and stamp_to_ns(msg.header.stamp) < stamp_to_ns(
-                self.coeff_msg.header.stamp) and msg.task_revision <= self.coeff_msg.task_revision:
+        latest = self.latest_coeffs
+        if latest is not None and stamp_to_ns(msg.header.stamp) < stamp_to_ns(
+                latest.header.stamp) and msg.task_revision <= latest.task_revision:
             return self.bad_sample('/dynamics/coefficients', 'stamp goes backwards')
         self.monitors['/dynamics/coefficients'].good()
-        self.coeff_msg = msg
+        self.latest_coeffs = msg
         tick = tick_of(msg.header.stamp, self.period_ns)
         history = self.coeff_history
         for old in [k for k in history if k >= tick]:
@@ -254,57 +241,38 @@ class ServoNode(Node):
         self.wrench_rate = values
 
     # ------------------------------------------------------------------ servo
-    def try_answer(self, resend: bool = False) -> None:
+    def try_answer(self, trigger: bool = False) -> None:
         """
-        Answer the pending joint state when its inputs are there (lockstep: exact ticks).
+        Answer the pending joint state when its inputs are there (lockstep.choose_inputs).
 
-        resend: the call comes from a joint state; one that repeats the tick already answered
-        is a re-send by the simulator, answered with the same torque.
-
-        Real time: the wrench of the same tick is awaited while it is on its way (the
-        latest one is of the tick before), so the torque uses the newest reading; an older
-        wrench means the sensor is late or gone, and the tick is answered with it at once.
+        trigger: the call comes from a joint state; one that repeats the tick already
+        answered is a re-send by the simulator, answered with the same torque.
         """
-        if self.joint_msg is None or self.coeff_msg is None or self.wrench_msg is None:
+        if self.joint_msg is None or self.latest_coeffs is None or self.wrench_msg is None:
             return
         tick = tick_of(self.joint_msg.header.stamp, self.period_ns)
-        if self.last_answered is not None and self.last_answered[0] == tick:
-            if resend and self.params['lockstep']:
-                self.pub.publish(self.last_answered[1])  # a re-sent tick: same answer
+        if not self.ticks.due(tick):
+            if trigger and self.params['lockstep']:
+                self.pub.publish(self.ticks.answer)  # a re-sent tick: the same answer
             return
         wrench_tick = tick_of(self.wrench_msg.header.stamp, self.period_ns)
-        coeff_due = coefficients_due(tick, self.decimation)
-        if self.params['lockstep']:
-            coeff_tick = self.pick_coefficients(coeff_due)
-            if coeff_tick != coeff_due or wrench_tick != tick:
-                # Wait for the exact inputs, unless the simulator has re-sent the tick often
-                # enough that they count as lost (module docstring).
-                if (self.resends[0] != tick or wrench_tick > tick
-                        or self.resends[1] < self.params['missing_input_resends']):
-                    return
-        elif wrench_tick == tick - 1:
+        resends = self.ticks.resends if self.ticks.seen == tick else 0
+        coeff_tick = choose_inputs(tick, wrench_tick, self.coeff_history, self.decimation,
+                                   self.params['lockstep'], resends,
+                                   self.params['missing_input_resends'])
+        if coeff_tick is None:
             return
-        else:
-            coeff_tick = next(reversed(self.coeff_history))     # real time: the latest
-        if not self.inputs_usable(tick, wrench_tick, coeff_tick, coeff_due):
+        if not self.inputs_usable(tick, wrench_tick, coeff_tick):
             return
         out = self.compute(tick, *self.coeff_history[coeff_tick])
-        self.last_answered = (tick, out)
+        self.ticks.record(tick, out)
         self.pub.publish(out)
         if not self.ready.done:
             self.ready(f'first torque published (tick {tick})')
         if self.timing is not None:
             self.timing.mark(TickRecorder.ANSWER, tick, wrench_tick)
 
-    def pick_coefficients(self, due: int) -> int:
-        """Return the tick of the coefficients to use: ``due``, else the newest before it."""
-        if due in self.coeff_history:
-            return due
-        older = [k for k in self.coeff_history if k < due]
-        return older[-1] if older else next(reversed(self.coeff_history))
-
-    def inputs_usable(self, tick: int, wrench_tick: int, coeff_tick: int, coeff_due: int
-                      ) -> bool:
+    def inputs_usable(self, tick: int, wrench_tick: int, coeff_tick: int) -> bool:
         """Count missing inputs of this tick; False (and the hold requested) when too old."""
         # A missing wrench counts (max_bad_samples in a row mean hold); old coefficients
         # are used for coefficient_timeout_s (the high-level processor runs at a lower rate).
@@ -332,11 +300,9 @@ class ServoNode(Node):
         # Names, sizes and finiteness were checked on arrival (joint_state_problem).
         q = np.asarray(js.position, dtype=float)
         qd = np.asarray(js.velocity, dtype=float)
-        if coeff_msg.task_revision != self.task_revision:
-            # .task deserializes the TaskSpec (SerializedCoefficients): on a new revision only.
+        if self.task is None or coeff_msg.task_revision != self.task.revision:
             # Decoded first: a task that fails to decode changes nothing.
-            self.task = decode_task(coeff_msg.task)
-            self.task_revision = coeff_msg.task_revision
+            self.task = task_from_msg(coeff_msg)
             self.transition.reset()
             # the tick the specification took effect: x_d moves on with twist_d from there
             self.task_start_ns = stamp_to_ns(coeff_msg.header.stamp)
@@ -345,28 +311,26 @@ class ServoNode(Node):
         position_d, rotation_d, twist_d = moving_reference(t.position_d, t.rotation_d,
                                                            t.twist_d, elapsed,
                                                            t.twist_duration_s)
-        kp, kv, k_force, k_damp, k_rate = c.gains.block(self.block)
-        if k_rate != 0.0 and self.rate_subscription is None:
+        gains = c.gains.block(self.block)
+        if gains.K_fdot != 0.0 and self.rate_subscription is None:
             self._subscribe_rate()      # the rate gain was changed from 0
         position, rotation = self.kinematics.contact_pose(q)
         twist = c.J0 @ qd
         F_s = self.wrench_values      # checked on arrival (on_wrench)
         mode = t.mode
-        if mode == 'impact_transition':
+        if mode is Mode.IMPACT_TRANSITION:
             mode = self.transition.update(F_s, c.Omega_tilde, self.period_ns * 1e-9, twist)
-        tau = laws.servo_contribution(
-            block=self.block, mode=mode, J0=c.J0, Lambda0=c.Lambda0, Omega=c.Omega,
-            Omega_tilde=c.Omega_tilde, position=position, rotation=rotation, twist=twist,
-            position_d=position_d, rotation_d=rotation_d, twist_d=twist_d,
-            accel_d=t.accel_d, F_d=t.wrench_d, F_s=F_s, Fdot_s=self.wrench_rate,
-            kp=kp, kv=kv, k_force=k_force, k_damping=k_damp, k_rate=k_rate)
+        reference = laws.TaskReference(mode, c.Omega, c.Omega_tilde, position_d, rotation_d,
+                                       twist_d, t.accel_d, t.wrench_d)
+        state = laws.EndEffectorState(position, rotation, twist, F_s, self.wrench_rate)
+        tau = laws.servo_contribution(self.block, c, reference, state, gains)
         if self.params['add_dynamics_compensation']:
             tau = tau + laws.b_tilde_from_coefficients(c.B_tilde, c.C_tilde, qd) + c.g
         out = self.out_msg
         out.header.stamp = js.header.stamp
         out.effort = tau.tolist()
-        if self.status.message != mode:
-            self.status.report(Status.OK, mode, tick=tick, task_revision=self.task_revision)
+        if self.status.message != mode.label:
+            self.status.report(Status.OK, mode.label, tick=tick, task_revision=t.revision)
         return out
 
 

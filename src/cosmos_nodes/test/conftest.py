@@ -8,32 +8,29 @@ hear nor disturb a graph that another package's tests (or a demo) run on the sam
 """
 
 import os
-from pathlib import Path
 import time
 from typing import Callable, List, Optional
 
-from cosmos_nodes.common import default_urdf_path
+from cosmos_description import load_robot
+from cosmos_nodes.runtime import lint_tests_first
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 
-def _find_urdf() -> str:
-    """Locate puma560.urdf: share/cosmos_bringup (ament index) or the source tree."""
-    path = default_urdf_path()
-    if path and os.path.isfile(path):
-        return path
-    for parent in Path(__file__).resolve().parents:
-        candidate = parent / 'urdf' / 'puma560.urdf'
-        if candidate.is_file():
-            return str(candidate)
-    raise FileNotFoundError('urdf/puma560.urdf not found (source install/setup.bash)')
-
-
 @pytest.fixture(scope='session')
 def urdf_path() -> str:
-    return _find_urdf()
+    return load_robot().urdf_path
+
+
+def controller_model(urdf_path: str = None):
+    """Return the controller's model of the robot (cosmos_description), as the nodes load it."""
+    from cosmos_control import load_model, OperationalSpaceModel
+    robot = load_robot()
+    return OperationalSpaceModel(load_model(urdf_path or robot.urdf_path,
+                                            robot.load_cell_joints),
+                                 frame=robot.contact_frame)
 
 
 @pytest.fixture(scope='session')
@@ -102,3 +99,8 @@ def harness(ros):
     h = Harness()
     yield h
     h.close()
+
+
+def pytest_collection_modifyitems(config, items):
+    """Run the lint tests first (cosmos_nodes.runtime.lint_tests_first says why)."""
+    lint_tests_first(items)

@@ -7,8 +7,7 @@ are serialized by rclpy and read back both ways.
 
 from cosmos_interfaces.msg import DynamicCoefficients
 from cosmos_nodes.cdr import Layout
-from cosmos_nodes.conversions import (coefficients_from_msg, hold_task_msg,
-                                      SerializedCoefficients)
+from cosmos_nodes.conversions import coefficients_from_msg, SerializedCoefficients, task_from_msg
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import pytest
@@ -17,9 +16,9 @@ from sensor_msgs.msg import JointState
 
 FIELDS = ('header.stamp.sec', 'header.stamp.nanosec', 'header.frame_id', 'n', 'q', 'j0',
           'lambda0', 'b_tilde', 'c_tilde', 'g', 'tip_pose.orientation.w', 'omega',
-          'omega_tilde', 'task.header.frame_id', 'task.mode', 'task.sigma_f',
-          'task.use_gains', 'task.gains.k_vm', 'task_revision', 'kv_orientation', 'k_vf',
-          'force_gains', 'm_effective', 'zeta')
+          'omega_tilde', 'task_revision', 'mode', 'position_d', 'rotation_d',
+          'twist_duration_s', 'wrench_d', 'kv_orientation', 'k_vf', 'force_gains',
+          'm_effective', 'zeta')
 
 
 def field(msg, path: str):
@@ -37,12 +36,9 @@ def random_coefficients(rng) -> DynamicCoefficients:
     for name in SerializedCoefficients.ARRAYS:
         setattr(msg, name, rng.normal(size=int(rng.integers(0, 40))).tolist())
     msg.tip_pose.orientation.w = float(rng.normal())
-    msg.task = hold_task_msg(rng.normal(size=3), np.eye(3))
-    msg.task.header.frame_id = 't' * int(rng.integers(0, 9))
-    msg.task.sigma_f = [int(v) for v in rng.integers(0, 2, 3)]
-    msg.task.use_gains = bool(rng.integers(0, 2))
-    msg.task.gains.k_vm = float(rng.normal())
     msg.task_revision = int(rng.integers(0, 2**32 - 1))
+    msg.mode = int(rng.integers(0, 3))
+    msg.twist_duration_s = float(rng.normal())
     msg.kv_orientation = float(rng.normal())
     msg.force_gains = int(rng.integers(0, 2))
     msg.m_effective = rng.normal(size=int(rng.integers(0, 4))).tolist()
@@ -95,7 +91,8 @@ def test_serialized_coefficients_match_the_message():
     msg.n = n
     sizes = {'q': n, 'j0': 6 * n, 'lambda0': 36, 'b_tilde': n * (n - 1) // 2 * n,
              'c_tilde': n * n, 'g': n, 'omega': 36, 'omega_tilde': 36, 'k_f': 9, 'k_vf': 9,
-             'k_m': 9, 'k_vm': 9}
+             'k_m': 9, 'k_vm': 9, 'position_d': 3, 'rotation_d': 9, 'twist_d': 6,
+             'accel_d': 6, 'wrench_d': 6}
     for name, size in sizes.items():
         setattr(msg, name, rng.normal(size=size).tolist())
     data = serialize_message(msg)
@@ -103,7 +100,12 @@ def test_serialized_coefficients_match_the_message():
     stamp = msg.header.stamp
     assert (view.header.stamp.sec, view.header.stamp.nanosec) == (stamp.sec, stamp.nanosec)
     assert view.task_revision == msg.task_revision
-    assert view.task == deserialize_message(data, DynamicCoefficients).task
+    msg.twist_duration_s = abs(msg.twist_duration_s)
+    view = SerializedCoefficients(serialize_message(msg))
+    a, b = task_from_msg(view), task_from_msg(msg)
+    for name in ('revision', 'mode', 'twist_duration_s', 'position_d', 'rotation_d',
+                 'twist_d', 'accel_d', 'wrench_d'):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
     a, b = coefficients_from_msg(view, n), coefficients_from_msg(msg, n)
     for name in ('q', 'J0', 'Lambda0', 'B_tilde', 'C_tilde', 'g', 'Omega', 'Omega_tilde'):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))

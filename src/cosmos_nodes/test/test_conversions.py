@@ -8,18 +8,18 @@ that a user can see from the log line alone what to fix.
 import math
 import re
 
-from cosmos_control import (DEFAULT_FORCE_DESIGN, DEFAULT_GAINS, load_puma_model,
-                            OperationalSpaceModel, resolve_gains)
+from conftest import controller_model
+from cosmos_control import DEFAULT_FORCE_DESIGN, DEFAULT_GAINS, Mode, resolve_gains
+from cosmos_description import load_robot
 from cosmos_interfaces.msg import TaskSpec
-from cosmos_nodes.common import JOINT_NAMES
-from cosmos_nodes.conversions import (coefficients_from_msg, coefficients_to_msg,
-                                      decode_task, GAIN_FIELDS, hold_task_msg, joint_vector)
+from cosmos_nodes.conversions import (coefficients_from_msg, coefficients_to_msg, decode_task,
+                                      GAIN_FIELDS, hold_task_msg, task_from_msg)
 from geometry_msgs.msg import Quaternion
 import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
 
-Q0 = np.array([0.0, 0.5301, -3.2017, 0.0, -0.47, math.pi])
+Q0 = load_robot().home_q
 
 
 def contact_task() -> TaskSpec:
@@ -55,7 +55,7 @@ def field_and_value(message: str, field: str, value: str) -> bool:
 
 def test_valid_contact_task_decodes():
     task = decode_task(contact_task())
-    assert task.mode == 'contact'
+    assert task.mode is Mode.CONTACT
     Omega, Omega_tilde = task.spec.Omega, task.spec.Omega_tilde
     np.testing.assert_allclose(Omega + Omega_tilde, np.eye(6), atol=1e-12)
     # force control along z of R0 only (z_f = -z: the projection z z^T is the same)
@@ -75,7 +75,7 @@ def test_valid_contact_task_decodes():
 def test_mode_names(mode, name):
     msg = contact_task()
     msg.mode = mode
-    assert decode_task(msg).mode == name
+    assert decode_task(msg).mode.label == name and decode_task(msg).mode == mode
 
 
 def test_gains_are_used_only_when_asked_for():
@@ -147,10 +147,10 @@ def test_zero_force_gain_is_accepted_as_the_node_parameters_allow(name):
 
 
 def test_hold_task_holds_the_given_pose(urdf_path):
-    osm = OperationalSpaceModel(load_puma_model(urdf_path))
+    osm = controller_model(urdf_path)
     position, rotation = osm.contact_pose(Q0)
     task = decode_task(hold_task_msg(position, rotation))
-    assert task.mode == 'free_motion'
+    assert task.mode is Mode.FREE_MOTION
     np.testing.assert_allclose(task.position_d, position, atol=1e-12)
     np.testing.assert_allclose(task.rotation_d, rotation, atol=1e-9)
     np.testing.assert_allclose(task.twist_d, np.zeros(6))
@@ -161,7 +161,7 @@ def test_hold_task_holds_the_given_pose(urdf_path):
 
 @pytest.fixture(scope='module')
 def coefficients(urdf_path):
-    osm = OperationalSpaceModel(load_puma_model(urdf_path))
+    osm = controller_model(urdf_path)
     return osm.compute(Q0)
 
 
@@ -172,7 +172,7 @@ def designed_gains(coeffs):
 
 def coefficients_msg(coeffs):
     task = decode_task(contact_task())
-    return coefficients_to_msg(coeffs, contact_task(), task.spec.Omega, task.spec.Omega_tilde,
+    return coefficients_to_msg(coeffs, task, task.spec.Omega, task.spec.Omega_tilde,
                                3, JointState().header.stamp, designed_gains(coeffs))
 
 
@@ -235,47 +235,22 @@ def test_coefficients_nan_rejected(coefficients, field):
     assert field_and_value(str(err.value), f'coefficients.{field}', 'nan'), str(err.value)
 
 
-# ---------------------------------------------------------------------- joint_vector
-
-def joint_state(names=JOINT_NAMES, position=tuple(Q0)) -> JointState:
-    msg = JointState()
-    msg.name = list(names)
-    msg.position = [float(v) for v in position]
-    return msg
-
-
-def test_joint_vector_accepts_the_expected_names():
-    q = joint_vector(joint_state(), 'position', JOINT_NAMES, joint_state().position)
-    np.testing.assert_array_equal(q, Q0)
-
-
-@pytest.mark.parametrize('names', [
-    list(reversed(JOINT_NAMES)),                                        # order
-    list(JOINT_NAMES[:5]),                                              # missing one
-    list(JOINT_NAMES) + ['finger_load_cell_x'],                         # one too many
-    ['joint1', 'joint2', 'joint3', 'joint4', 'joint5', 'joint7'],       # wrong name
-])
-def test_joint_vector_rejects_wrong_names(names):
-    msg = joint_state(names=names, position=np.zeros(len(names)))
-    with pytest.raises(ValueError) as err:
-        joint_vector(msg, 'position', JOINT_NAMES, msg.position)
-    text = str(err.value)
-    assert 'joint_states.name' in text and str(list(names)) in text, text
-
-
-@pytest.mark.parametrize('length', [0, 5, 7])
-def test_joint_vector_rejects_wrong_length(length):
-    msg = joint_state()
-    msg.velocity = [0.0] * length
-    with pytest.raises(ValueError) as err:
-        joint_vector(msg, 'velocity', JOINT_NAMES, msg.velocity)
-    assert field_and_value(str(err.value), 'joint_states.velocity', str(length)), str(err.value)
-
-
-def test_joint_vector_rejects_nan():
-    position = Q0.copy()
-    position[3] = NAN
-    msg = joint_state(position=position)
-    with pytest.raises(ValueError) as err:
-        joint_vector(msg, 'position', JOINT_NAMES, msg.position)
-    assert field_and_value(str(err.value), 'joint_states.position', 'nan'), str(err.value)
+def test_the_task_travels_decoded_with_the_coefficients(coefficients):
+    """What a servo needs of the task in force, in the coefficients; checked on arrival."""
+    msg = coefficients_msg(coefficients)
+    task = decode_task(contact_task())
+    got = task_from_msg(msg)
+    assert (got.revision, got.mode, got.twist_duration_s) == (3, Mode.CONTACT, 0.0)
+    for name in ('position_d', 'rotation_d', 'twist_d', 'accel_d', 'wrench_d'):
+        np.testing.assert_array_equal(getattr(got, name), getattr(task, name), err_msg=name)
+    msg.mode = 7
+    with pytest.raises(ValueError, match=r'coefficients.mode = 7: must be one of \[0, 1, 2\]'):
+        task_from_msg(msg)
+    msg = coefficients_msg(coefficients)
+    msg.rotation_d = list(msg.rotation_d)[:8]
+    with pytest.raises(ValueError, match='coefficients.rotation_d has 8 values: expected 9'):
+        task_from_msg(msg)
+    msg = coefficients_msg(coefficients)
+    msg.twist_duration_s = -1.0
+    with pytest.raises(ValueError, match='coefficients.twist_duration_s = -1.0'):
+        task_from_msg(msg)

@@ -6,15 +6,16 @@ and /diagnostics; one executor spins both. The coefficients are compared with th
 OperationalSpaceModel evaluated directly at the same q.
 """
 
-import math
-
-from cosmos_control import (DEFAULT_FORCE_DESIGN, DEFAULT_GAINS, load_puma_model,
-                            OperationalSpaceModel, resolve_gains)
+from conftest import controller_model
+from cosmos_control import DEFAULT_FORCE_DESIGN, DEFAULT_GAINS, Mode, resolve_gains
+from cosmos_description import load_robot
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
-from cosmos_nodes.common import (CONTROL_QOS, JOINT_NAMES, ns_to_stamp, ParameterError,
-                                 stamp_to_ns, STATUS_QOS, TASK_QOS)
-from cosmos_nodes.conversions import decode_task, hold_task_msg, quaternion_xyzw, vector3
+from cosmos_nodes.conversions import (decode_task, hold_task_msg, quaternion_xyzw, task_from_msg,
+                                      vector3)
 from cosmos_nodes.dynamics_node import DynamicsNode
+from cosmos_nodes.lockstep import ns_to_stamp, stamp_to_ns
+from cosmos_nodes.parameters import ParameterError
+from cosmos_nodes.topics import CONTROL_QOS, STATUS_QOS, TASK_QOS
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Quaternion
 import numpy as np
@@ -22,7 +23,9 @@ import pytest
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
-Q0 = np.array([0.0, 0.5301, -3.2017, 0.0, -0.47, math.pi])
+JOINT_NAMES = load_robot().arm_joints
+
+Q0 = load_robot().home_q
 TICK_NS = 5_000_000          # servo_rate_hz 200 (default); dynamics every 2 ticks
 
 
@@ -40,10 +43,11 @@ def matrix(values, rows: int) -> np.ndarray:
 
 
 def test_coefficients_and_task_revisions(harness, urdf_path):
-    expected = OperationalSpaceModel(load_puma_model(urdf_path)).compute(Q0)
+    expected = controller_model(urdf_path).compute(Q0)
     harness.add(DynamicsNode())
     coefficients = harness.record(DynamicCoefficients, '/dynamics/coefficients', CONTROL_QOS)
     diagnostics = harness.record(DiagnosticArray, '/diagnostics', STATUS_QOS)
+    tasks_in_force = harness.record(TaskSpec, '/dynamics/task', TASK_QOS)
     joints = harness.node.create_publisher(JointState, '/joint_states', CONTROL_QOS)
     tasks = harness.node.create_publisher(TaskSpec, '/task_spec', TASK_QOS)
 
@@ -71,12 +75,15 @@ def test_coefficients_and_task_revisions(harness, urdf_path):
     np.testing.assert_allclose(matrix(msg.c_tilde, 6), expected.C_tilde, rtol=0, atol=1e-9)
     np.testing.assert_allclose(vector3(msg.tip_pose.position), expected.position, atol=1e-12)
     assert msg.task_revision == 1
-    assert msg.task.mode == TaskSpec.MODE_FREE_MOTION
-    held = decode_task(msg.task)
+    assert msg.mode == TaskSpec.MODE_FREE_MOTION
+    held = task_from_msg(msg)
     np.testing.assert_allclose(held.position_d, expected.position, rtol=0, atol=1e-12)
     np.testing.assert_allclose(held.rotation_d, expected.rotation, rtol=0, atol=1e-9)
     np.testing.assert_array_equal(held.twist_d, np.zeros(6))
     np.testing.assert_array_equal(held.wrench_d, np.zeros(6))
+    # the whole specification in force, latched on /dynamics/task
+    harness.spin_until(lambda: tasks_in_force, what='the task on /dynamics/task')
+    assert decode_task(tasks_in_force[-1]).mode is Mode.FREE_MOTION
     np.testing.assert_array_equal(matrix(msg.omega, 6), np.eye(6))
     np.testing.assert_array_equal(matrix(msg.omega_tilde, 6), np.zeros((6, 6)))
     # free motion: the parameters' gains, nothing designed
@@ -99,7 +106,7 @@ def test_coefficients_and_task_revisions(harness, urdf_path):
         rejection.message
     msg = coefficients_for(2 * TICK_NS)
     assert msg.task_revision == 1
-    assert msg.task.mode == TaskSpec.MODE_FREE_MOTION
+    assert msg.mode == TaskSpec.MODE_FREE_MOTION
     np.testing.assert_array_equal(matrix(msg.omega, 6), np.eye(6))
 
     # --- a valid contact specification is taken: revision 2, its Omega and Omega_tilde
@@ -114,9 +121,11 @@ def test_coefficients_and_task_revisions(harness, urdf_path):
                        what='the acceptance of specification 2')
     msg = coefficients_for(4 * TICK_NS)
     assert msg.task_revision == 2
-    assert msg.task.mode == TaskSpec.MODE_CONTACT
-    np.testing.assert_array_equal(quaternion_xyzw(msg.task.force_frame), [1.0, 0.0, 0.0, 0.0])
-    assert msg.task.wrench_d.force.z == -5.0
+    assert msg.mode == TaskSpec.MODE_CONTACT
+    assert list(msg.wrench_d) == [0.0, 0.0, -5.0, 0.0, 0.0, 0.0]
+    harness.spin_until(lambda: len(tasks_in_force) >= 2, what='the contact task latched')
+    np.testing.assert_array_equal(quaternion_xyzw(tasks_in_force[-1].force_frame),
+                                  [1.0, 0.0, 0.0, 0.0])
     spec = decode_task(good).spec
     np.testing.assert_allclose(matrix(msg.omega, 6), spec.Omega, atol=1e-15)
     np.testing.assert_allclose(matrix(msg.omega_tilde, 6), spec.Omega_tilde, atol=1e-15)
@@ -146,7 +155,7 @@ def contact_spec(tip_pose, stamp_ns: int) -> TaskSpec:
 
 
 def test_gains_in_force_follow_the_task_and_the_parameters(harness, urdf_path):
-    expected = OperationalSpaceModel(load_puma_model(urdf_path)).compute(Q0)
+    expected = controller_model(urdf_path).compute(Q0)
     node = harness.add(DynamicsNode())
     coefficients = harness.record(DynamicCoefficients, '/dynamics/coefficients', CONTROL_QOS)
     statuses = harness.record(DiagnosticStatus, '/dynamics/task_status', STATUS_QOS)
@@ -247,9 +256,9 @@ def test_only_every_decimation_tick_gets_coefficients_and_resent_ticks_the_lates
 
 def test_a_specification_published_before_the_node_started_is_not_taken(harness, urdf_path):
     # A restarted dynamics node must not resume the motion of the specification published
-    # before it (README 'Safety'): its reader is volatile, so the publisher's transient-local
-    # history is not replayed to it.
-    expected = OperationalSpaceModel(load_puma_model(urdf_path)).compute(Q0)
+    # before it (docs/safety.md, 'Kill and restart'): its reader is volatile, so the
+    # publisher's transient-local history is not replayed to it.
+    expected = controller_model(urdf_path).compute(Q0)
     tasks = harness.node.create_publisher(TaskSpec, '/task_spec', TASK_QOS)
     old = hold_task_msg(expected.position + np.array([0.0, 0.0, 0.02]), expected.rotation)
     tasks.publish(old)
@@ -263,7 +272,7 @@ def test_a_specification_published_before_the_node_started_is_not_taken(harness,
     assert coefficients, 'no coefficients'
     assert {m.task_revision for m in coefficients} == {1}      # its own hold of the pose
     assert [s.message for s in statuses] == ['task specification 1 accepted: free_motion']
-    held = decode_task(coefficients[-1].task)
+    held = task_from_msg(coefficients[-1])
     np.testing.assert_allclose(held.position_d, expected.position, rtol=0, atol=1e-12)
     # What is published once it has matched is taken.
     new = hold_task_msg(expected.position + np.array([0.0, 0.0, 0.01]), expected.rotation)

@@ -11,20 +11,24 @@ the position servo, which owns the dynamics compensation).
 
 import math
 
+from conftest import controller_model
 from cosmos_control import control_laws as laws
-from cosmos_control import (DEFAULT_FORCE_DESIGN, DEFAULT_GAINS, load_puma_model,
-                            OperationalSpaceModel, resolve_gains)
+from cosmos_control import DEFAULT_FORCE_DESIGN, DEFAULT_GAINS, Mode, resolve_gains
+from cosmos_description import load_robot
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
-from cosmos_nodes.common import CONTROL_QOS, JOINT_NAMES, ns_to_stamp, stamp_to_ns
 from cosmos_nodes.conversions import (array_to_wrench, coefficients_to_msg, decode_task,
                                       rotation_to_quaternion_msg)
+from cosmos_nodes.lockstep import ns_to_stamp, stamp_to_ns
 from cosmos_nodes.servo_node import ServoNode
+from cosmos_nodes.topics import CONTROL_QOS
 from geometry_msgs.msg import Quaternion, WrenchStamped
 import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
 
-Q0 = np.array([0.0, 0.5301, -3.2017, 0.0, -0.47, math.pi])
+JOINT_NAMES = load_robot().arm_joints
+
+Q0 = load_robot().home_q
 QD = np.array([0.1, -0.2, 0.15, 0.05, -0.1, 0.2])
 F_S = np.array([0.5, -0.3, -4.0, 0.01, 0.02, -0.03])      # sensed wrench, R0, N and N m
 TICK_NS = 5_000_000
@@ -81,14 +85,14 @@ def wrench(t_ns: int) -> WrenchStamped:
 
 @pytest.mark.parametrize('block', ['translation', 'rotation'])
 def test_torque_is_the_control_law(harness, urdf_path, block):
-    osm = OperationalSpaceModel(load_puma_model(urdf_path))
+    osm = controller_model(urdf_path)
     coeffs = osm.compute(Q0)
     task_msg = contact_task(coeffs.position, coeffs.rotation)
     task = decode_task(task_msg)
     Omega, Omega_tilde = task.spec.Omega, task.spec.Omega_tilde
     gains = gains_at(coeffs, task)
     assert gains.design is not None and gains.K_f[2, 2] > 0.0      # designed along z
-    coeff_msg = coefficients_to_msg(coeffs, task_msg, Omega, Omega_tilde, 1,
+    coeff_msg = coefficients_to_msg(coeffs, task, Omega, Omega_tilde, 1,
                                     joint_state(0).header.stamp, gains)
 
     harness.add(ServoNode(block))
@@ -117,14 +121,11 @@ def test_torque_is_the_control_law(harness, urdf_path, block):
     assert stamp_to_ns(out.header.stamp) == 0
     assert list(out.name) == list(JOINT_NAMES)
 
-    kp, kv, k_force, k_damping, k_rate = gains.block(block)
     position, rotation = osm.contact_pose(Q0)
-    expected = laws.servo_contribution(
-        block=block, mode='contact', J0=coeffs.J0, Lambda0=coeffs.Lambda0, Omega=Omega,
-        Omega_tilde=Omega_tilde, position=position, rotation=rotation, twist=coeffs.J0 @ QD,
-        position_d=task.position_d, rotation_d=task.rotation_d, twist_d=task.twist_d,
-        accel_d=task.accel_d, F_d=task.wrench_d, F_s=F_S, Fdot_s=np.zeros(6), kp=kp, kv=kv,
-        k_force=k_force, k_damping=k_damping, k_rate=k_rate)
+    reference = laws.TaskReference(Mode.CONTACT, Omega, Omega_tilde, task.position_d,
+                                   task.rotation_d, task.twist_d, task.accel_d, task.wrench_d)
+    state = laws.EndEffectorState(position, rotation, coeffs.J0 @ QD, F_S, np.zeros(6))
+    expected = laws.servo_contribution(block, coeffs, reference, state, gains.block(block))
     compensation = laws.b_tilde_from_coefficients(coeffs.B_tilde, coeffs.C_tilde, QD) + coeffs.g
     if block == 'translation':
         expected = expected + compensation
@@ -136,8 +137,8 @@ def test_torque_is_the_control_law(harness, urdf_path, block):
 def test_lockstep_tick_uses_the_coefficients_of_the_update_before_it(harness, urdf_path):
     # Decimation 2 (200 / 100 Hz): tick 2 is answered with the coefficients of tick 0 even
     # when those of tick 2 are already here, tick 3 with those of tick 2
-    # (common.coefficients_due: the dynamics node is off the tick's critical path).
-    osm = OperationalSpaceModel(load_puma_model(urdf_path))
+    # (lockstep.coefficients_due: the dynamics node is off the tick's critical path).
+    osm = controller_model(urdf_path)
     q1 = Q0 + np.array([0.2, -0.15, 0.1, 0.3, -0.2, 0.25])   # elsewhere: other J0, Lambda0
     c0, c2 = osm.compute(Q0), osm.compute(q1)
     task_msg = contact_task(c0.position, c0.rotation)
@@ -151,7 +152,7 @@ def test_lockstep_tick_uses_the_coefficients_of_the_update_before_it(harness, ur
                                                     '/dynamics/coefficients', CONTROL_QOS)
     wrenches = harness.node.create_publisher(WrenchStamped, '/force_sensor/wrench', CONTROL_QOS)
     for tick, c in ((0, c0), (2, c2)):
-        msg = coefficients_to_msg(c, task_msg, Omega, Omega_tilde, 1,
+        msg = coefficients_to_msg(c, task, Omega, Omega_tilde, 1,
                                   joint_state(tick * TICK_NS).header.stamp, gains_at(c, task))
         harness.spin_until(lambda t=tick: t in servo.coeff_history,
                            action=lambda m=msg: coefficient_pub.publish(m),
@@ -160,13 +161,12 @@ def test_lockstep_tick_uses_the_coefficients_of_the_update_before_it(harness, ur
 
     def law(c):
         # the gains travel with the coefficients: those designed at c's configuration
-        kp, kv, k_force, k_damping, k_rate = gains_at(c, task).block('translation')
-        tau = laws.servo_contribution(
-            block='translation', mode='contact', J0=c.J0, Lambda0=c.Lambda0, Omega=Omega,
-            Omega_tilde=Omega_tilde, position=position, rotation=rotation, twist=c.J0 @ QD,
-            position_d=task.position_d, rotation_d=task.rotation_d, twist_d=task.twist_d,
-            accel_d=task.accel_d, F_d=task.wrench_d, F_s=F_S, Fdot_s=np.zeros(6), kp=kp,
-            kv=kv, k_force=k_force, k_damping=k_damping, k_rate=k_rate)
+        reference = laws.TaskReference(Mode.CONTACT, Omega, Omega_tilde, task.position_d,
+                                       task.rotation_d, task.twist_d, task.accel_d,
+                                       task.wrench_d)
+        state = laws.EndEffectorState(position, rotation, c.J0 @ QD, F_S, np.zeros(6))
+        tau = laws.servo_contribution('translation', c, reference, state,
+                                      gains_at(c, task).block('translation'))
         return tau + laws.b_tilde_from_coefficients(c.B_tilde, c.C_tilde, QD) + c.g
 
     for tick, c, other in ((2, c0, c2), (3, c2, c0)):

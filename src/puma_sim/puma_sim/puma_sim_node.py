@@ -3,7 +3,9 @@ puma_sim: the PUMA 560 in PyBullet as a ROS 2 node (the plant of Fig. 3).
 
 Torque-controlled; the arm torque applied over a control tick is the SUM of the latest
 contributions on the topics in 'contributions' (position and orientation servo: their sum is
-the full command of eq. 17), saturated at the PUMA's peak torques.
+the full command of eq. 17), saturated at the PUMA's peak torques (the URDF's effort limits).
+The robot's facts (home pose, load cells, k_s, sensor frames, URDF) are the robot
+description's (cosmos_description).
 
 Modes (shared parameter 'lockstep'):
   lockstep  the simulator publishes tick k and advances to k+1 only when every contribution
@@ -12,11 +14,11 @@ Modes (shared parameter 'lockstep'):
             in the log (naming the missing contributions) while the simulation stays frozen.
   real time wall-clock paced at servo_rate_hz; the latest contributions are applied.
 
-Safety (the drive side; cosmos_control.safety): every applied torque is finite, within the
-joint's peak torque and within torque_rate_limit of the last one (TorqueGuard). The safe
-hold, g(q) - M(q) qd / hold_time_constant_s (joint damping plus gravity compensation), replaces
-the commanded torque, rate limited, when any of these happens, and stays latched until the
-service /safety/reset succeeds:
+Safety (the drive side; the rule is puma_sim.drive.Drive, this node its glue): every applied
+torque is finite, within the joint's peak torque and within torque_rate_limit of the last one
+(TorqueGuard). The safe hold, g(q) - M(q) qd / hold_time_constant_s (joint damping plus
+gravity compensation), replaces the commanded torque, rate limited, when any of these
+happens, and stays latched until the service /safety/reset succeeds:
   - a hold request on /safety/hold_request from any node (its name and reason are kept);
   - a contribution whose torque is not finite or whose stamp is stale (going backwards,
     or older than contribution_timeout_ticks); max_bad_samples in a row with wrong names
@@ -57,34 +59,33 @@ Subscribes:
 from __future__ import annotations
 
 import time
-from typing import Optional
 
-from cosmos_control import (DEFAULT_FORCE_DESIGN, HoldController, HoldLatch, load_model,
-                            SampleMonitor, TorqueGuard)
-from cosmos_nodes.common import (check_rates, CONTROL_QOS, declare_parameters, default_urdf_path,
-                                 existing_file, finite_list, guarded, HOLD_REQUEST_TOPIC, in_range,
-                                 JOINT_NAMES, non_negative, ns_to_stamp, one_of, ParameterError,
-                                 ParamSpec, period_ns, positive, ReadyLine, run_node,
-                                 SAFETY_RESET_SERVICE, SAFETY_STATE_QOS, SAFETY_STATE_TOPIC,
-                                 shared_rate_specs, stamp_to_ns, Status, STATUS_QOS)
+from cosmos_control import HoldController, load_model
 from cosmos_nodes.conversions import array_to_wrench, vector3
+from cosmos_nodes.diagnostics import Status
+from cosmos_nodes.lockstep import ns_to_stamp, stamp_to_ns
+from cosmos_nodes.node import CosmosNode
+from cosmos_nodes.parameters import (check_rates, existing_file, finite_list, in_range,
+                                     input_safety_spec, non_negative, one_of, ParameterError,
+                                     ParamSpec, positive, shared_rate_specs)
+from cosmos_nodes.runtime import run_node
 from cosmos_nodes.timing import TickRecorder
+from cosmos_nodes.topics import (CONTROL_QOS, HOLD_REQUEST_TOPIC, SAFETY_RESET_SERVICE,
+                                 SAFETY_STATE_QOS, SAFETY_STATE_TOPIC, STATUS_QOS)
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
-from puma_sim.simulation import default_environment, PumaSimulation, Q_HOME, SimulationConfig
-from rclpy.node import Node
+from puma_sim.config import default_environment, default_robot, SimulationConfig
+from puma_sim.drive import Drive
+from puma_sim.simulation import PumaSimulation, urdf_effort_limits
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
-LOCKED_JOINTS = ('finger_load_cell_x', 'finger_load_cell_y', 'finger_load_cell_z')
-PEAK_TORQUE = [97.6, 186.4, 89.4, 24.2, 20.1, 21.3]     # N m (PUMA560.md)
-# Default torque-rate limit: the peak torque reached in no less than two 200 Hz ticks
-# (10 ms), N m/s. A 7 cm free-motion step asks up to 14000 N m/s of joint 1 on its first
-# tick (measured): the limit spreads that over two ticks.
-TORQUE_RATE_LIMIT = [t / 0.01 for t in PEAK_TORQUE]
-RESET_MAX_SPEED = 0.1      # rad/s: the arm must be (nearly) at rest to leave the hold
+# Default torque-rate limit: the peak torque (the URDF's effort limit) reached in no less
+# than two 200 Hz ticks (10 ms), N m/s. A 7 cm free-motion step asks up to 14000 N m/s of
+# joint 1 on its first tick (measured): the limit spreads that over two ticks.
+TORQUE_RATE_TIME_S = 0.01
 ENV_OBJECTS = ('table', 'incline', 'cylinder')
 CONTACT_KEYS = ('stiffness', 'damping', 'friction')
 
@@ -126,17 +127,24 @@ def environment_specs() -> list:
     return specs
 
 
+def default_torque_rate_limit() -> list:
+    """Return the default torque_rate_limit: each peak torque in 10 ms, N m/s (the URDF's)."""
+    robot = default_robot()
+    peak = urdf_effort_limits(robot.urdf_path, robot.arm_joints)
+    return [float(t) / TORQUE_RATE_TIME_S for t in peak]
+
+
 def safety_specs() -> list:
     """Parameters of the drive-side safety (module docstring)."""
     return [
-        ParamSpec('torque_rate_limit', TORQUE_RATE_LIMIT, 'Largest change of each applied '
-                  'joint torque, N m/s (default: the peak torque in 10 ms).', positive_list(6)),
+        ParamSpec('torque_rate_limit', default_torque_rate_limit(), 'Largest change of each '
+                  'applied joint torque, N m/s (default: the peak torque in 10 ms).',
+                  positive_list(6)),
         ParamSpec('hold_time_constant_s', 0.05, 'T_d of the safe hold g(q) - M(q) qd / T_d, s '
                   '(at least two control periods).', positive),
         ParamSpec('contribution_timeout_ticks', 4, 'A contribution older than this many ticks '
                   'is stale; in real time, none newer means hold.', in_range(1, 1000)),
-        ParamSpec('max_bad_samples', 5, 'Bad contributions in a row from one topic that mean '
-                  'hold.', in_range(1, 1000)),
+        input_safety_spec(),
         ParamSpec('saturation_hold_s', 0.2, 'Time in a row with the commanded torque '
                   'saturated that means hold, s (simulated; the experiments saturate for up '
                   'to 50 ms when a fast motion starts).', positive),
@@ -158,14 +166,20 @@ def positive_list(length: int):
 
 def parameter_specs() -> list:
     """Return every parameter of the simulator, with its default (the one place of it)."""
-    return shared_rate_specs() + [
-        ParamSpec('urdf_path', default_urdf_path(), 'Robot description (URDF).',
+    return shared_rate_specs() + node_specs()
+
+
+def node_specs() -> list:
+    """Return the simulator's own parameters (parameter_specs without the shared rates)."""
+    robot = default_robot()
+    return [
+        ParamSpec('urdf_path', robot.urdf_path, 'Robot description (URDF).',
                   existing_file, True),
         ParamSpec('gui', False, 'Open the PyBullet GUI instead of DIRECT.',
                   one_of(True, False), True),
         ParamSpec('physics_dt', 0.0005, 'Physics step, s (<= 1 ms; the servo period must '
                   'be a whole number of steps).', positive, True),
-        ParamSpec('initial_q', list(Q_HOME), 'Initial joint positions, rad (default: the '
+        ParamSpec('initial_q', robot.home_q.tolist(), 'Initial joint positions, rad (default: the '
                   'finger tip 5 cm over the table).', finite_list(6), True),
         ParamSpec('contributions', ['/position_servo/torque', '/orientation_servo/torque'],
                   'Topics whose joint torques are summed into the applied torque.',
@@ -175,55 +189,48 @@ def parameter_specs() -> list:
         ParamSpec('resend_period_s', 0.02, 'Wall time after which an unanswered tick is '
                   'published again, s.', positive),
         ParamSpec('joint_friction', False, 'Coulomb, viscous and static breakaway joint '
-                  'friction (PUMA560.md).', one_of(True, False), True),
-        ParamSpec('finger_stiffness', DEFAULT_FORCE_DESIGN['finger_stiffness'],
+                  'friction (urdf/puma560.yaml).', one_of(True, False), True),
+        ParamSpec('finger_stiffness', robot.finger_stiffness,
                   'k_s of each finger load cell, N/m.', positive, True),
     ] + safety_specs() + environment_specs()
 
 
-class PumaSimNode(Node):
+class PumaSimNode(CosmosNode):
     """The simulated PUMA 560: lockstep or real-time torque-controlled plant."""
 
     def __init__(self):
-        super().__init__('puma_sim')
-        self.status = Status(self)
-        self.ready = ReadyLine(self)
-        specs = parameter_specs()
-        self.params = declare_parameters(self, specs, cross_check=check_rates)
-        self.period_ns = period_ns(self.params)
+        super().__init__('puma_sim', node_specs(), cross_check=check_rates)
         self.sim = PumaSimulation(self._sim_config())
         self.sim.reset(np.asarray(self.params['initial_q'], dtype=float))
 
-        self.tick = 0
         self.sources = list(self.params['contributions'])
-        self.latest = dict.fromkeys(self.sources)     # topic -> (tick, effort array)
         self.applied = np.zeros(6)
         self.last_progress = time.monotonic()
         self.last_sent = 0.0
-        self.fault = False
-        # Drive-side safety (module docstring).
+        # Drive-side safety (module docstring): the rule is the Drive's; this node feeds it
+        # messages as arrays and ticks and publishes what it decides.
         period = self.period_ns * 1e-9
         if self.params['hold_time_constant_s'] < 2.0 * period:
             raise ParameterError(
                 f"parameter 'hold_time_constant_s' = {self.params['hold_time_constant_s']!r}: "
                 f'must be at least two control periods ({2.0 * period} s)')
-        self.guard = TorqueGuard(self.sim.torque_limits, self.params['torque_rate_limit'],
-                                 period)
-        self.holder = HoldController(
-            load_model(self.params['urdf_path'], locked_joints=LOCKED_JOINTS),
+        holder = HoldController(
+            load_model(self.params['urdf_path'], locked_joints=self.robot.load_cell_joints),
             self.params['hold_time_constant_s'])
-        self.latch = HoldLatch()
-        self.monitors = {t: SampleMonitor(t, self.params['max_bad_samples'])
-                         for t in self.sources}
-        self.saturated_run = 0
-        self.last_request = None    # (tick, who: reason) of the last hold request
-        self.counts = {'saturated_ticks': 0, 'rate_limited_ticks': 0}
+        self.drive = Drive(
+            self.sources, self.robot.arm_joints, self.sim.joint_lower, self.sim.joint_upper,
+            self.sim.torque_limits, self.params['torque_rate_limit'], period, holder,
+            lockstep=self.params['lockstep'],
+            contribution_timeout_ticks=self.params['contribution_timeout_ticks'],
+            max_bad_samples=self.params['max_bad_samples'],
+            saturation_hold_s=self.params['saturation_hold_s'],
+            joint_limit_margin_rad=self.params['joint_limit_margin_rad'],
+            lockstep_timeout_s=self.params['lockstep_timeout_s'])
         self.hold_timer = None
-        self.timing = TickRecorder.from_environment(self.get_name())   # benchmark only
         # One message object per published topic, refilled every tick: publish() serializes
         # at once, and building nested messages costs more than filling them.
         self.js_msg = JointState()
-        self.js_msg.name = list(JOINT_NAMES)
+        self.js_msg.name = list(self.robot.arm_joints)
         self.wrench_msgs = {}
 
         self.pub_js = self.create_publisher(JointState, '/joint_states', CONTROL_QOS)
@@ -236,28 +243,33 @@ class PumaSimNode(Node):
         for topic in self.sources:
             self.create_subscription(
                 JointState, topic,
-                guarded(self, self.status, lambda msg, t=topic: self.on_contribution(t, msg)),
+                self.guard(lambda msg, t=topic: self.on_contribution(t, msg)),
                 CONTROL_QOS)
         self.create_subscription(WrenchStamped, '/puma_sim/external_force',
-                                 guarded(self, self.status, self.on_external_force), 10)
+                                 self.guard(self.on_external_force), 10)
         self.pub_safety = self.create_publisher(DiagnosticStatus, SAFETY_STATE_TOPIC,
                                                 SAFETY_STATE_QOS)
         self.create_subscription(DiagnosticStatus, HOLD_REQUEST_TOPIC,
-                                 guarded(self, self.status, self.on_hold_request), STATUS_QOS)
+                                 self.guard(self.on_hold_request), STATUS_QOS)
         self.create_service(Trigger, SAFETY_RESET_SERVICE, self.on_reset)
         self.publish_safety()
         if self.params['lockstep']:
-            self.create_timer(0.01, guarded(self, self.status, self.watchdog))
+            self.create_timer(0.01, self.guard(self.watchdog))
             self.publish_state()
         else:
             self.create_timer(self.period_ns * 1e-9,
-                              guarded(self, self.status, self.realtime_tick))
+                              self.guard(self.realtime_tick))
         self.status.report(Status.OK, 'running', mode='lockstep' if self.params['lockstep']
                            else 'real time')
         scene = [obj for obj in ENV_OBJECTS if self.params[f'{obj}.enabled']]
         self.get_logger().info(
             f'up: publishing tick 0 ({", ".join(scene) or "free space"}); the graph is '
             f'complete when every contribution has come ({", ".join(self.sources)})')
+
+    @property
+    def tick(self) -> int:
+        """Return the drive's current tick: the one whose torque is being decided."""
+        return self.drive.tick
 
     def _sim_config(self) -> SimulationConfig:
         p = self.params
@@ -288,9 +300,10 @@ class PumaSimNode(Node):
         # observers the contact force and /clock): a publish costs more than the control
         # computation of a tick (scripts/benchmark). A reader that starts later is served
         # from its match on; in lockstep a tick it missed is re-sent.
+        frames = self.robot.sensor_frames
         for pub, frame, reading in (
-                (self.pub_finger, 'finger', self.finger_reading),
-                (self.pub_wrist, 'wrist_ft_sensor', self.sim.wrist_wrench),
+                (self.pub_finger, frames['finger'], self.finger_reading),
+                (self.pub_wrist, frames['wrist'], self.sim.wrist_wrench),
                 (self.pub_contact, 'base_link', self.sim.contact_wrench_true)):
             if pub.get_subscription_count() == 0:
                 continue
@@ -316,124 +329,66 @@ class PumaSimNode(Node):
     def on_contribution(self, topic: str, msg: JointState) -> None:
         effort = np.asarray(msg.effort, dtype=float)
         tick = int(round(stamp_to_ns(msg.header.stamp) / self.period_ns))
-        latest = self.latest[topic]
-        problem = self.contribution_problem(msg, effort, tick, latest)
-        if problem is None and latest is not None and tick == latest[0] and self.params[
-                'lockstep']:
-            return      # the answer to a re-sent tick, already taken
-        if problem is not None:
-            self.bad_sample(topic, *problem)
+        was_holding = self.drive.holding
+        decision = self.drive.contribution(topic, tick, msg.name, effort)
+        if decision.dropped is not None:
+            text = (f'{topic}: bad contribution dropped ({decision.dropped_total} so far): '
+                    f'{decision.dropped}')
+            self.get_logger().warning(text, throttle_duration_sec=1.0)
+            if not was_holding:
+                self.status.report(Status.WARN, text, tick=self.tick)
+            if decision.hold is not None:
+                self.on_hold_started(decision.hold)
             return
-        self.monitors[topic].good()
+        if not decision.taken:
+            return      # the answer to a re-sent tick, already taken
         if self.timing is not None:
             self.timing.mark(TickRecorder.RECEIVE, tick, self.sources.index(topic))
-        self.latest[topic] = (tick, effort)
-        if self.params['lockstep'] and not self.latch.holding:
+        if self.params['lockstep'] and not self.drive.holding:
             self.try_advance()
 
-    def contribution_problem(self, msg: JointState, effort: np.ndarray, tick: int, latest):
-        """
-        Return (why a contribution is unacceptable, whether it means hold at once), or None.
-
-        A torque that is not finite or a stale stamp (backwards, or older than
-        contribution_timeout_ticks) means hold at once, as at a robot's drive; wrong names,
-        a wrong size or a stamp ahead of the simulator count towards max_bad_samples.
-        """
-        if list(msg.name) != list(JOINT_NAMES):
-            return f'name = {list(msg.name)}: expected {list(JOINT_NAMES)}', False
-        if effort.shape != (6,):
-            return f'effort has {effort.size} values: expected 6', False
-        if not np.isfinite(effort).all():
-            return f'effort = {effort.tolist()}: not finite', True
-        if latest is not None and tick == latest[0]:
-            return None     # a repeat of the accepted tick
-        if latest is not None and tick < latest[0]:
-            return (f'stamp of tick {tick} goes backwards (last accepted tick {latest[0]})',
-                    True)
-        if tick > self.tick:
-            return f'stamp of tick {tick} is ahead of the simulator (tick {self.tick})', False
-        age = self.params['contribution_timeout_ticks']
-        if tick < self.tick - age:
-            return (f'stamp of tick {tick} is stale: more than {age} ticks before {self.tick}',
-                    True)
-        return None
-
-    def bad_sample(self, topic: str, problem: str, hold_now: bool = False) -> None:
-        monitor = self.monitors[topic]
-        too_many = monitor.bad(problem)
-        self.get_logger().warning(f'{topic}: bad contribution dropped ({monitor.total} so '
-                                  f'far): {problem}', throttle_duration_sec=1.0)
-        if not self.latch.holding:
-            self.status.report(Status.WARN, f'{topic}: bad contribution dropped '
-                               f'({monitor.total} so far): {problem}', tick=self.tick)
-        if hold_now:
-            self.hold(f'{topic}: {problem}')
-        elif too_many:
-            self.hold(monitor.describe())
-
     # ------------------------------------------------------------------ safety
+    def on_callback_error(self, err: Exception) -> None:
+        """Latch the hold after an exception in a callback (the drive side holds itself)."""
+        self.hold(f'exception in a callback: {err!r}')
+
     def hold(self, reason: str) -> None:
         """Latch the safe hold with its reason; see the module docstring."""
-        if not self.latch.trip(reason):
-            return
+        if self.drive.hold(reason):
+            self.on_hold_started(reason)
+
+    def on_hold_started(self, reason: str) -> None:
+        """Say that the drive has latched the hold, and step on without contributions."""
         self.get_logger().error(f'safe hold at tick {self.tick}: {reason}')
         self.status.report(Status.ERROR, f'hold: {reason}', tick=self.tick)
         self.publish_safety()
         if self.params['lockstep'] and self.hold_timer is None:
             # Nothing to wait for in the hold: step at the servo rate of the wall clock.
             self.hold_timer = self.create_timer(self.period_ns * 1e-9,
-                                                guarded(self, self.status, self.hold_tick))
+                                                self.guard(self.hold_tick))
 
     def hold_tick(self) -> None:
-        if self.latch.holding:
-            self.advance(None)
+        if self.drive.holding:
+            self.advance()
 
     def on_hold_request(self, msg: DiagnosticStatus) -> None:
-        self.last_request = (self.tick, f'{msg.name}: {msg.message}')
-        self.hold(f'{msg.name}: {msg.message}')
-
-    def reset_problem(self):
-        """Return why the hold cannot be left now, or None."""
-        age = self.params['contribution_timeout_ticks']
-        if self.last_request is not None and self.last_request[0] >= self.tick - age:
-            return (f'hold requested at tick {self.last_request[0]} (within {age} ticks): '
-                    f'{self.last_request[1]}')
-        q, qd = self.sim.joint_state()
-        outward = self.outward_at_limit(q, qd)
-        if outward is not None:
-            return outward
-        if np.abs(qd).max() > RESET_MAX_SPEED:
-            return (f'joint speeds up to {np.abs(qd).max():.3f} rad/s (limit '
-                    f'{RESET_MAX_SPEED} rad/s): the hold has not stopped the arm yet')
-        for topic, latest in self.latest.items():
-            monitor = self.monitors[topic]
-            if latest is None or latest[0] < self.tick - age:
-                last = 'none' if latest is None else f'tick {latest[0]}'
-                return (f'{topic}: no contribution within {age} ticks of tick {self.tick} '
-                        f'(last: {last})')
-            if monitor.consecutive > 0:
-                return monitor.describe()
-        return None
+        started = self.drive.request_hold(f'{msg.name}: {msg.message}')
+        if started is not None:
+            self.on_hold_started(started)
 
     def on_reset(self, request, response):
-        if not self.latch.holding:
-            response.success, response.message = True, 'not holding'
-            return response
-        problem = self.reset_problem()
-        if problem is not None:
-            response.success = False
-            response.message = f'reset refused, still holding ({self.latch.reason}): {problem}'
+        q, qd = self.sim.joint_state()
+        decision = self.drive.reset(q, qd)
+        response.success, response.message = decision.success, decision.message
+        if not decision.success:
             self.get_logger().warning(response.message)
             return response
-        reason = self.latch.reason
-        self.latch.reset()
-        self.saturated_run = 0
+        if not decision.left:
+            return response     # not holding
         if self.hold_timer is not None:
             self.destroy_timer(self.hold_timer)
             self.hold_timer = None
         self.last_progress = time.monotonic()
-        response.success = True
-        response.message = f'hold left at tick {self.tick} (it was: {reason})'
         self.get_logger().info(response.message)
         self.status.report(Status.OK, 'running', tick=self.tick)
         self.publish_safety()
@@ -443,39 +398,13 @@ class PumaSimNode(Node):
         return response
 
     def publish_safety(self) -> None:
-        holding = self.latch.holding
-        values = {'state': 'hold' if holding else 'running', 'tick': self.tick,
-                  'holds': self.latch.count, **self.counts}
-        values.update({f'bad_samples {t}': m.total for t, m in self.monitors.items()})
+        holding = self.drive.holding
+        values = self.drive.safety_values()
         self.pub_safety.publish(DiagnosticStatus(
             level=DiagnosticStatus.ERROR if holding else DiagnosticStatus.OK,
-            name=self.get_name(), message=self.latch.reason if holding else 'running',
-            hardware_id='puma560',
+            name=self.get_name(), message=self.drive.reason if holding else 'running',
+            hardware_id=self.robot.name,
             values=[KeyValue(key=k, value=str(v)) for k, v in values.items()]))
-
-    def outward_at_limit(self, q: np.ndarray, qd: np.ndarray) -> Optional[str]:
-        """
-        Name a joint that the hold could not stop before its limit margin, or None.
-
-        A joint moving outward (faster than 0.05 rad/s) whose stopping point under the hold,
-        q + qd T_d, lies inside joint_limit_margin_rad of its limit (or beyond it).
-        """
-        margin = self.params['joint_limit_margin_rad']
-        lower, upper = self.sim.joint_lower + margin, self.sim.joint_upper - margin
-        stop = q + qd * self.params['hold_time_constant_s']
-        outward = ((stop < lower) & (qd < -0.05)) | ((stop > upper) & (qd > 0.05))
-        if not outward.any():
-            return None
-        i = int(np.argmax(outward))
-        limit = self.sim.joint_lower[i] if stop[i] < lower[i] else self.sim.joint_upper[i]
-        return (f'{JOINT_NAMES[i]} = {q[i]:.4f} rad moving outward at {qd[i]:.3f} rad/s '
-                f'(the hold stops it near {stop[i]:.4f} rad): within {margin} rad of its limit '
-                f'{limit:.4f} rad')
-
-    def check_joint_limits(self, q: np.ndarray, qd: np.ndarray) -> None:
-        outward = self.outward_at_limit(q, qd)
-        if outward is not None:
-            self.hold(outward)
 
     def on_shutdown(self) -> None:
         """Ctrl-C: the last command is the hold; say so before the process exits."""
@@ -491,91 +420,52 @@ class PumaSimNode(Node):
 
     # ------------------------------------------------------------------ stepping
     def try_advance(self) -> None:
-        if any(v is None or v[0] != self.tick for v in self.latest.values()):
-            return
-        self.advance(sum(v[1] for v in self.latest.values()))
+        if self.drive.complete():
+            self.advance()
 
-    def advance(self, tau: Optional[np.ndarray]) -> None:
-        """Step one tick with the commanded torque tau, or the hold (tau None or holding)."""
+    def advance(self) -> None:
+        """Step one tick with the torque the drive decides (the command, or the hold)."""
         if self.timing is not None:
-            missing = sum(1 << i for i, v in enumerate(self.latest.values())
+            missing = sum(1 << i for i, v in enumerate(self.drive.latest.values())
                           if v is None or v[0] != self.tick)
             self.timing.mark(TickRecorder.STEP, self.tick, missing)
-        if tau is not None and not self.latch.holding:
-            previous = self.guard.last.copy()
-            try:
-                applied = self.guard.limit(tau)
-            except ValueError as err:
-                self.hold(f'commanded torque rejected: {err}')
-            else:
-                self.watch_saturation()
-            if self.latch.holding:
-                self.guard.last = previous   # this tick's torque is the hold's, limited once
-        if tau is None or self.latch.holding:
-            q, qd = self.sim.joint_state()
-            applied = self.guard.limit(self.holder.torque(q, qd))
-        if self.guard.rate_limited.any():
-            self.counts['rate_limited_ticks'] += 1
-        self.applied = self.sim.step(applied)
-        if not self.ready.done and all(v is not None for v in self.latest.values()):
+        q, qd = self.sim.joint_state()
+        decision = self.drive.command(q, qd)
+        for warning in decision.warnings:
+            self.status.report(Status.WARN, warning, tick=self.tick)
+        if decision.hold is not None:
+            self.on_hold_started(decision.hold)
+        self.applied = self.sim.step(decision.torque)
+        if not self.ready.done and not self.drive.unheard():
             mode = 'lockstep' if self.params['lockstep'] else 'real time'
             self.ready(f'graph complete: tick {self.tick} had every contribution '
                        f'({", ".join(self.sources)}); ticking ({mode}, '
                        f'{self.params["servo_rate_hz"]:g} Hz)')
-        self.tick += 1
+        outward = self.drive.stepped(*self.sim.joint_state())
         self.last_progress = time.monotonic()
-        if self.fault:
-            self.fault = False
-            self.status.report(Status.OK, 'running', tick=self.tick)
         self.publish_state()
-        self.check_joint_limits(*self.sim.joint_state())
-
-    def watch_saturation(self) -> None:
-        if not self.guard.clipped.any():
-            self.saturated_run = 0
-            return
-        self.counts['saturated_ticks'] += 1
-        self.saturated_run += 1
-        if self.saturated_run == 1:
-            joints = [JOINT_NAMES[i] for i in np.flatnonzero(self.guard.clipped)]
-            self.status.report(Status.WARN, f'commanded torque saturated at {joints}',
-                               tick=self.tick)
-        if self.saturated_run * self.period_ns * 1e-9 >= self.params['saturation_hold_s'] - 1e-12:
-            joints = [JOINT_NAMES[i] for i in np.flatnonzero(self.guard.clipped)]
-            self.hold(f'commanded torque saturated for {self.saturated_run} ticks in a row '
-                      f'(joints {joints} at their peak torques)')
+        if outward is not None:
+            self.on_hold_started(outward)
 
     def watchdog(self) -> None:
         now = time.monotonic()
         if self.tick == 0:
             # Start-up: the other nodes may still be loading; say what we wait for.
             if now - self.last_progress > 1.0:
-                missing = [s for s, v in self.latest.items() if v is None]
+                missing = self.drive.unheard()
                 self.status.report(Status.WARN, f'waiting for first contributions: {missing}')
                 self.get_logger().info(f'tick 0: waiting for the first contributions from '
                                        f'{missing}', throttle_duration_sec=5.0)
                 self.last_progress = now
-        elif (now - self.last_progress > self.params['lockstep_timeout_s']
-              and not self.latch.holding):
-            missing = [s for s, v in self.latest.items() if v is None or v[0] != self.tick]
-            self.hold(f'lockstep: no contribution from {missing} for tick {self.tick} within '
-                      f'{now - self.last_progress:.1f} s')
-        if now - self.last_sent > self.params['resend_period_s'] and not self.latch.holding:
+        else:
+            stalled = self.drive.lockstep_stalled(now - self.last_progress)
+            if stalled is not None:
+                self.on_hold_started(stalled)
+        if now - self.last_sent > self.params['resend_period_s'] and not self.drive.holding:
             self.publish_state()
 
     def realtime_tick(self) -> None:
-        tau = np.zeros(6)
-        age = self.params['contribution_timeout_ticks']
-        for topic, v in self.latest.items():
-            if v is None:
-                if self.tick > 0:
-                    self.hold(f'{topic}: no contribution yet at tick {self.tick}')
-                continue
-            if v[0] < self.tick - age:
-                self.hold(f'{topic}: no contribution for {self.tick - v[0]} ticks (limit '
-                          f'{age})')
-            tau = tau + v[1]
-        self.advance(tau)
+        self.advance()
 
 
 def main(args=None):

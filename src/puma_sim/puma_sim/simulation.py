@@ -2,19 +2,26 @@
 Torque-controlled PUMA 560 in PyBullet: the plant of the COSMOS experiments (paper, sec. 6).
 
 Pure simulation (numpy + pybullet, no ROS). `PumaSimulation(SimulationConfig())` loads
-urdf/puma560.urdf in its own PyBullet physics client (DIRECT by default, so several
-simulations can live in one process), fixed base at the origin of R0, gravity along -z0.
+the robot description's URDF (cosmos_description: urdf/puma560.urdf) in its own PyBullet
+physics client (DIRECT by default, so several simulations can live in one process), fixed
+base at the origin of R0, gravity along -z0. The settings are puma_sim.config's; the
+robot's facts (joint names, load cells, sensor and contact frames, friction, home pose,
+k_s) come from the robot description, its limits (position, effort) from the URDF.
 
-Time: `step(tau)` holds the six arm torques (N m, saturated at the PUMA peak torques) for
-one control period (default 5 ms, the COSMOS 200 Hz servo) = `substeps` physics steps of
-`physics_dt` (default 0.5 ms). Getters read the state at the end of the last step.
+Time: `step(tau)` holds the six arm torques (N m, saturated at the URDF effort limits: the
+PUMA peak torques) for one control period (default 5 ms, the COSMOS 200 Hz servo) =
+`substeps` physics steps of `physics_dt` (default 0.5 ms). Getters read the state at the
+end of the last step.
 
-Frames (all right-handed, SI units):
+Frames (all right-handed, SI units; the names are the robot description's sensor_frames
+and contact_frame):
   R0        base frame (URDF base_link): on the mounting surface, z0 up.
   finger    URDF link 'finger'; its axes are those of link6 (z along the finger, pointing
             away from the wrist). 'finger_contact' (the operational point, the sphere's far
             point on the finger axis) has the same orientation: `tip_pose()` returns it.
   wrist_ft_sensor  URDF link of the force wrist, 56 mm beyond the wrist centre, axes of link6.
+The tip body (contacts, the external push) is the link the last load cell carries
+(finger_tip).
 
 Signs of the sensed forces (quasi-static, i.e. after transients):
   load_cell_readings()  r = k_s * delta (3,), N, finger axes: the force the ENVIRONMENT
@@ -52,8 +59,8 @@ Contact model: PyBullet's implicit (ERP/CFM) spring-damper with the body's k_e a
 slop); stable for k_e from 1e4 to 1e8 N/m in pressing and in 0.1 and 0.5 m/s impacts.
 The finger sees k_zf = (1/k_s + 1/k_e)^-1 (paper, eq. 20).
 
-Joint friction (optional, PUMA560.md values times `friction_scale`): a PyBullet velocity
-motor with target 0 whose maximum force is, per joint and physics step,
+Joint friction (optional: the robot description's friction times `friction_scale`): a
+PyBullet velocity motor with target 0 whose maximum force is, per joint and physics step,
   |qd| <= friction_stick_velocity: the breakaway torque (static friction; the motor holds
       the joint still as long as the torque needed to do so stays below it),
   otherwise: the Coulomb torque of the direction of motion + viscous * |qd|.
@@ -65,6 +72,8 @@ Coulomb torques ABOVE the breakaway torques for joints 1-3 (e.g. 24.7 vs 6.3 N m
 torque between the two gives stick-slip on those joints.
 
 URDF checks made at load time (`urdf_fixes` lists what was changed):
+  * Every arm joint must state its effort limit (<limit effort=...>, N m): it is the
+    saturation; a URDF without one is refused, naming the joint.
   * PyBullet gives a link without <inertial> 1 kg and unit inertia; such links (the
     massless frame finger_contact) are set to zero mass, as Pinocchio treats them.
   * PyBullet zeroes an inertia that violates the triangle inequality (link3 of the AKB
@@ -75,322 +84,15 @@ URDF checks made at load time (`urdf_fixes` lists what was changed):
 from __future__ import annotations
 
 import copy
-import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 import math
-import os
-from pathlib import Path
-from typing import Optional, Union
+from typing import Optional, Tuple
 import xml.etree.ElementTree as ElementTree
 
 import numpy as np
+from puma_sim.config import (_check_scalar, _check_vector, _fail, default_robot, ObjectSpec,
+                             SimulationConfig, Vector)
 import pybullet as p
-
-ARM_JOINTS = ('joint1', 'joint2', 'joint3', 'joint4', 'joint5', 'joint6')
-LOAD_CELL_JOINTS = ('finger_load_cell_x', 'finger_load_cell_y', 'finger_load_cell_z')
-WRIST_SENSOR_JOINT = 'wrist_ft_sensor_joint'
-FINGER_LINK = 'finger'
-TIP_LINK = 'finger_tip'
-CONTACT_LINK = 'finger_contact'
-
-# PUMA560.md, joint side. The saturation uses the URDF effort limits (the same numbers,
-# checked in test_saturation.py); these tables are the friction model's data.
-PEAK_TORQUE = (97.6, 186.4, 89.4, 24.2, 20.1, 21.3)                 # N m
-BREAKAWAY_TORQUE = (6.3, 5.5, 2.6, 1.3, 1.0, 1.2)                   # N m
-COULOMB_POSITIVE = (24.7, 13.6, 7.09, 0.85, 0.67, 0.30)             # N m, for qd > 0
-COULOMB_NEGATIVE = (27.2, 7.65, 5.64, 1.29, 1.04, 0.81)             # N m (magnitude), qd < 0
-VISCOUS = (5.80, 9.50, 3.98, 0.41, 0.43, 0.22)                      # N m s/rad
-
-# Home: finger tip 5 cm above the default table (top z = 0.25 m), pointing straight down;
-# finger_contact at (0.550, -0.150, 0.300) in R0.
-Q_HOME = (0.0, 0.5301, -3.2017, 0.0, -0.47, math.pi)
-
-Vector = Union[tuple, list, np.ndarray]
-
-
-def _fail(name: str, value, requirement: str) -> None:
-    raise ValueError(f'{name} = {value!r}: {requirement}')
-
-
-def _check_vector(name: str, value, n: int) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        _fail(name, value, f'must be {n} numbers')
-    if arr.shape != (n,):
-        _fail(name, value, f'must have {n} elements, has shape {arr.shape}')
-    if not np.all(np.isfinite(arr)):
-        _fail(name, value, 'must be finite')
-    return arr
-
-
-def _check_scalar(name: str, value, lower: Optional[float] = None, upper: Optional[float] = None,
-                  strict_lower: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        _fail(name, value, 'must be a number')
-    x = float(value)
-    if not math.isfinite(x):
-        _fail(name, value, 'must be finite')
-    if lower is not None and (x <= lower if strict_lower else x < lower):
-        _fail(name, value, f'must be {">" if strict_lower else ">="} {lower}')
-    if upper is not None and x > upper:
-        _fail(name, value, f'must be <= {upper}')
-    return x
-
-
-def _from_dict(cls, data: dict, prefix: str):
-    """Build dataclass `cls` from a dict; unknown keys are refused, naming them."""
-    if isinstance(data, cls):
-        return data
-    if not isinstance(data, dict):
-        _fail(prefix, data, f'must be a dict or {cls.__name__}')
-    names = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(data) - names)
-    if unknown:
-        _fail(f'{prefix}.{unknown[0]}', data[unknown[0]],
-              f'unknown field (known: {", ".join(sorted(names))})')
-    return cls(**data)
-
-
-@dataclass
-class ObjectSpec:
-    """
-    A static environment body (mass 0) in R0, touched only by the finger tip sphere.
-
-    shape 'box': `center` (m) and full extents `size` (m) along the box's own axes, oriented
-    by `rpy` (rad; URDF / PyBullet convention R = Rz(yaw) Ry(pitch) Rx(roll)).
-    shape 'cylinder': `center` (m), unit `axis` in R0, `radius`, `length` (m).
-    Contact: `stiffness` k_e (N/m), `damping` (N s/m) and Coulomb `friction` coefficient,
-    set with changeDynamics(contactStiffness, contactDamping, lateralFriction) on the body;
-    the tip's own friction is 1 and its stiffness is left infinite, so these are the
-    contact's values (PyBullet multiplies frictions, adds dampings, and combines
-    stiffnesses in series; the tip's default damping adds 0.1 N s/m).
-    """
-
-    shape: str = 'box'
-    center: Vector = (0.55, -0.15, 0.125)
-    size: Vector = (0.4, 0.4, 0.25)
-    rpy: Vector = (0.0, 0.0, 0.0)
-    axis: Vector = (1.0, 0.0, 0.0)
-    radius: float = 0.05
-    length: float = 0.3
-    stiffness: float = 1.0e5
-    damping: float = 500.0
-    friction: float = 0.3
-
-    @classmethod
-    def from_dict(cls, data: dict, name: str = 'object') -> 'ObjectSpec':
-        """
-        Build from a plain dict (e.g. ROS parameters).
-
-        Besides the fields, a box accepts `top_height` (m): the z of its top face centre,
-        which then sets center[2].
-        """
-        if isinstance(data, cls):
-            return data
-        if not isinstance(data, dict):
-            _fail(name, data, 'must be a dict or ObjectSpec')
-        data = dict(data)
-        top = data.pop('top_height', None)
-        if 'shape' not in data and ('radius' in data or 'length' in data or 'axis' in data):
-            data['shape'] = 'cylinder'
-        spec = _from_dict(cls, data, name)
-        if top is not None:
-            top = _check_scalar(f'{name}.top_height', top)
-            c = list(np.asarray(spec.center, dtype=float))
-            c[2] += top - spec.top_point()[2]
-            spec.center = tuple(c)
-        return spec
-
-    def rotation(self) -> np.ndarray:
-        """Return R0 <- body (3x3); a cylinder's local z is its `axis`."""
-        if self.shape == 'cylinder':
-            return _rotation_z_to(np.asarray(self.axis, dtype=float))
-        q = p.getQuaternionFromEuler([float(a) for a in self.rpy])
-        return np.array(p.getMatrixFromQuaternion(q)).reshape(3, 3)
-
-    def top_point(self) -> np.ndarray:
-        """Centre of the box's top face (local +z face) in R0, m; cylinder: highest point."""
-        c = np.asarray(self.center, dtype=float)
-        if self.shape == 'cylinder':
-            a = np.asarray(self.axis, dtype=float)
-            a = a / np.linalg.norm(a)
-            up = np.array([0.0, 0.0, 1.0]) - a[2] * a
-            n = np.linalg.norm(up)
-            return c + (self.radius * up / n if n > 1e-9 else 0.5 * self.length * a)
-        return c + self.rotation()[:, 2] * 0.5 * float(np.asarray(self.size, dtype=float)[2])
-
-    def top_normal(self) -> np.ndarray:
-        """Outward unit normal of the box's top face in R0."""
-        return self.rotation()[:, 2]
-
-    def validate(self, name: str = 'object') -> None:
-        """Raise ValueError naming the field, its value and the limit."""
-        if self.shape not in ('box', 'cylinder'):
-            _fail(f'{name}.shape', self.shape, "must be 'box' or 'cylinder'")
-        _check_vector(f'{name}.center', self.center, 3)
-        if self.shape == 'box':
-            size = _check_vector(f'{name}.size', self.size, 3)
-            if np.any(size <= 0.0):
-                _fail(f'{name}.size', self.size, 'all extents must be > 0')
-            _check_vector(f'{name}.rpy', self.rpy, 3)
-        else:
-            axis = _check_vector(f'{name}.axis', self.axis, 3)
-            if np.linalg.norm(axis) < 1e-9:
-                _fail(f'{name}.axis', self.axis, 'must be a non-zero vector')
-            _check_scalar(f'{name}.radius', self.radius, 0.0, strict_lower=True)
-            _check_scalar(f'{name}.length', self.length, 0.0, strict_lower=True)
-        _check_scalar(f'{name}.stiffness', self.stiffness, 0.0, strict_lower=True)
-        _check_scalar(f'{name}.damping', self.damping, 0.0)
-        _check_scalar(f'{name}.friction', self.friction, 0.0, 10.0)
-
-
-def default_environment() -> dict:
-    """
-    Table, 20-degree inclined plane and cylinder, all within reach of the finger.
-
-    table     top z = 0.25 m, 0.4 x 0.4 m, centred under the home tip (0.55, -0.15).
-    incline   0.3 x 0.3 x 0.1 m box turned 20 deg about x0, centred at (0.55, 0.30, 0.15)
-              (top face centre about (0.55, 0.283, 0.197); normal (0, -0.342, 0.940)).
-    cylinder  radius 0.05 m, 0.3 m long, lying along x0 at (0.55, -0.55, 0.20).
-    Contact: k_e = 1e5 N/m, 500 N s/m, friction 0.3 (module docstring: contact model).
-    """
-    return {
-        'table': ObjectSpec('box', (0.55, -0.15, 0.125), (0.4, 0.4, 0.25), (0.0, 0.0, 0.0)),
-        'incline': ObjectSpec('box', (0.55, 0.30, 0.15), (0.3, 0.3, 0.1),
-                              (math.radians(20.0), 0.0, 0.0)),
-        'cylinder': ObjectSpec('cylinder', (0.55, -0.55, 0.20), axis=(1.0, 0.0, 0.0),
-                               radius=0.05, length=0.3),
-    }
-
-
-@dataclass
-class SimulationConfig:
-    """
-    Every setting of the simulation, with defaults. Units SI (s, m, N, rad).
-
-    environment: name -> ObjectSpec (or a plain dict for ObjectSpec.from_dict). The dict
-    names exactly the bodies created: {} gives free space.
-    """
-
-    urdf_path: str = ''                  # '' -> default_urdf_path()
-    gui: bool = False                    # PyBullet GUI instead of DIRECT
-    control_period: float = 0.005        # s, torque held (ZOH) over it; COSMOS servo 200 Hz
-    physics_dt: float = 0.0005           # s, control_period must be a whole multiple
-    gravity_z: float = -9.81             # m/s^2, = Pinocchio's default model.gravity
-    q_home: Vector = Q_HOME              # rad, initial configuration of the six arm joints
-    k_s: float = 5.0e4                   # N/m, stiffness of each load cell (0.2 mm at 10 N)
-    load_cell_damping_ratio: float = 0.5  # of each cell with its sprung mass (c_s from it)
-    load_cell_bias: Vector = (0.0, 0.0, 0.0)  # N, added to the readings
-    load_cell_noise_std: float = 0.0     # N, white Gaussian noise per reading and axis
-    noise_seed: int = 0
-    friction_enabled: bool = False
-    friction_scale: float = 1.0          # multiplies the PUMA560.md friction values
-    friction_stick_velocity: float = 1.0e-3  # rad/s, below it the breakaway torque holds
-    solver_iterations: int = 50          # PyBullet constraint solver iterations
-    # PyBullet stops iterating below this residual; its default 1e-7 lets friction-stuck
-    # joints creep (about 3e-4 rad in 0.5 s); 1e-14 costs under 10 % more time.
-    solver_residual_threshold: float = 1.0e-14
-    environment: dict = field(default_factory=default_environment)
-
-    def __post_init__(self):
-        if isinstance(self.environment, dict):
-            self.environment = {str(k): ObjectSpec.from_dict(v, f'environment.{k}')
-                                for k, v in self.environment.items()}
-
-    @classmethod
-    def from_dict(cls, data: dict) -> 'SimulationConfig':
-        """Build from a plain dict; keys may be nested or dotted ('environment.table.size')."""
-        nested: dict = {}
-        for key, value in data.items():
-            parts = str(key).split('.')
-            node = nested
-            for part in parts[:-1]:
-                node = node.setdefault(part, {})
-            if isinstance(value, dict) and isinstance(node.get(parts[-1]), dict):
-                node[parts[-1]].update(value)
-            else:
-                node[parts[-1]] = value
-        return _from_dict(cls, nested, 'SimulationConfig')
-
-    @property
-    def substeps(self) -> int:
-        """Physics steps per control period."""
-        return int(round(self.control_period / self.physics_dt))
-
-    def validate(self) -> None:
-        """Raise ValueError naming the field, its value and the limit it breaks."""
-        if not isinstance(self.urdf_path, (str, os.PathLike)):
-            _fail('urdf_path', self.urdf_path, 'must be a path')
-        if self.urdf_path and not os.path.isfile(self.urdf_path):
-            _fail('urdf_path', self.urdf_path, 'must name an existing file')
-        if not isinstance(self.gui, bool):
-            _fail('gui', self.gui, 'must be a bool')
-        dt = _check_scalar('physics_dt', self.physics_dt, 0.0, 0.002, strict_lower=True)
-        period = _check_scalar('control_period', self.control_period, 0.0, 1.0,
-                               strict_lower=True)
-        ratio = period / dt
-        if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
-            _fail('control_period', self.control_period,
-                  f'must be a whole multiple (>= 1) of physics_dt = {dt} (ratio {ratio:.6g})')
-        _check_scalar('gravity_z', self.gravity_z, -100.0, 100.0)
-        _check_vector('q_home', self.q_home, 6)
-        _check_scalar('k_s', self.k_s, 0.0, strict_lower=True)
-        _check_scalar('load_cell_damping_ratio', self.load_cell_damping_ratio, 0.0, 10.0)
-        _check_vector('load_cell_bias', self.load_cell_bias, 3)
-        _check_scalar('load_cell_noise_std', self.load_cell_noise_std, 0.0)
-        if isinstance(self.noise_seed, bool) or not isinstance(self.noise_seed, (int, np.integer)):
-            _fail('noise_seed', self.noise_seed, 'must be an integer')
-        if not isinstance(self.friction_enabled, bool):
-            _fail('friction_enabled', self.friction_enabled, 'must be a bool')
-        _check_scalar('friction_scale', self.friction_scale, 0.0, 10.0)
-        _check_scalar('friction_stick_velocity', self.friction_stick_velocity, 0.0, 1.0,
-                      strict_lower=True)
-        if (isinstance(self.solver_iterations, bool)
-                or not isinstance(self.solver_iterations, (int, np.integer))
-                or not 1 <= self.solver_iterations <= 1000):
-            _fail('solver_iterations', self.solver_iterations, 'must be an integer in [1, 1000]')
-        _check_scalar('solver_residual_threshold', self.solver_residual_threshold, 0.0, 1e-3,
-                      strict_lower=True)
-        if not isinstance(self.environment, dict):
-            _fail('environment', self.environment, 'must be a dict name -> ObjectSpec')
-        for name, spec in self.environment.items():
-            if not isinstance(spec, ObjectSpec):
-                _fail(f'environment.{name}', spec, 'must be an ObjectSpec (dicts are converted on '
-                      'construction)')
-            spec.validate(f'environment.{name}')
-
-
-def default_urdf_path() -> str:
-    """
-    Find urdf/puma560.urdf without ROS: $PUMA_SIM_URDF, the source tree, or an install.
-
-    The install is share/cosmos_bringup/urdf under any prefix of $AMENT_PREFIX_PATH.
-    Returns '' if none exists.
-    """
-    candidates = []
-    if os.environ.get('PUMA_SIM_URDF'):
-        candidates.append(Path(os.environ['PUMA_SIM_URDF']))
-    here = Path(__file__).resolve()
-    if len(here.parents) > 3:
-        candidates.append(here.parents[3] / 'urdf' / 'puma560.urdf')   # <repo>/src/puma_sim/..
-    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
-        if prefix:
-            candidates.append(Path(prefix) / 'share' / 'cosmos_bringup' / 'urdf' /
-                              'puma560.urdf')
-    for c in candidates:
-        if c.is_file():
-            return str(c)
-    return ''
-
-
-def _rotation_z_to(axis: np.ndarray) -> np.ndarray:
-    """Return a rotation matrix whose third column is the unit vector along `axis`."""
-    z = axis / np.linalg.norm(axis)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
 
 
 def _quaternion_from_matrix(r: np.ndarray) -> list:
@@ -428,6 +130,31 @@ def _urdf_inertials(path: str) -> dict:
     return out
 
 
+def urdf_effort_limits(path: str, joints: Tuple[str, ...]) -> np.ndarray:
+    """
+    Return the effort limits of `joints` (N m), from the URDF's <limit effort=...>.
+
+    They are the drive's peak torques (the saturation). A joint that is missing or states
+    no finite effort limit > 0 is refused: ValueError naming the file and the joint.
+    """
+    found = {j.get('name'): j for j in ElementTree.parse(path).getroot().iter('joint')}
+    limits = []
+    for name in joints:
+        if name not in found:
+            raise ValueError(f'urdf_path = {path!r}: no joint {name!r}')
+        limit = found[name].find('limit')
+        text = limit.get('effort') if limit is not None else None
+        try:
+            effort = float(text)
+        except (TypeError, ValueError):
+            effort = math.nan
+        if not (math.isfinite(effort) and effort > 0.0):
+            raise ValueError(f'urdf_path = {path!r}: joint {name!r} has no effort limit '
+                             f'(<limit effort=...> = {text!r}; need a peak torque > 0, N m)')
+        limits.append(effort)
+    return np.array(limits)
+
+
 @dataclass(frozen=True)
 class Pose:
     """A frame in R0: position (m), quaternion (x, y, z, w) and rotation matrix R0 <- frame."""
@@ -444,10 +171,8 @@ class PumaSimulation:
         cfg = copy.deepcopy(config) if config is not None else SimulationConfig()
         cfg.validate()
         self.config = cfg
-        self.urdf_path = cfg.urdf_path or default_urdf_path()
-        if not self.urdf_path:
-            _fail('urdf_path', cfg.urdf_path, 'empty and no default puma560.urdf found '
-                  '(set PUMA_SIM_URDF or pass the path)')
+        self.robot = default_robot()
+        self.urdf_path = cfg.urdf_path or self.robot.urdf_path
         self.physics_dt = float(cfg.physics_dt)
         self.control_period = float(cfg.control_period)
         self.substeps = cfg.substeps
@@ -481,28 +206,35 @@ class PumaSimulation:
         self.joint_index = {i[1].decode(): i[0] for i in infos}
         self.link_index = {i[12].decode(): i[0] for i in infos}
         self._parent = {i[0]: i[16] for i in infos}
-        for name in ARM_JOINTS + LOAD_CELL_JOINTS + (WRIST_SENSOR_JOINT,):
+        robot = self.robot
+        arm_joints, cell_joints = robot.arm_joints, robot.load_cell_joints
+        for name in arm_joints + cell_joints:
             if name not in self.joint_index:
                 raise ValueError(f'urdf_path = {self.urdf_path!r}: no joint {name!r}')
-        for name in (FINGER_LINK, TIP_LINK, CONTACT_LINK):
+        finger, wrist = robot.sensor_frames['finger'], robot.sensor_frames['wrist']
+        for name in (finger, wrist, robot.contact_frame):
             if name not in self.link_index:
                 raise ValueError(f'urdf_path = {self.urdf_path!r}: no link {name!r}')
-        self.arm_idx = [self.joint_index[j] for j in ARM_JOINTS]
-        self.cell_idx = [self.joint_index[j] for j in LOAD_CELL_JOINTS]
+        self.arm_idx = [self.joint_index[j] for j in arm_joints]
+        self.cell_idx = [self.joint_index[j] for j in cell_joints]
         self.movable_idx = [i[0] for i in infos if i[2] != p.JOINT_FIXED]
         if self.movable_idx != self.arm_idx + self.cell_idx:
             raise ValueError(f'urdf_path = {self.urdf_path!r}: movable joints '
                              f'{[infos[j][1].decode() for j in self.movable_idx]} are not '
-                             f'{ARM_JOINTS + LOAD_CELL_JOINTS}')
-        self.wrist_idx = self.joint_index[WRIST_SENSOR_JOINT]
-        self.finger_idx = self.link_index[FINGER_LINK]
-        self.tip_idx = self.link_index[TIP_LINK]
-        self.contact_idx = self.link_index[CONTACT_LINK]
+                             f'{arm_joints + cell_joints}')
+        # A PyBullet joint's index is that of its child link: the force wrist is the joint
+        # that carries the wrist sensor's frame, the tip body the link the last cell carries.
+        self.wrist_idx = self.link_index[wrist]
+        self.finger_idx = self.link_index[finger]
+        self.tip_idx = self.cell_idx[-1]
+        self.contact_idx = self.link_index[robot.contact_frame]
+        if not self._in_subtree(self.contact_idx, self.tip_idx):
+            raise ValueError(f'urdf_path = {self.urdf_path!r}: the contact frame '
+                             f'{robot.contact_frame!r} is not carried by the load cells')
         self.joint_lower = np.array([infos[j][8] for j in self.arm_idx])
         self.joint_upper = np.array([infos[j][9] for j in self.arm_idx])
-        urdf_effort = np.array([infos[j][10] for j in self.arm_idx])
-        # Saturation at the URDF effort limits; a joint without one falls back to the table.
-        self.torque_limits = np.where(urdf_effort > 0.0, urdf_effort, np.array(PEAK_TORQUE))
+        # Saturation at the URDF effort limits (the peak torques); refused without them.
+        self.torque_limits = urdf_effort_limits(self.urdf_path, arm_joints)
 
         self.urdf_fixes = self._fix_inertials()
         self._inertial_frames = {}
@@ -552,10 +284,12 @@ class PumaSimulation:
         self._env_ids = list(self.environment_ids.values())
 
         self._friction_scale = float(cfg.friction_scale)
-        self._breakaway = [self._friction_scale * v for v in BREAKAWAY_TORQUE]
-        self._coulomb_pos = [self._friction_scale * v for v in COULOMB_POSITIVE]
-        self._coulomb_neg = [self._friction_scale * v for v in COULOMB_NEGATIVE]
-        self._viscous = [self._friction_scale * v for v in VISCOUS]
+        friction = {k: [self._friction_scale * float(v) for v in values]
+                    for k, values in robot.friction.items()}
+        self._breakaway = friction['breakaway']
+        self._coulomb_pos = friction['coulomb_positive']
+        self._coulomb_neg = friction['coulomb_negative']
+        self._viscous = friction['viscous']
         self._rng = np.random.default_rng(int(cfg.noise_seed))
         self._bias = np.asarray(cfg.load_cell_bias, dtype=float)
         if cfg.gui:

@@ -7,13 +7,15 @@ press with a known force, slide); it is not the COSMOS controller (src/cosmos_co
 
 import os
 
+from cosmos_description import load_robot
 import numpy as np
 import pinocchio as pin
-from puma_sim.simulation import (default_urdf_path, LOAD_CELL_JOINTS, PumaSimulation, Q_HOME,
-                                 SimulationConfig)
+from puma_sim.config import SimulationConfig
+from puma_sim.simulation import PumaSimulation
 import pytest
 
-URDF = default_urdf_path()
+ROBOT = load_robot()        # the robot description: the one source of the PUMA's facts
+URDF = ROBOT.urdf_path
 R_DOWN = np.diag([1.0, -1.0, -1.0])     # finger pointing straight down (R0 <- finger)
 TABLE_TOP = 0.25
 
@@ -24,10 +26,10 @@ class Model:
     def __init__(self, urdf: str):
         self.full = pin.buildModelFromUrdf(urdf)
         self.full_data = self.full.createData()
-        locked = [self.full.getJointId(n) for n in LOAD_CELL_JOINTS]
+        locked = [self.full.getJointId(n) for n in ROBOT.load_cell_joints]
         self.arm = pin.buildReducedModel(self.full, locked, pin.neutral(self.full))
         self.data = self.arm.createData()
-        self.contact = self.arm.getFrameId('finger_contact')
+        self.contact = self.arm.getFrameId(ROBOT.contact_frame)
 
     def gravity(self, q):
         return pin.computeGeneralizedGravity(self.arm, self.data, np.asarray(q)).copy()
@@ -45,7 +47,7 @@ class Model:
         pin.framesForwardKinematics(self.arm, self.data, np.asarray(q))
         return self.data.oMf[self.contact].copy()
 
-    def ik(self, position, rotation=R_DOWN, q0=Q_HOME):
+    def ik(self, position, rotation=R_DOWN, q0=ROBOT.home_q):
         """Joint angles putting finger_contact at (position, rotation); Newton on log6."""
         q = np.array(q0, dtype=float)
         target = pin.SE3(np.asarray(rotation, float), np.asarray(position, float))

@@ -2,8 +2,10 @@
 
 import math
 
+from conftest import ROBOT
 import numpy as np
-from puma_sim.simulation import ObjectSpec, PumaSimulation, Q_HOME, SimulationConfig
+from puma_sim.config import ObjectSpec, SimulationConfig
+from puma_sim.simulation import PumaSimulation
 import pytest
 
 
@@ -11,8 +13,10 @@ def test_defaults_validate():
     cfg = SimulationConfig()
     cfg.validate()
     assert cfg.control_period == 0.005 and cfg.physics_dt == 0.0005 and cfg.substeps == 10
-    assert cfg.gravity_z == -9.81 and cfg.k_s == 5.0e4 and not cfg.friction_enabled
-    assert tuple(cfg.q_home) == Q_HOME
+    # the robot's facts are the robot description's (cosmos_description)
+    assert cfg.gravity_z == -9.81 and cfg.k_s == ROBOT.finger_stiffness == 5.0e4
+    assert not cfg.friction_enabled
+    assert tuple(cfg.q_home) == tuple(ROBOT.home_q) and cfg.urdf_path == ''
     assert set(cfg.environment) == {'table', 'incline', 'cylinder'}
 
 
@@ -113,9 +117,9 @@ def test_too_stiff_load_cell_is_refused():
 
 def test_reset_outside_joint_limits_is_refused(make_sim):
     sim = make_sim(environment={})
-    q = np.array(Q_HOME)
+    q = np.array(ROBOT.home_q)
     q[1] = -1.0                                      # joint2 limit is -45 deg
     with pytest.raises(ValueError, match=r'^q\[1\] = -1\.0: outside the joint limits'):
         sim.reset(q)
     with pytest.raises(ValueError, match='qd'):
-        sim.reset(Q_HOME, [0.0, math.nan, 0.0, 0.0, 0.0, 0.0])
+        sim.reset(ROBOT.home_q, [0.0, math.nan, 0.0, 0.0, 0.0, 0.0])

@@ -4,7 +4,7 @@ import math
 
 from conftest import R_DOWN
 import numpy as np
-from puma_sim.simulation import default_environment
+from puma_sim.config import default_environment
 import pybullet as p
 import pytest
 

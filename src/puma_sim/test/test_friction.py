@@ -8,9 +8,14 @@ moving. (For joints 1-3 the table lists Coulomb above breakaway: they stick-slip
 test_stick_slip_of_joint1.)
 """
 
+from conftest import ROBOT
 import numpy as np
-from puma_sim.simulation import BREAKAWAY_TORQUE, COULOMB_POSITIVE, VISCOUS
 import pytest
+
+# The robot description's friction (N m, N m s/rad), the values the plant uses.
+BREAKAWAY_TORQUE = ROBOT.friction['breakaway']
+COULOMB_POSITIVE = ROBOT.friction['coulomb_positive']
+VISCOUS = ROBOT.friction['viscous']
 
 
 def run(sim, model, joint, torque, steps=100):

@@ -9,9 +9,9 @@ URDF problems this file guards against (PyBullet's 1 kg for the massless finger_
 and its zeroed link3 inertia) each change M or g by more than 1e-2 relative.
 """
 
+from conftest import ROBOT
 import numpy as np
 import pinocchio as pin
-from puma_sim.simulation import LOAD_CELL_JOINTS
 import pybullet as p
 import pytest
 
@@ -106,7 +106,7 @@ def test_home_configuration(sim, model):
 
 
 def test_load_cell_joints(sim):
-    assert [sim.joint_index[n] for n in LOAD_CELL_JOINTS] == sim.cell_idx
+    assert [sim.joint_index[n] for n in ROBOT.load_cell_joints] == sim.cell_idx
     # Sprung masses from the URDF: x carries cell_x + cell_y + tip, y: cell_y + tip, z: tip.
     assert sim.load_cell_mass == pytest.approx([0.024, 0.022, 0.020], abs=1e-12)
     assert sim.tool_mass == pytest.approx(0.424, abs=1e-12)

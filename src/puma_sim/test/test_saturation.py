@@ -1,17 +1,49 @@
-"""Torque saturation at the PUMA 560 peak torques (PUMA560.md, URDF effort limits)."""
+"""
+Torque saturation at the PUMA 560 peak torques: the URDF effort limits.
+
+The robot description's URDF is the one source of the peak torques (the values of docs/robot.md;
+cosmos_description's test checks the numbers); the plant reads them and refuses a URDF
+without them.
+"""
 
 import math
+from pathlib import Path
+import re
 
+from conftest import ROBOT, URDF
 import numpy as np
 import pinocchio as pin
-from puma_sim.simulation import PEAK_TORQUE
+from puma_sim.config import SimulationConfig
+from puma_sim.simulation import PumaSimulation, urdf_effort_limits
 import pytest
 
+# The URDF's effort limits of the arm joints as Pinocchio reads them (a reader of its own).
+PEAK_TORQUE = pin.buildModelFromUrdf(URDF).effortLimit[:6].copy()
 
-def test_urdf_limits_are_the_peak_torques(make_sim):
+
+def test_urdf_limits_are_the_peak_torques(make_sim, model):
     sim = make_sim(environment={})
-    assert sim.torque_limits.tolist() == [97.6, 186.4, 89.4, 24.2, 20.1, 21.3]
-    assert sim.torque_limits.tolist() == list(PEAK_TORQUE)
+    assert np.array_equal(sim.torque_limits, PEAK_TORQUE)
+    assert np.array_equal(sim.torque_limits, model.arm.effortLimit)
+    assert np.array_equal(urdf_effort_limits(URDF, ROBOT.arm_joints), PEAK_TORQUE)
+
+
+@pytest.mark.parametrize('limit', ['<limit lower="{lower}" upper="{upper}" velocity="2.40"/>',
+                                   '<limit lower="{lower}" upper="{upper}" effort="0" '
+                                   'velocity="2.40"/>'])
+def test_a_urdf_without_effort_limits_is_refused_naming_the_joint(tmp_path, limit):
+    """No fallback: without <limit effort=...> on joint3 there is no peak torque to saturate at."""
+    text = Path(URDF).read_text()
+    joint3 = re.search(r'<joint name="joint3".*?</joint>', text, re.S).group(0)
+    old = re.search(r'<limit [^>]*/>', joint3).group(0)
+    bounds = dict(re.findall(r'(lower|upper)="([^"]*)"', old))
+    broken = text.replace(joint3, joint3.replace(old, limit.format(**bounds)))
+    path = tmp_path / 'puma560.urdf'
+    path.write_text(broken)
+    with pytest.raises(ValueError, match=r"joint 'joint3' has no effort limit"):
+        urdf_effort_limits(str(path), ROBOT.arm_joints)
+    with pytest.raises(ValueError, match=r"joint 'joint3' has no effort limit"):
+        PumaSimulation(SimulationConfig(urdf_path=str(path), environment={}))
 
 
 @pytest.mark.parametrize('sign', [1.0, -1.0])

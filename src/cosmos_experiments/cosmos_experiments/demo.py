@@ -1,0 +1,125 @@
+"""
+scripts/demo: the paper's experiments on the simulated PUMA through the real five-node graph.
+
+    scripts/demo                      every experiment (about 15 minutes on 2 cores)
+    scripts/demo impact sliding       only these
+    scripts/demo --quick              the short versions the tests run
+    scripts/demo --list               what there is
+
+Each experiment starts its own graph (fresh processes, lockstep), drives it with task
+specifications on /task_spec exactly like a user, records every topic, stops the graph and
+computes its metrics. At the end: a table (experiment, metric, the paper's value, this run's
+value, target, PASS/FAIL) and, in results/<run>/: summary.json (every metric), table.txt,
+plots/*.png, bags/<experiment>.mcap (rosbag2 MCAP: `ros2 bag info`, Foxglove) and logs/.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import signal
+import sys
+import time
+from typing import List, Optional
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from cosmos_experiments import NAMES
+    parser = argparse.ArgumentParser(
+        prog='scripts/demo', description='Run the COSMOS experiments (Khatib & Burdick, '
+        'section 6, and more) on the simulated PUMA 560 through the five-node ROS 2 graph '
+        'and compare with the paper.')
+    parser.add_argument('names', nargs='*', metavar='NAME',
+                        help=f'experiments to run (default: all): {", ".join(NAMES)}')
+    parser.add_argument('--quick', action='store_true',
+                        help='short versions (what scripts/test runs); fewer cases')
+    parser.add_argument('--out', default='results',
+                        help='directory for the runs (default: results)')
+    parser.add_argument('--run', default=None,
+                        help='name of this run (default: date-time, e.g. 20250101-120000)')
+    parser.add_argument('--list', action='store_true', help='list the experiments and exit')
+    parser.add_argument('--strict', action='store_true',
+                        help='exit with status 2 when a target is missed')
+    return parser
+
+
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt(f'signal {signum}')
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    from cosmos_experiments import load, NAMES
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.list:
+        for name in NAMES:
+            print(f'{name:16s} {load(name).TITLE}')
+        return 0
+    names = args.names or list(NAMES)
+    unknown = [n for n in names if n not in NAMES]
+    if unknown:
+        parser.error(f'unknown experiment(s) {", ".join(unknown)}; known: {", ".join(NAMES)}')
+
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    from cosmos_experiments import report
+    from cosmos_experiments.runner import run_experiment
+
+    run = args.run or datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
+    out_dir = os.path.abspath(os.path.join(args.out, run))
+    os.makedirs(out_dir, exist_ok=True)
+    summary_path = os.path.join(out_dir, 'summary.json')
+    print(f'demo: {len(names)} experiment(s) -> {out_dir}', flush=True)
+
+    def log(text: str) -> None:
+        print(text, flush=True)
+
+    # Ctrl-C and SIGTERM become KeyboardInterrupt here: every graph is stopped on the way out.
+    signal.signal(signal.SIGTERM, _raise_interrupt)
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    started = time.monotonic()
+    results = []
+    interrupted = False
+    try:
+        for index, name in enumerate(names, start=1):
+            result = run_experiment(load(name), out_dir, quick=args.quick, index=index,
+                                    total=len(names), log=log)
+            results.append(result)
+            report.write_summary(summary_path, report.summary(
+                results, run, time.monotonic() - started, vars(args)))
+            if result.status == 'interrupted':
+                interrupted = True
+                print('demo: interrupted; its graph is stopped', flush=True)
+                break
+    except KeyboardInterrupt:      # between experiments
+        interrupted = True
+    finally:
+        rclpy.try_shutdown()
+    wall = time.monotonic() - started
+    content = report.summary(results, run, wall, vars(args))
+    report.write_summary(summary_path, content)
+    table = report.format_table(report.table_rows(results))
+    notes = report.notes(results)
+    with open(os.path.join(out_dir, 'table.txt'), 'w') as f:
+        f.write(table + '\n\nNotes:\n' + '\n'.join(notes) + '\n')
+    print('\n' + table)
+    if notes:
+        print('\nNotes:\n  ' + '\n  '.join(notes))
+    print(f'\nresults: {summary_path}')
+    print(f'plots:   {os.path.join(out_dir, "plots")}')
+    print(f'bags:    {os.path.join(out_dir, "bags")}  (ros2 bag info <file>.mcap; Foxglove)')
+    print(f'targets: {content["targets_passed"]} passed, {content["targets_failed"]} missed')
+    print(f'total wall time: {wall:.1f} s ({wall / 60:.1f} min)')
+    if interrupted:
+        return 130
+    if any(r.status != 'ok' for r in results):
+        return 1
+    if args.strict and content['targets_failed']:
+        return 2
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,494 @@
+"""
+Run an experiment on the real five-node graph, the way a user would, and collect results.
+
+An experiment module (zero_force.py, impact.py, ...) defines NAME, TITLE and
+``run(ctx)``. ``ctx`` (an ExperimentContext) starts graphs with ``ctx.session(label,
+overrides)``: fresh processes with parameter overrides, an Observer node in this process
+that publishes task specifications on /task_spec, and a TopicRecorder that records every
+topic into the experiment's MCAP file. A session ALWAYS stops its graph when the ``with``
+block ends, on error or Ctrl-C too. Metrics are added to ``ctx.result`` with their paper
+value and target; the experiment's plots go to ctx.plot_path(...).
+
+rclpy must be initialised by the caller (the demo, or the tests' fixture).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+import json
+import math
+import os
+import time
+import traceback
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+
+from cosmos_bringup.graph import start_observed_graph
+from cosmos_experiments.recording import McapBag, TopicRecorder
+import numpy as np
+
+#: Wall time without any simulated progress after which a session is declared stuck.
+STALL_TIMEOUT_S = 30.0
+TARGET_OPS = {'<=': lambda v, b: v <= b, '>=': lambda v, b: v >= b,
+              '<': lambda v, b: v < b, '>': lambda v, b: v > b,
+              '==': lambda v, b: v == b}
+
+
+@dataclass
+class Check:
+    """One row of the result table: a metric, the paper's value, a target, the verdict."""
+
+    metric: str
+    value: Any
+    paper: Optional[Any] = None
+    target: Optional[Tuple[str, Any]] = None
+    passed: Optional[bool] = None
+    note: str = ''
+
+    def as_dict(self) -> Dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d['target'] = None if self.target is None else f'{self.target[0]} {self.target[1]}'
+        return d
+
+
+@dataclass
+class Result:
+    """What one experiment produced."""
+
+    name: str
+    title: str
+    status: str = 'not run'        # 'ok', 'error', 'interrupted'
+    error: str = ''
+    metrics: Dict[str, Any] = field(default_factory=dict)
+    checks: List[Check] = field(default_factory=list)
+    parameters: Dict[str, Any] = field(default_factory=dict)
+    plots: List[str] = field(default_factory=list)
+    bag: str = ''
+    bag_counts: Dict[str, int] = field(default_factory=dict)
+    series: Dict[str, Any] = field(default_factory=dict)   # arrays for plots and tests
+    wall_time_s: float = 0.0
+    sim_time_s: float = 0.0
+
+    def add(self, metric: str, value: Any, paper: Any = None,
+            target: Optional[Tuple[str, Any]] = None, note: str = '',
+            table: bool = True) -> Any:
+        """
+        Record a metric (snake_case, unit in the name); with ``table`` also a table row.
+
+        ``target`` = (op, bound), op one of <=, >=, <, >, ==; the verdict is computed here
+        from the value, never set by hand. A value of None (not measured) fails a target.
+        """
+        value = _plain(value)
+        self.metrics[metric] = value
+        if table:
+            passed = None
+            if target is not None:
+                op, bound = target
+                if op not in TARGET_OPS:
+                    raise ValueError(f'target op {op!r}: one of {sorted(TARGET_OPS)}')
+                passed = (value is not None and not _is_nan(value)
+                          and bool(TARGET_OPS[op](value, bound)))
+            self.checks.append(Check(metric, value, paper, target, passed, note))
+        return value
+
+    def as_dict(self) -> Dict[str, Any]:
+        return {
+            'title': self.title, 'status': self.status, 'error': self.error,
+            'wall_time_s': round(self.wall_time_s, 3), 'sim_time_s': round(self.sim_time_s, 3),
+            'metrics': self.metrics, 'checks': [c.as_dict() for c in self.checks],
+            'parameters': _plain(self.parameters), 'plots': self.plots, 'bag': self.bag,
+            'bag_message_counts': dict(self.bag_counts),
+        }
+
+
+def _is_nan(value) -> bool:
+    return isinstance(value, float) and math.isnan(value)
+
+
+def _plain(value):
+    """Convert numpy scalars/arrays to Python numbers/lists (for JSON); nan/inf -> None."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, (np.bool_, bool)):
+        return bool(value)
+    if isinstance(value, (np.integer, int)):
+        return int(value)
+    if isinstance(value, (np.floating, float)):
+        value = float(value)
+        return value if math.isfinite(value) else None
+    return value
+
+
+# Lockstep pacing by the experiment process (Session(pace=True)).
+PACE_TOPIC = '/experiment/pace'
+DEFAULT_CONTRIBUTIONS = ('/position_servo/torque', '/orientation_servo/torque')
+
+
+class SafeHold(RuntimeError):
+    """The simulator latched the safe hold during a session (docs/safety.md)."""
+
+
+class Session:
+    """One graph run: processes, Observer, TopicRecorder; always stopped on exit."""
+
+    def __init__(self, ctx: 'ExperimentContext', label: str,
+                 overrides: Optional[Dict[str, Dict[str, Any]]] = None, pace: bool = False,
+                 params_files: Sequence[str] = ()):
+        """
+        Prepare a session; the graph starts on entering the context.
+
+        params_files: shipped params files after config/cosmos.yaml (design.Setup.paths());
+        overrides: what varies between the runs of one experiment (a start pose, the
+        plant's friction), in a last params file.
+
+        pace: the experiment process becomes one more lockstep contribution (zero torque on
+        PACE_TOPIC), answered only after its action has seen the tick, so a specification
+        it streams (time-varying Omega) is in step with simulated time however slowly this
+        process runs. Without it, lockstep does not wait for the experiment.
+        """
+        self.ctx = ctx
+        self.label = label
+        self.params_files = tuple(params_files)
+        overrides = {k: dict(v) for k, v in (overrides or {}).items()}
+        self.pace = pace
+        self._pace_pub = None
+        self._paced_stamp = None
+        if pace:
+            sim = overrides.setdefault('puma_sim', {})
+            sim['contributions'] = list(sim.get('contributions', DEFAULT_CONTRIBUTIONS)) + [
+                PACE_TOPIC]
+        self.overrides = _plain(overrides)    # numpy values -> YAML-safe numbers
+        self.graph = None
+        self.obs = None
+        self.recorder: Optional[TopicRecorder] = None
+        self._ext_pub = None
+        self._resetting = False
+
+    # ------------------------------------------------------------------ life cycle
+    def __enter__(self) -> 'Session':
+        safe = ''.join(c if c.isalnum() or c in '-_.' else '_' for c in self.label)
+        log_dir = os.path.join(self.ctx.out_dir, 'logs', self.ctx.name, safe)
+        self.ctx.progress(f'{self.label}: starting the graph')
+        self.graph, self.obs = start_observed_graph(
+            log_dir, self.overrides, name=f'experiment_{self.ctx.name}',
+            params_files=self.params_files)
+        try:
+            self.recorder = TopicRecorder(self.obs.node, self.ctx.bag)
+            self.recorder.discover()
+            self.ctx.bag.metadata(f'session {self.label}', {
+                'experiment': self.ctx.name, 'label': self.label,
+                'overrides': json.dumps(_plain(self.overrides)),
+                'params_files': json.dumps([os.path.basename(f) for f in self.params_files]),
+                'started_wall_ns': time.time_ns()})
+            self.run_until(lambda: bool(self.obs.joint_states and self.obs.coefficients),
+                           'first joint state and coefficients')
+        except BaseException:
+            self._stop()
+            raise
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._stop()
+
+    def _stop(self) -> None:
+        # A second Ctrl-C must not cut the stopping of the processes short.
+        import signal
+        import threading
+        main = threading.current_thread() is threading.main_thread()
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+        try:
+            if self.recorder is not None:
+                self.ctx.result.sim_time_s += max(0.0, self.sim_time)
+                self.recorder.stop()
+            if self.obs is not None:
+                self.obs.destroy()
+        finally:
+            try:
+                if self.graph is not None:
+                    self.graph.stop()
+            finally:
+                if main:
+                    signal.signal(signal.SIGINT, previous)
+
+    # ------------------------------------------------------------------ time
+    @property
+    def sim_time(self) -> float:
+        return self.obs.sim_time if self.obs is not None else -1.0
+
+    def run_until(self, predicate: Callable[[], bool], what: str,
+                  action: Optional[Callable[[float], None]] = None,
+                  max_sim_s: Optional[float] = None) -> None:
+        """
+        Spin until predicate() holds; call action(sim_time) whenever simulated time moves.
+
+        Raises TimeoutError when the simulation makes no progress for STALL_TIMEOUT_S of
+        wall time, or when max_sim_s of simulated time pass first.
+        """
+        obs, executor = self.obs, self.obs.executor
+        start = self.sim_time
+        last_t, last_progress = start, time.monotonic()
+        while not predicate():
+            if obs.holding and not self._resetting:
+                raise SafeHold(f'{self.label}: {what}: safe hold at sim time {obs.sim_time:.3f}'
+                               f' s: {obs.hold_reason}')
+            executor.spin_once(timeout_sec=0.005)
+            self._drain()
+            now = time.monotonic()
+            t = obs.sim_time
+            if t != last_t:
+                last_t, last_progress = t, now
+                if action is not None:
+                    action(t)
+            elif now - last_progress > STALL_TIMEOUT_S:
+                self.graph.check_alive()
+                raise TimeoutError(f'{self.label}: {what}: no simulated progress for '
+                                   f'{STALL_TIMEOUT_S} s (sim time {t:.3f} s)')
+            self._answer_pace()
+            if max_sim_s is not None and t - start > max_sim_s:
+                raise TimeoutError(f'{self.label}: {what}: not reached within {max_sim_s} s '
+                                   'of simulated time')
+            self.recorder.discover(min_interval_s=1.0)
+            self.ctx.tick()
+
+    def _answer_pace(self) -> None:
+        """Pacing: answer the newest joint state with a zero contribution (see __init__)."""
+        if not self.pace or not self.obs.joint_states:
+            return
+        from cosmos_description import load_robot
+        from cosmos_nodes.topics import CONTROL_QOS
+        from sensor_msgs.msg import JointState
+        if self._pace_pub is None:
+            self._pace_pub = self.obs.node.create_publisher(JointState, PACE_TOPIC,
+                                                            CONTROL_QOS)
+        stamp = self.obs.joint_states[-1].header.stamp
+        msg = JointState()
+        msg.header.stamp = stamp
+        msg.header.frame_id = 'experiment'
+        joints = load_robot().arm_joints
+        msg.name = list(joints)
+        msg.effort = [0.0] * len(joints)
+        self._pace_pub.publish(msg)
+
+    def _taken(self) -> int:
+        obs = self.obs
+        return (self.recorder.received + len(obs.joint_states) + len(obs.coefficients)
+                + len(obs.wrench) + len(obs.contact)
+                + sum(len(v) for v in obs.torques.values()))
+
+    def _drain(self, limit: int = 500) -> None:
+        """Take what is ready (one callback per spin_once); stop at the first idle call."""
+        executor = self.obs.executor
+        for _ in range(limit):
+            before = self._taken()
+            executor.spin_once(timeout_sec=0.0)
+            if self._taken() == before:
+                break
+
+    def flush(self, timeout: float = 10.0) -> None:
+        """Spin until the recorder holds every joint state the Observer has seen."""
+        from cosmos_nodes.lockstep import stamp_to_ns
+        from rclpy.serialization import deserialize_message
+        from sensor_msgs.msg import JointState
+        target = self.sim_time
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            data = self.recorder.data.get('/joint_states')
+            if data:
+                last = deserialize_message(data[-1][1], JointState)
+                if stamp_to_ns(last.header.stamp) * 1e-9 >= target - 1e-9:
+                    self._drain()
+                    return
+            self.obs.executor.spin_once(timeout_sec=0.005)
+            self._drain()
+        raise TimeoutError(f'{self.label}: the recorder did not catch up with sim time '
+                           f'{target:.3f} s within {timeout} s')
+
+    def reset_hold(self, timeout: float = 30.0) -> str:
+        """Leave the safe hold through /safety/reset (Observer.reset_hold); return its message."""
+        self._resetting = True
+        try:
+            return self.obs.reset_hold(lambda predicate, what: self.run_until(predicate, what),
+                                       timeout=timeout)
+        finally:
+            self._resetting = False
+
+    def run_for(self, sim_seconds: float, action: Optional[Callable[[float], None]] = None
+                ) -> None:
+        """Run the simulation for sim_seconds (calling action on each new simulated time)."""
+        target = self.sim_time + sim_seconds
+        self.run_until(lambda: self.sim_time >= target - 1e-9, f'sim time {target:.3f} s',
+                       action)
+
+    # ------------------------------------------------------------------ commands
+    def send(self, spec) -> int:
+        """Publish a TaskSpec; wait until accepted (ValueError: rejected); return its revision."""
+        self.run_until(lambda: self.obs.task_pub.get_subscription_count() > 0,
+                       'dynamics subscribed to /task_spec')
+        stamp = self.obs.publish_task(spec)
+        try:
+            return self.obs.await_decision(stamp, self.run_until, spec)
+        except ValueError as err:
+            raise ValueError(f'{self.label}: {err}') from None
+
+    def publish(self, spec) -> None:
+        """Publish a TaskSpec without waiting (time-varying specifications)."""
+        self.obs.task_pub.publish(spec)
+
+    def push(self, force_R0: Sequence[float]) -> None:
+        """Publish /puma_sim/external_force: push the finger tip (N, R0) until replaced."""
+        from cosmos_nodes.lockstep import ns_to_stamp
+        from geometry_msgs.msg import WrenchStamped
+        if self._ext_pub is None:
+            self._ext_pub = self.obs.node.create_publisher(
+                WrenchStamped, '/puma_sim/external_force', 10)
+        msg = WrenchStamped()
+        ns_to_stamp(int(round(max(0.0, self.sim_time) * 1e9)), msg.header.stamp)
+        msg.header.frame_id = 'base_link'
+        msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z = (float(v) for v in force_R0)
+        self._ext_pub.publish(msg)
+
+    def tip_pose(self):
+        return self.obs.tip_pose()
+
+    def q(self) -> np.ndarray:
+        return np.asarray(self.obs.joint_states[-1].position, dtype=float)
+
+    def coefficients(self):
+        """Library coefficients at the current configuration (controller model)."""
+        return self.obs.kin.compute(self.q())
+
+    def gains(self, direction) -> Dict[str, float]:
+        """Return the force-loop gains in force along ``direction`` (gains_in_force)."""
+        from cosmos_commander.coefficients import gains_in_force
+        return gains_in_force(self.obs.coefficients[-1], direction)
+
+    # ------------------------------------------------------------------ recorded data
+    def messages(self, topic: str) -> list:
+        """Return the recorded messages of a topic (after catching up with the Observer)."""
+        if self.graph is not None and self.recorder._subscriptions:
+            self.flush()
+        return self.recorder.messages(topic)
+
+    def revision_times(self) -> Dict[int, float]:
+        """Revision -> simulated time (s) of the first coefficients carrying it."""
+        from cosmos_nodes.lockstep import stamp_to_ns
+        times: Dict[int, float] = {}
+        for msg in self.messages('/dynamics/coefficients'):
+            rev = int(msg.task_revision)
+            t = stamp_to_ns(msg.header.stamp) * 1e-9
+            if rev not in times or t < times[rev]:
+                times[rev] = t
+        return times
+
+    def wrench_series(self, topic: str) -> Tuple[np.ndarray, np.ndarray]:
+        """(t, wrench (N, 6)) of a WrenchStamped topic, one sample per simulated time."""
+        from cosmos_commander.metrics import unique_in_time
+        from cosmos_nodes.lockstep import stamp_to_ns
+        from cosmos_nodes.conversions import wrench_to_array
+        msgs = self.messages(topic)
+        if not msgs:
+            return np.zeros(0), np.zeros((0, 6))
+        t = np.array([stamp_to_ns(m.header.stamp) * 1e-9 for m in msgs])
+        w = np.array([wrench_to_array(m.wrench) for m in msgs])
+        return unique_in_time(t, w)
+
+    def joint_series(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(t, q (N, 6), qd (N, 6)) from /joint_states, one sample per simulated time."""
+        from cosmos_commander.metrics import unique_in_time
+        from cosmos_nodes.lockstep import stamp_to_ns
+        msgs = self.messages('/joint_states')
+        t = np.array([stamp_to_ns(m.header.stamp) * 1e-9 for m in msgs])
+        q = np.array([list(m.position) for m in msgs])
+        qd = np.array([list(m.velocity) for m in msgs])
+        return unique_in_time(t, q, qd)
+
+    def tip_series(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(t, position (N, 3), rotation (N, 3, 3)) of the contact frame from /joint_states."""
+        t, q, _ = self.joint_series()
+        kin = self.obs.kin
+        poses = [kin.contact_pose(qi) for qi in q]
+        return t, np.array([p for p, _ in poses]), np.array([R for _, R in poses])
+
+
+class ExperimentContext:
+    """Where an experiment runs: output directory, its MCAP file, progress, its Result."""
+
+    def __init__(self, name: str, title: str, out_dir: str, quick: bool = False,
+                 index: int = 1, total: int = 1, log: Callable[[str], None] = print):
+        self.name = name
+        self.out_dir = out_dir
+        self.quick = quick
+        self.index, self.total = index, total
+        self.log = log
+        self.result = Result(name, title)
+        self.started = time.monotonic()
+        self._bag: Optional[McapBag] = None
+        self._last_tick_print = time.monotonic()
+        self._status = ''
+        os.makedirs(os.path.join(out_dir, 'plots'), exist_ok=True)
+
+    @property
+    def bag(self) -> McapBag:
+        if self._bag is None:
+            path = os.path.join(self.out_dir, 'bags', f'{self.name}.mcap')
+            self._bag = McapBag(path)
+            self.result.bag = os.path.relpath(path, self.out_dir)
+        return self._bag
+
+    def session(self, label: str, overrides: Optional[Dict[str, Dict[str, Any]]] = None,
+                pace: bool = False, params_files: Sequence[str] = ()) -> Session:
+        return Session(self, label, overrides, pace=pace, params_files=params_files)
+
+    def progress(self, text: str) -> None:
+        """Say what is happening now (prefixed with experiment index and elapsed time)."""
+        self._status = text
+        elapsed = time.monotonic() - self.started
+        self.log(f'[{self.index}/{self.total} {self.name} {elapsed:6.1f} s] {text}')
+        self._last_tick_print = time.monotonic()
+
+    def tick(self) -> None:
+        """Repeat the status every 15 s while spinning, so that a long run shows life."""
+        if time.monotonic() - self._last_tick_print > 15.0 and self._status:
+            self.progress(f'{self._status} (still running)')
+
+    def plot_path(self, stem: str) -> str:
+        path = os.path.join(self.out_dir, 'plots', f'{self.name}_{stem}.png')
+        self.result.plots.append(os.path.relpath(path, self.out_dir))
+        return path
+
+    def close(self) -> None:
+        if self._bag is not None:
+            self._bag.close()
+            self.result.bag_counts = dict(self._bag.counts)
+
+
+def run_experiment(module, out_dir: str, quick: bool = False, index: int = 1,
+                   total: int = 1, log: Callable[[str], None] = print) -> Result:
+    """
+    Run one experiment module; return its Result (status 'error' with the traceback if it failed).
+
+    Ctrl-C (KeyboardInterrupt) stops the experiment: its graph is stopped and its MCAP
+    file closed, and the Result comes back with status 'interrupted' (the caller stops).
+    """
+    ctx = ExperimentContext(module.NAME, module.TITLE, out_dir, quick, index, total, log)
+    ctx.progress(f'{module.TITLE}{" (quick)" if quick else ""}')
+    try:
+        module.run(ctx)
+        ctx.result.status = 'ok'
+    except KeyboardInterrupt:
+        ctx.result.status = 'interrupted'
+        ctx.result.error = 'interrupted (Ctrl-C or SIGTERM)'
+    except Exception as err:  # noqa: BLE001 - reported in the table and summary.json
+        ctx.result.status = 'error'
+        ctx.result.error = f'{err!r}\n{traceback.format_exc()}'
+        log(f'[{module.NAME}] failed: {err!r}')
+    finally:
+        ctx.close()
+        ctx.result.wall_time_s = time.monotonic() - ctx.started
+    ctx.progress(f'done in {ctx.result.wall_time_s:.1f} s wall '
+                 f'({ctx.result.sim_time_s:.1f} s simulated)')
+    return ctx.result

@@ -1,0 +1,21 @@
+from setuptools import find_packages, setup
+
+package_name = 'cosmos_experiments'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='COSMOS maintainers',
+    maintainer_email='maintainers@cosmos-control.org',
+    description="The paper's experiments on the simulated arm, and the demo that runs them.",
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={'console_scripts': ['demo = cosmos_experiments.demo:main']},
+)

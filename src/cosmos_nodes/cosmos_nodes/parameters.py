@@ -1,0 +1,192 @@
+"""
+Node parameters: declared with a description and a check, validated when set.
+
+They are checked at start-up and on every change; a bad value is refused naming the
+parameter, the value and the limit.
+
+A parameter's default lives in its declaration (ParamSpec), the one place of it; the
+parameters every node shares (the rates, the real-time priority, the robot model) are
+declared from here. config/cosmos.yaml sets only what differs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+from typing import Any, Callable, Dict, Iterable, Optional
+
+from cosmos_description import load_robot
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+
+
+class ParameterError(ValueError):
+    """A parameter value outside its limits; the message names parameter, value and limit."""
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """
+    A declared parameter: name, default, description and a check.
+
+    ``check(value)`` returns None when the value is acceptable, otherwise a text stating the
+    limit (e.g. 'must be > 0'), which becomes part of the error message.
+    """
+
+    name: str
+    default: Any
+    description: str
+    check: Optional[Callable[[Any], Optional[str]]] = None
+    read_only: bool = False
+
+
+def positive(value) -> Optional[str]:
+    ok = isinstance(value, (int, float)) and math.isfinite(value) and value > 0
+    return None if ok else 'must be a finite number > 0'
+
+
+def non_negative(value) -> Optional[str]:
+    ok = isinstance(value, (int, float)) and math.isfinite(value) and value >= 0
+    return None if ok else 'must be a finite number >= 0'
+
+
+def in_range(lo: float, hi: float) -> Callable[[Any], Optional[str]]:
+    def check(value) -> Optional[str]:
+        ok = isinstance(value, (int, float)) and math.isfinite(value) and lo <= value <= hi
+        return None if ok else f'must be in [{lo}, {hi}]'
+    return check
+
+
+def one_of(*choices) -> Callable[[Any], Optional[str]]:
+    def check(value) -> Optional[str]:
+        return None if value in choices else f'must be one of {list(choices)}'
+    return check
+
+
+def finite_list(length: int) -> Callable[[Any], Optional[str]]:
+    def check(value) -> Optional[str]:
+        try:
+            values = [float(v) for v in value]
+        except (TypeError, ValueError):
+            return f'must be a list of {length} numbers'
+        if len(values) != length or not all(math.isfinite(v) for v in values):
+            return f'must be a list of {length} finite numbers'
+        return None
+    return check
+
+
+def check_value(spec: ParamSpec, value) -> None:
+    """Raise ParameterError naming the parameter, the value and the limit."""
+    if spec.check is None:
+        return
+    problem = spec.check(value)
+    if problem is not None:
+        raise ParameterError(f"parameter '{spec.name}' = {value!r}: {problem}")
+
+
+def declare_parameters(node: Node, specs: Iterable[ParamSpec],
+                       on_change: Optional[Callable[[Dict[str, Any]], None]] = None,
+                       cross_check: Optional[Callable[[Dict[str, Any]], None]] = None
+                       ) -> Dict[str, Any]:
+    """
+    Declare, read and validate parameters; validate every later change too.
+
+    Returns the current values. Raises ParameterError at start-up for a bad value.
+    A later change that fails its check (or ``cross_check`` on the merged values) is refused
+    with the reason, and the running values stay as they were. An accepted change is passed
+    to ``on_change`` (a dict of the changed names).
+    """
+    specs = list(specs)
+    by_name = {s.name: s for s in specs}
+    values: Dict[str, Any] = {}
+    for spec in specs:
+        descriptor = ParameterDescriptor(description=spec.description, read_only=spec.read_only)
+        values[spec.name] = node.declare_parameter(spec.name, spec.default, descriptor).value
+    for spec in specs:
+        check_value(spec, values[spec.name])
+    if cross_check is not None:
+        cross_check(values)
+
+    def _on_set(params) -> SetParametersResult:
+        changed = {}
+        try:
+            for param in params:
+                spec = by_name.get(param.name)
+                if spec is None:
+                    continue
+                check_value(spec, param.value)
+                changed[param.name] = param.value
+            if cross_check is not None:
+                cross_check({**values, **changed})
+        except ParameterError as err:
+            node.get_logger().error(str(err))
+            return SetParametersResult(successful=False, reason=str(err))
+        values.update(changed)
+        if changed and on_change is not None:
+            on_change(changed)
+        return SetParametersResult(successful=True)
+
+    node.add_on_set_parameters_callback(_on_set)
+    return values
+
+
+def shared_rate_specs() -> list:
+    """Return the rates every node must agree on (config/cosmos.yaml, section '/**')."""
+    return [
+        ParamSpec('servo_rate_hz', 200.0,
+                  'Control tick rate: servo rate and simulator control period (COSMOS: 200 Hz).',
+                  in_range(1.0, 10000.0)),
+        ParamSpec('dynamics_rate_hz', 100.0,
+                  'Rate of the high-level dynamic coefficients (COSMOS: 100 Hz); '
+                  'servo_rate_hz / dynamics_rate_hz must be a whole number.',
+                  in_range(0.1, 10000.0)),
+        ParamSpec('lockstep', True,
+                  'true: the simulator advances a tick only when every contribution for it '
+                  'has arrived; false: real time, wall-clock paced.',
+                  one_of(True, False)),
+        ParamSpec('realtime_priority', 0,
+                  'SCHED_FIFO priority of every thread of the process, those of rclpy and '
+                  'the middleware included (0: the normal scheduler). Needs CAP_SYS_NICE or '
+                  'an RLIMIT_RTPRIO at least this high; without them the node says so and '
+                  'runs on the normal scheduler.', in_range(0, 98), read_only=True),
+    ]
+
+
+def check_rates(values: Dict[str, Any]) -> None:
+    """Check that servo_rate_hz is a whole multiple of dynamics_rate_hz."""
+    ratio = values['servo_rate_hz'] / values['dynamics_rate_hz']
+    if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-9:
+        raise ParameterError(
+            f"parameter 'dynamics_rate_hz' = {values['dynamics_rate_hz']!r}: servo_rate_hz "
+            f"({values['servo_rate_hz']}) / dynamics_rate_hz must be a whole number >= 1")
+
+
+def model_specs() -> list:
+    """Return the parameters naming the robot model and the operational point."""
+    robot = load_robot()
+    return [
+        ParamSpec('urdf_path', robot.urdf_path,
+                  f'Robot description (URDF file); default: the {robot.name} of '
+                  'cosmos_description.', existing_file, read_only=True),
+        ParamSpec('contact_frame', robot.contact_frame,
+                  'Operational point: URDF frame at the finger-tip contact point.',
+                  _non_empty, read_only=True),
+    ]
+
+
+def input_safety_spec() -> ParamSpec:
+    """Return max_bad_samples, which every node that checks its inputs declares."""
+    return ParamSpec('max_bad_samples', 5, 'Bad or missing samples of one input in a row that '
+                     'mean the safe hold (docs/safety.md).', in_range(1, 1000))
+
+
+def existing_file(value) -> Optional[str]:
+    """Check that ``value`` names an existing file."""
+    import os
+    if isinstance(value, str) and os.path.isfile(value):
+        return None
+    return 'must name an existing file'
+
+
+def _non_empty(value) -> Optional[str]:
+    return None if isinstance(value, str) and value else 'must be a non-empty string'
