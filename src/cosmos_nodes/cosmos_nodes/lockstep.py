@@ -7,10 +7,12 @@ Time: every control message is stamped with the simulated time of the joint stat
 belongs to, t_k = k T (T = 1 / servo_rate_hz); the integer k is the control tick. In
 lockstep the simulator publishes tick k and steps only when every contribution for k has
 come; a node answers tick k only with inputs of tick k (the coefficients: of the last
-high-level update before k, ``coefficients_due``), so a run is the same on a slow or a
-loaded machine. A tick nobody answered is published again after resend_period_s, and every
-node answers a re-sent tick again with the same answer (``TickAnswers``): a lost sample
-delays a tick and changes nothing in the result (docs/design.md, 'Lockstep and QoS').
+high-level update before k, ``coefficients_due``), so what the graph computes from its ticks
+is the same on a slow or a loaded machine (a task specification is bound to no tick: it
+takes effect at the first dynamics update after it arrives). A tick nobody answered is
+published again after resend_period_s, and every node answers a re-sent tick again with the
+same answer (``TickAnswers``): a lost sample delays a tick and changes nothing in the result
+(docs/design.md, 'Lockstep and QoS').
 """
 
 from __future__ import annotations
