@@ -25,6 +25,7 @@ from cosmos_description import load_robot
 from cosmos_nodes.lockstep import ns_to_stamp, tick_of
 from cosmos_nodes.topics import CONTROL_QOS
 from geometry_msgs.msg import WrenchStamped
+import numpy as np
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
@@ -298,3 +299,217 @@ class BadSample:
         tick before.
         """
         return BadSample._copy(template, tick - ticks_back, period_ns)
+
+
+# ----------------------------------------------------------------------------- hostile samples
+
+#: The attacks of issue 14, in the order test_hostile.py runs them (HostileSample.make).
+HOSTILE_KINDS = ('nan', 'inf', 'wrong_length', 'empty', 'wrong_names', 'huge', 'past',
+                 'future', 'random', 'garbage', 'flood')
+#: Kinds that are one sample with an otherwise valid content and a bad stamp.
+STAMP_KINDS = ('past', 'future')
+PAST_S = 1.0            # s: 'past' is stamped this long before now
+FUTURE_S = 3600.0       # s: 'future' this long after now (far: an hour)
+HUGE_DECADES = (6.0, 30.0)   # 'huge' values are +-10**u, u uniform in these decades
+SENSOR_RANGE = (200.0, 20.0)  # N, N m: the force sensor's default range_n / range_nm
+
+
+def _limits():
+    """Return (lower, upper, velocity, effort) of the arm's joints (the URDF's), cached."""
+    if not hasattr(_limits, 'cache'):
+        from cosmos_control import load_model
+        robot = load_robot()
+        m = load_model(robot.urdf_path, robot.load_cell_joints)
+        _limits.cache = tuple(np.asarray(a, dtype=float) for a in (
+            m.lowerPositionLimit, m.upperPositionLimit, m.velocityLimit, m.effortLimit))
+    return _limits.cache
+
+
+def _huge(rng) -> float:
+    return rng.choice((-1.0, 1.0)) * 10.0 ** rng.uniform(*HUGE_DECADES)
+
+
+def garbage_bytes(template, rng) -> bytes:
+    """
+    Return bytes for a publisher to send as a serialized message (rclpy takes bytes).
+
+    One of three, by rng: random bytes of random length (0..299); a CDR encapsulation
+    header (little endian) and random bytes, so that the reader's deserializer starts on
+    them; the serialized template with 3 bytes changed at random and cut at a random length
+    (plausible length prefixes, wrong contents).
+    """
+    from rclpy.serialization import serialize_message
+    variant = rng.randrange(3)
+    if variant == 0:
+        return bytes(rng.randrange(256) for _ in range(rng.randrange(300)))
+    if variant == 1:
+        return b'\x00\x01\x00\x00' + bytes(rng.randrange(256) for _ in range(rng.randrange(300)))
+    data = bytearray(serialize_message(template))
+    for _ in range(3):
+        data[rng.randrange(4, len(data))] = rng.randrange(256)
+    return bytes(data[:rng.randrange(4, len(data) + 1)])
+
+
+class HostileSample:
+    """
+    What an attacker on the ROS domain publishes (issue 14): one sample of one kind.
+
+    make(kind, template, now_ns, rng) returns a message of the template's type (JointState,
+    WrenchStamped, DynamicCoefficients, TaskSpec; the template is unchanged) or, for
+    'garbage', bytes. now_ns is "now" on the topic's clock: simulated time (t_k = k T) for the
+    control topics, the wall clock for TaskSpec (its stamp is when it was issued). Every
+    message is stamped now_ns except 'past' (now - PAST_S, not before 0) and 'future' (now +
+    FUTURE_S), whose contents are the template's, and 'flood' is the template restamped (the
+    test publishes it as fast as it can). The kinds:
+
+    - nan, inf: one value (an array's first, a wrench's force component, J0's first, a
+      TaskSpec's target x) not finite;
+    - wrong_length: JointState every non-empty array, DynamicCoefficients one float array,
+      one of 1..5, 7, 8 or 12 values instead of 6 (or one value fewer);
+    - empty: the type's default message (no names, no values, zeros), stamped now;
+    - wrong_names: JointState renamed (joint6 as joint7), reversed or upper-case;
+    - huge: finite values +-1e6..1e30 (JointState every array; wrench force and moment;
+      coefficients J0, Lambda0, B_tilde, C_tilde, g; TaskSpec one field: target, twist,
+      wrench, a gain, the environment stiffness);
+    - random: plausible values that pass every range check a reader has: JointState
+      positions within the joint limits, velocities within the velocity limits, efforts
+      within the peak torques; wrenches within the force sensor's range; coefficients each
+      array uniform within +-its own largest value; TaskSpec every field at random;
+    - garbage: garbage_bytes.
+
+    applies(type, kind): False for kinds a type cannot carry (wrong_length on a wrench or a
+    TaskSpec, whose arrays have fixed sizes; wrong_names on anything but JointState).
+    """
+
+    @staticmethod
+    def applies(msg_type, kind: str) -> bool:
+        from cosmos_interfaces.msg import DynamicCoefficients
+        if kind not in HOSTILE_KINDS:
+            raise ValueError(f'kind = {kind!r}: must be one of {HOSTILE_KINDS}')
+        if kind == 'wrong_names':
+            return msg_type is JointState
+        if kind == 'wrong_length':
+            return msg_type in (JointState, DynamicCoefficients)
+        return True
+
+    @staticmethod
+    def make(kind: str, template, now_ns: int, rng, frame_id: Optional[str] = None,
+             period_ns: int = DEFAULT_PERIOD_NS):
+        """Return the hostile sample (class docstring); frame_id: set it when given."""
+        if not HostileSample.applies(type(template), kind):
+            raise ValueError(f'{kind} does not apply to {type(template).__name__}')
+        if kind == 'garbage':
+            return garbage_bytes(template, rng)
+        stamp_ns = int(now_ns)
+        if kind == 'past':
+            stamp_ns = max(0, stamp_ns - int(PAST_S * 1e9))
+        elif kind == 'future':
+            stamp_ns += int(FUTURE_S * 1e9)
+        if kind == 'empty':
+            msg = type(template)()
+        else:
+            msg = copy.deepcopy(template)
+            if kind not in STAMP_KINDS + ('flood',):
+                getattr(HostileSample, '_' + type(template).__name__)(msg, kind, rng)
+        ns_to_stamp(stamp_ns, msg.header.stamp)
+        if frame_id is not None:
+            msg.header.frame_id = frame_id
+        return msg
+
+    @staticmethod
+    def _JointState(msg, kind: str, rng) -> None:
+        lower, upper, velocity, effort = _limits()
+        fields = [f for f in JOINT_ARRAYS if len(getattr(msg, f))]
+        if kind == 'wrong_names':
+            msg.name = rng.choice((
+                ['joint1', 'joint2', 'joint3', 'joint4', 'joint5', 'joint7'],
+                list(reversed(JOINT_NAMES)), [n.upper() for n in JOINT_NAMES]))
+            return
+        for field in fields:
+            values = [float(v) for v in getattr(msg, field)]
+            if kind in ('nan', 'inf'):
+                values[0] = float(kind)
+            elif kind == 'wrong_length':
+                n = rng.choice((1, 2, 3, 4, 5, 7, 8, 12))
+                values = (values * 2)[:n]
+            elif kind == 'huge':
+                values = [_huge(rng) for _ in values]
+            elif kind == 'random':
+                lo, hi = {'position': (lower, upper), 'velocity': (-velocity, velocity),
+                          'effort': (-effort, effort)}[field]
+                values = [rng.uniform(a, b) for a, b in zip(lo, hi)]
+            setattr(msg, field, values)
+
+    @staticmethod
+    def _WrenchStamped(msg, kind: str, rng) -> None:
+        f, m = msg.wrench.force, msg.wrench.torque
+        if kind in ('nan', 'inf'):
+            setattr(f, 'xyz'[rng.randrange(3)], float(kind))
+        elif kind == 'huge':
+            for v in (f, m):
+                v.x, v.y, v.z = (_huge(rng) for _ in range(3))
+        elif kind == 'random':
+            for v, limit in zip((f, m), SENSOR_RANGE):
+                v.x, v.y, v.z = (rng.uniform(-limit, limit) for _ in range(3))
+
+    COEFFICIENT_ARRAYS = ('q', 'j0', 'lambda0', 'b_tilde', 'c_tilde', 'g', 'omega',
+                          'omega_tilde', 'position_d', 'rotation_d', 'twist_d', 'accel_d',
+                          'wrench_d', 'k_f', 'k_vf', 'k_m', 'k_vm', 'm_effective')
+    COEFFICIENT_DYNAMICS = ('j0', 'lambda0', 'b_tilde', 'c_tilde', 'g')
+
+    @staticmethod
+    def _DynamicCoefficients(msg, kind: str, rng) -> None:
+        if kind in ('nan', 'inf'):
+            j0 = list(msg.j0)
+            j0[0] = float(kind)
+            msg.j0 = j0
+        elif kind == 'wrong_length':
+            name = rng.choice(HostileSample.COEFFICIENT_ARRAYS[:6])
+            setattr(msg, name, list(getattr(msg, name))[:-1])
+        elif kind == 'huge':
+            for name in HostileSample.COEFFICIENT_DYNAMICS:
+                setattr(msg, name, [_huge(rng) for _ in getattr(msg, name)])
+        elif kind == 'random':
+            for name in HostileSample.COEFFICIENT_ARRAYS:
+                values = list(getattr(msg, name))
+                scale = max([abs(v) for v in values] + [1e-3])
+                setattr(msg, name, [rng.uniform(-scale, scale) for _ in values])
+
+    @staticmethod
+    def _TaskSpec(msg, kind: str, rng) -> None:
+        if kind in ('nan', 'inf'):
+            msg.pose_d.position.x = float(kind)
+        elif kind == 'huge':
+            field = rng.randrange(5)
+            value = _huge(rng)
+            if field == 0:
+                msg.pose_d.position.x = value
+            elif field == 1:
+                msg.twist_d.linear.x = value
+            elif field == 2:
+                msg.wrench_d.force.z = value
+            elif field == 3:
+                msg.use_gains = True
+                msg.gains.kp_position = abs(value)
+            else:
+                msg.environment_stiffness = abs(value)
+        elif kind == 'random':
+            u = rng.uniform
+            msg.mode = rng.randrange(256) if rng.random() < 0.25 else rng.randrange(3)
+            for q in (msg.force_frame, msg.moment_frame, msg.pose_d.orientation):
+                q.x, q.y, q.z, q.w = (u(-1.0, 1.0) for _ in range(4))
+            msg.sigma_f = [rng.randrange(3) for _ in range(3)]
+            msg.sigma_r = [rng.randrange(3) for _ in range(3)]
+            p = msg.pose_d.position
+            p.x, p.y, p.z = (u(-1.5, 1.5) for _ in range(3))
+            for v, s in ((msg.twist_d.linear, 2.0), (msg.twist_d.angular, 5.0),
+                         (msg.accel_d.linear, 20.0), (msg.accel_d.angular, 20.0),
+                         (msg.wrench_d.force, 100.0), (msg.wrench_d.torque, 10.0)):
+                v.x, v.y, v.z = (u(-s, s) for _ in range(3))
+            msg.twist_duration_s = u(-1.0, 10.0)
+            msg.use_gains = rng.random() < 0.5
+            for name in ('kp_position', 'kv_position', 'kp_orientation', 'kv_orientation',
+                         'k_f', 'k_vf', 'k_m', 'k_vm'):
+                setattr(msg.gains, name, u(-10.0, 1e4))
+            msg.environment_stiffness = u(-1e6, 1e7)
+            msg.force_rise_time_s = u(-0.1, 1.0)

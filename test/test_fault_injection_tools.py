@@ -11,9 +11,11 @@ import math
 import os
 import random
 
+from cosmos_control import load_model
 from cosmos_description import load_robot
+from cosmos_nodes.inputs import StampRule
 from cosmos_nodes.lockstep import stamp_to_ns, tick_of
-from cosmos_nodes.samples import joint_state_problem
+from cosmos_nodes.samples import JointStateCheck
 from fault_injection import (BadSample, compose, drop_random, drop_ticks, joint_state, longest_run,
                              spike, torque, wrench, WrenchRelay)
 import numpy as np
@@ -192,13 +194,20 @@ def test_bad_joint_states_are_really_bad():
 
 
 def test_bad_joint_states_are_refused_by_the_nodes_check():
+    """The values by JointStateCheck, the stamps by StampRule, as every node judges them."""
     template = joint_state(0, position=[0.1 * i for i in range(6)])
-    last = joint_state(100, position=template.position)
-    assert joint_state_problem(BadSample.stale(template, 101, 1), last, JOINT_NAMES) is None
+    robot = load_robot()
+    check = JointStateCheck.of(load_model(robot.urdf_path, robot.load_cell_joints))
+    rule = StampRule('/joint_states', lead=1, period_s=PERIOD_NS * 1e-9, confirm_jumps=True)
+    rule.accept(100)
+    good = BadSample.stale(template, 101, 1)
+    assert check.problem(good) is None
+    assert rule.problem(tick_of(good.header.stamp, PERIOD_NS), 100.0) is None
     for bad in (BadSample.nan(template, 101), BadSample.inf(template, 101, field='velocity'),
-                BadSample.wrong_length(template, 101), BadSample.wrong_names(template, 101),
-                BadSample.stale(template, 101, 10), BadSample.backwards(template, 100)):
-        assert joint_state_problem(bad, last, JOINT_NAMES) is not None
+                BadSample.wrong_length(template, 101), BadSample.wrong_names(template, 101)):
+        assert check.problem(bad) is not None
+    for bad in (BadSample.stale(template, 101, 10), BadSample.backwards(template, 100)):
+        assert rule.problem(tick_of(bad.header.stamp, PERIOD_NS), 100.0) is not None
 
 
 def test_bad_torque_contributions_are_really_bad():

@@ -344,9 +344,20 @@ def test_singularity_joint_limit_gains_and_exception(make_graph):
     reason = safety.wait_hold(timeout=60.0)
     assert 'joint5' in reason and 'limit' in reason, reason
     assert min(js.position[4] for js in obs.joint_states) > -math.radians(100.0)
+    # Reset leaves the hold only outside the limit margin: a joint held inside it is first
+    # moved inward by /safety/recover (Safety.reset calls it when a refusal asks for it).
+    model = load_model(URDF, load_robot().load_cell_joints)
+    lower, margin = model.lowerPositionLimit[4], 0.1       # joint_limit_margin_rad
+    inside = obs.joint_states[-1].position[4] < lower + margin
+    n_states = len(safety.states)
     safety.reset()
+    recoveries = [kv.value for st in safety.states[n_states:] for kv in st.values
+                  if kv.key == 'recovery']
+    assert obs.joint_states[-1].position[4] >= lower + margin - 1e-3
+    if inside:
+        assert 'done' in recoveries, recoveries
     assert_under_control(obs, graph)
-    rotate_about_joint5(obs, graph, 1.0, 0.6)      # back out of the limit margin
+    rotate_about_joint5(obs, graph, 1.0, 0.6)      # further from the limit
     p, R = obs.tip_pose()
     obs.send_task(motion_spec(p, R), graph)
     obs.run_for(0.5, graph)

@@ -12,6 +12,12 @@ contact_frame: finger_contact  # the operational point: the far point of the fin
 sensor_frames:                 # frame of each sensor's raw reading
   finger: finger
   wrist: wrist_ft_sensor
+# Range of each sensor's raw reading, per component: force N, moment N m. A reading beyond it
+# is a bad sample at every reader. The finger's load cells cannot read more than k_s times
+# their travel (5.0e4 N/m x 5 mm = 250 N, the URDF's joint limits); 200 N is their range.
+sensor_range:
+  finger: {force: 200.0, moment: 0.0}
+  wrist: {force: 200.0, moment: 20.0}
 # Joint friction, joint side (Armstrong, Khatib and Burdick 1986, as Corke tabulates them).
 friction:
   breakaway: [6.3, 5.5, 2.6, 1.3, 1.0, 1.2]                   # N m, static

@@ -16,8 +16,8 @@ from cosmos_control import load_model, OperationalSpaceModel
 from cosmos_description import load_robot
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 from cosmos_nodes.lockstep import ns_to_stamp, stamp_to_ns
-from cosmos_nodes.topics import (SAFETY_RESET_SERVICE, SAFETY_STATE_QOS, SAFETY_STATE_TOPIC,
-                                 STATUS_QOS, TASK_QOS)
+from cosmos_nodes.topics import (SAFETY_RECOVER_SERVICE, SAFETY_RESET_SERVICE, SAFETY_STATE_QOS,
+                                 SAFETY_STATE_TOPIC, STATUS_QOS, TASK_QOS)
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
@@ -73,6 +73,7 @@ class Observer:
         n.create_subscription(DiagnosticStatus, SAFETY_STATE_TOPIC, self.safety_states.append,
                               SAFETY_STATE_QOS)
         self.reset_client = n.create_client(Trigger, SAFETY_RESET_SERVICE)
+        self.recover_client = n.create_client(Trigger, SAFETY_RECOVER_SERVICE)
         # The dynamics node's decision on every specification (accepted / rejected, why).
         self.task_status: List[DiagnosticStatus] = []
         n.create_subscription(DiagnosticStatus, '/dynamics/task_status', self.task_status.append,
@@ -205,18 +206,55 @@ class Observer:
     def hold_reason(self) -> str:
         return self.safety_states[-1].message if self.holding else ''
 
+    def safety_value(self, key: str, default: str = '') -> str:
+        """Return one value of the latest /safety/state (e.g. 'recovery'), or ``default``."""
+        if not self.safety_states:
+            return default
+        return {kv.key: kv.value for kv in self.safety_states[-1].values}.get(key, default)
+
+    def _waiter(self, wait, timeout: float, graph):
+        if wait is not None:
+            return wait
+
+        def spin(predicate, what):
+            self.spin_until(predicate, timeout, what, graph)
+        return spin
+
+    def recover(self, wait: Optional[Callable[[Callable[[], bool], str], None]] = None,
+                timeout: float = 30.0, graph=None) -> str:
+        """
+        Call /safety/recover and wait until the recovery move is done; return how it ended.
+
+        The simulator moves every joint inside its limit margin inward (still holding);
+        /safety/reset may follow. Raises RuntimeError when the service refuses or the move
+        is aborted or stalls (the reason is named), TimeoutError after ``timeout`` s.
+        """
+        wait = self._waiter(wait, timeout, graph)
+        wait(self.recover_client.service_is_ready, 'recover service')
+        future = self.recover_client.call_async(Trigger.Request())
+        wait(future.done, 'recover answer')
+        answer = future.result()
+        if not answer.success:
+            raise RuntimeError(f'/safety/recover refused: {answer.message}')
+        wait(lambda: self.safety_value('recovery') in ('done', 'stalled', 'aborted'),
+             'the recovery move')
+        ended, detail = self.safety_value('recovery'), self.safety_value('recovery detail')
+        if ended != 'done':
+            raise RuntimeError(f'/safety/recover {ended}: {detail}')
+        return detail
+
     def reset_hold(self, wait: Optional[Callable[[Callable[[], bool], str], None]] = None,
                    timeout: float = 30.0, graph=None) -> str:
         """
         Call /safety/reset until it succeeds (the fault must be gone); return its message.
 
         wait(predicate, what) spins until predicate holds (default: spin_until with
-        ``timeout``); an experiment passes its Session's run_until. Raises TimeoutError
-        with the last refusals when no reset succeeds within ``timeout`` s of wall time.
+        ``timeout``); an experiment passes its Session's run_until. A refusal that asks for
+        /safety/recover (a joint inside its limit margin) gets it (``recover``), then the
+        reset is asked again. Raises TimeoutError with the last refusals when no reset
+        succeeds within ``timeout`` s of wall time.
         """
-        if wait is None:
-            def wait(predicate, what):
-                self.spin_until(predicate, timeout, what, graph)
+        wait = self._waiter(wait, timeout, graph)
         wait(self.reset_client.service_is_ready, 'reset service')
         deadline = time.monotonic() + timeout
         refusals = []
@@ -228,6 +266,9 @@ class Observer:
                 wait(lambda: not self.holding, 'running again')
                 return answer.message
             refusals.append(answer.message)
+            if SAFETY_RECOVER_SERVICE in answer.message:
+                self.recover(wait, timeout, graph)
+                continue
             target = self.sim_time + 0.05     # the hold steps on: let it stop the arm
             wait(lambda: self.sim_time >= target, 'the hold stopping the arm')
         raise TimeoutError(f'/safety/reset refused for {timeout} s: {refusals[-3:]}')

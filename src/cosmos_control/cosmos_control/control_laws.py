@@ -353,8 +353,13 @@ def commanded_torque(mode: Union[Mode, int, str], coeffs: Coefficients, Omega: n
                           b_tilde, g)
 
 
-def _check_block_diagonal(Omega: np.ndarray, Omega_tilde: np.ndarray) -> None:
-    """Refuse an Omega or Omega_tilde that couples translation and rotation (no split)."""
+def check_block_diagonal(Omega: np.ndarray, Omega_tilde: np.ndarray) -> None:
+    """
+    Refuse an Omega or Omega_tilde that couples translation and rotation (no split).
+
+    ValueError naming the matrix and its largest off-diagonal-block entry. The servos
+    judge every coefficients message with it on arrival, and the split torque on use.
+    """
     for name, matrix in (('Omega', Omega), ('Omega_tilde', Omega_tilde)):
         # .any() first: the entries' magnitude only for the message (checked every tick)
         if matrix[:3, 3:].any() or matrix[3:, :3].any():
@@ -373,7 +378,7 @@ def _split_torque(rows: slice, coeffs: Coefficients, mode: Mode, Omega: np.ndarr
     else:
         Omega = np.asarray(Omega, dtype=float)
         Omega_tilde = np.asarray(Omega_tilde, dtype=float)
-        _check_block_diagonal(Omega, Omega_tilde)
+        check_block_diagonal(Omega, Omega_tilde)
         Omega_tilde_rows = Omega_tilde[rows, rows]
         y = Omega[rows, rows] @ F_m_star + Omega_tilde_rows @ F_s_star
         force = Omega_tilde_rows @ F_a_star if mode is Mode.CONTACT else None

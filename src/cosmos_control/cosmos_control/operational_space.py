@@ -59,8 +59,9 @@ J0^T u -> 0 as sqrt(l).
 
 import dataclasses
 import functools
+import math
 from pathlib import Path
-from typing import List, Optional, Sequence, Tuple, Union
+from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import pinocchio as pin
@@ -261,6 +262,10 @@ class OperationalSpaceModel:
             rotation=placement.rotation.copy(), singularity_measure=smallest,
             clamped=clamped)
 
+    def coefficient_bounds(self) -> 'CoefficientBounds':
+        """Return the bounds every coefficient of this model obeys at any q (CoefficientBounds)."""
+        return CoefficientBounds.of(self.model, self.frame_id, self.Lambda0_bound)
+
     def _quadratic_forms_probe(self, q: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         """
         Return the [qd^2 | qd qd] coefficient columns of b(q, .) and Jdot0(q, .) (.).
@@ -372,6 +377,87 @@ class OperationalSpaceModel:
             coeffs = self.compute(q)
         return (self.coriolis_centrifugal(q, qd)
                 - coeffs.J0.T @ (coeffs.Lambda0 @ self.jdot_qd(q, qd)))
+
+
+@dataclasses.dataclass(frozen=True)
+class CoefficientBounds:
+    """
+    Largest magnitude any entry of the coefficients of one arm can have, at any q.
+
+    For the readers of coefficients sent over a network: an entry beyond its bound did not
+    come from this model. Derived from the model, not sampled (revolute or prismatic joints
+    in a chain; R = ``reach``, an upper bound on the distance between any joint origin and
+    any point of the arm: the sum of the joint offsets plus the farthest of the operational
+    frame and the centres of mass from their joints):
+
+    - ``J0_linear`` = max(R, 1): a revolute column is z x (p - o), |p - o| <= R; a prismatic
+      one is z. ``J0_angular`` = 1 (z or 0).
+    - ``Lambda0``: the clamp's 1 / sigma_min bounds the eigenvalues, so every entry (eq. 12).
+    - ``g`` = |g0| sum(m) max(R, 1): g_i = sum_l m_l g0 . dc_l/dq_i (eq. 10).
+    - ``C_tilde``, ``B_tilde`` (eq. 11): with K = sum_l (m_l R^2 + lambda_max(I_l)) and, for
+      velocities of 1-norm s, body accelerations of at most 4 s^2 R (linear) and s^2
+      (angular): |b| <= 4 s^2 K, |Jdot0 v| <= s^2 sqrt(16 R^2 + 1); the J0^T Lambda0 Jdot0
+      part adds sqrt(R^2 + 1) Lambda0 sqrt(16 R^2 + 1) s^2. C_tilde columns are the
+      values at e_i (s = 1), B_tilde columns f(e_i + e_j) - f(e_i) - f(e_j) (s = 2 and
+      twice s = 1: 6 times the single bound).
+    - ``Omega`` = 1: Omega and Omega_tilde are orthogonal projections (eq. 3, 4).
+
+    Units: m, kg, N m, N m s^2 as the coefficients (module docstring).
+    """
+
+    reach: float
+    J0_linear: float
+    J0_angular: float
+    Lambda0: float
+    g: float
+    C_tilde: float
+    B_tilde: float
+    Omega: float = 1.0
+
+    @classmethod
+    def of(cls, model: pin.Model, frame_id: int, Lambda0_bound: float) -> 'CoefficientBounds':
+        """Derive the bounds of ``model`` with operational frame ``frame_id`` (docstring)."""
+        offsets = sum(float(np.linalg.norm(model.jointPlacements[k].translation))
+                      for k in range(2, model.njoints))
+        farthest = max([float(np.linalg.norm(model.frames[frame_id].placement.translation))]
+                       + [float(np.linalg.norm(model.inertias[k].lever))
+                          for k in range(1, model.njoints)])
+        R = offsets + farthest
+        masses = sum(float(model.inertias[k].mass) for k in range(1, model.njoints))
+        K = sum(float(model.inertias[k].mass) * R * R
+                + float(np.linalg.eigvalsh(model.inertias[k].inertia).max())
+                for k in range(1, model.njoints))
+        arm = max(R, 1.0)
+        jdot = math.sqrt(16.0 * R * R + 1.0)
+        single = 4.0 * K + math.sqrt(R * R + 1.0) * Lambda0_bound * jdot
+        return cls(reach=R, J0_linear=arm, J0_angular=1.0, Lambda0=float(Lambda0_bound),
+                   g=float(np.linalg.norm(model.gravity.linear)) * masses * arm,
+                   C_tilde=single, B_tilde=6.0 * single)
+
+    def field_bounds(self) -> Dict[str, np.ndarray]:
+        """Return field -> bound of each entry, for J0 (6, n) and the other coefficients."""
+        return {'J0': np.array([[self.J0_linear]] * 3 + [[self.J0_angular]] * 3),
+                'Lambda0': np.array(self.Lambda0), 'B_tilde': np.array(self.B_tilde),
+                'C_tilde': np.array(self.C_tilde), 'g': np.array(self.g),
+                'Omega': np.array(self.Omega * (1.0 + 1e-9)),
+                'Omega_tilde': np.array(self.Omega * (1.0 + 1e-9))}
+
+    def problem(self, **arrays: np.ndarray) -> Optional[str]:
+        """
+        Return the first entry beyond its bound, named (field, index, value, limit), or None.
+
+        ``arrays``: any of J0, Lambda0, B_tilde, C_tilde, g, Omega, Omega_tilde (numpy).
+        """
+        bounds = self.field_bounds()
+        for name, values in arrays.items():
+            values = np.asarray(values, dtype=float)
+            limit = np.broadcast_to(bounds[name], values.shape)
+            beyond = ~(np.abs(values) <= limit)
+            if beyond.any():
+                index = tuple(int(i) for i in np.argwhere(beyond)[0])
+                return (f'{name}{list(index)} = {values[index]:.6g}: beyond the largest value '
+                        f"this arm's model can give, {limit[index]:.6g}")
+        return None
 
 
 def b_tilde_from_coefficients(B_tilde: np.ndarray, C_tilde: np.ndarray,

@@ -245,6 +245,28 @@ def wrench_to_base(R_0s: np.ndarray, p_sensor_0: np.ndarray, p_point_0: np.ndarr
 
 
 #: Force sources: the finger's three load cells, or the six-axis force wrist.
+#: The largest sum of |impulse response| (the peak gain for any input) of the second-order
+#: LowPassFilter over every cut-off below Nyquist: 1.0 at low cut-offs, 2.41 just below
+#: Nyquist (tested). A filtered signal never exceeds its input's bound times this.
+LOW_PASS_PEAK_GAIN = 2.5
+
+
+def applied_wrench_bound(force_range: float, moment_range: float,
+                         lever: float) -> Tuple[float, float]:
+    """
+    Return (force N, moment N m): the largest |F_s| components a sensor can give.
+
+    A raw reading within the sensor's range per component (``force_range`` N,
+    ``moment_range`` N m) and a bias within it too make |reading - bias| at most
+    2 sqrt(3) times the range; ``wrench_to_base`` keeps the force's norm and adds at most
+    ``lever`` (m, from the sensor frame to the contact point) times it to the moment; the
+    low-pass filter multiplies by at most LOW_PASS_PEAK_GAIN. A wrench beyond this did not
+    come from the sensor: it is a bad sample at every reader.
+    """
+    scale = 2.0 * math.sqrt(3.0) * LOW_PASS_PEAK_GAIN
+    return scale * force_range, scale * (moment_range + lever * force_range)
+
+
 SENSOR_SOURCES = ('finger', 'wrist')
 
 

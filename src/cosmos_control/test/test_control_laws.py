@@ -283,6 +283,13 @@ def test_mode_parsing_and_servo_refusals(coeffs):
         servo_contribution('translation', coeffs, reference, state, gains_of(1.0, 1.0))
     with pytest.raises(ValueError, match="block:.*'wrist'"):
         servo_contribution('wrist', coeffs, reference, state, gains_of(1.0, 1.0))
+    # the rule the servos apply to every coefficients message on arrival
+    from cosmos_control.control_laws import check_block_diagonal
+    check_block_diagonal(np.eye(6), np.zeros((6, 6)))
+    with pytest.raises(ValueError, match='Omega_tilde: .*entry 0.25'):
+        coupled = np.zeros((6, 6))
+        coupled[5, 1] = -0.25
+        check_block_diagonal(np.eye(6), coupled)
 
 
 def test_mode_reads_as_its_label():

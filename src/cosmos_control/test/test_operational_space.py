@@ -359,6 +359,36 @@ def test_redundant_7_dof_model_also_decouples(urdf_path, rng):
     assert relative_error(classical_acceleration(model, q, qd, qdd), F_m_star) < 1e-8
 
 
+def test_coefficient_bounds_hold_everywhere_and_name_what_is_beyond(urdf_path, osm, rng):
+    """The derived bounds hold anywhere in the joint limits, at singularities, on a 7-dof arm."""
+    model = osm.model
+    bounds = osm.coefficient_bounds()
+    # R: at least the tip's distance from joint 1's origin anywhere
+    configurations = [rng.uniform(model.lowerPositionLimit, model.upperPositionLimit)
+                      for _ in range(300)] + list(SINGULAR_CONFIGURATIONS.values())
+    models = [(osm, configurations)]
+    model7 = load_model(urdf_path, ['finger_load_cell_x', 'finger_load_cell_y'])
+    osm7 = OperationalSpaceModel(model7, 'finger_contact')
+    models.append((osm7, [rng.uniform(model7.lowerPositionLimit, model7.upperPositionLimit)
+                          for _ in range(100)]))
+    for m, qs in models:
+        b = m.coefficient_bounds()
+        for q in qs:
+            c = m.compute(q)
+            assert b.problem(J0=c.J0, Lambda0=c.Lambda0, B_tilde=c.B_tilde, C_tilde=c.C_tilde,
+                             g=c.g) is None
+            assert np.linalg.norm(c.position) <= b.reach
+    # beyond: the field, the entry, the value and the limit are named
+    c = osm.compute(configurations[0])
+    g = c.g.copy()
+    g[2] = 1e30
+    text = bounds.problem(J0=c.J0, g=g)
+    assert text.startswith('g[2] = 1e+30') and f'{bounds.g:.6g}' in text, text
+    assert 'J0[0, 0]' in bounds.problem(J0=np.full((6, 6), 1e6))
+    assert 'nan' in bounds.problem(Lambda0=np.full((6, 6), np.nan))
+    assert bounds.problem(Omega=np.eye(6), Omega_tilde=np.zeros((6, 6))) is None
+
+
 def test_orientation_error_is_the_rotation_vector_in_r0(rng):
     for _ in range(50):
         R_d = pin.exp3(rng.normal(size=3))

@@ -3,8 +3,10 @@
 import math
 
 from cosmos_control import (
+    applied_wrench_bound,
     BiasEstimator,
     ForceRateEstimator,
+    LOW_PASS_PEAK_GAIN,
     LowPassFilter,
     SensingChain,
     wrench_to_base,
@@ -253,3 +255,35 @@ def test_chain_refusals():
     with pytest.raises(ValueError, match=r'sample: expected shape \(6,\)'):
         SensingChain('finger', 60.0, 30.0, DT, 10).update(np.ones(3), np.eye(3), np.zeros(3),
                                                           np.zeros(3))
+
+
+def test_low_pass_peak_gain_bound_holds_at_every_cutoff():
+    """LOW_PASS_PEAK_GAIN bounds the filter's sum |h| (its gain for the worst input)."""
+    worst = 0.0
+    for cutoff in np.linspace(0.01, 0.499, 60) / 0.005:      # every cut-off below Nyquist
+        f = LowPassFilter(cutoff, 0.005)
+        b, a = f.b, f.a
+        y = np.zeros(3000)
+        for n in range(3000):
+            y[n] = (b[0] * (n == 0) + b[1] * (n == 1) + b[2] * (n == 2)
+                    - a[1] * (y[n - 1] if n > 0 else 0.0) - a[2] * (y[n - 2] if n > 1 else 0.0))
+        worst = max(worst, float(np.abs(y).sum()))
+    assert 2.0 < worst <= LOW_PASS_PEAK_GAIN       # near Nyquist it rings: the bound matters
+
+
+def test_the_applied_wrench_never_exceeds_its_bound(rng):
+    """Readings at the range's edge, a bias at the other edge, any frame: within the bound."""
+    force_range, moment_range, lever = 200.0, 20.0, 0.1
+    bound_f, bound_m = applied_wrench_bound(force_range, moment_range, lever)
+    chain = SensingChain('wrist', 99.0, 30.0, 0.005, tare_samples=1)
+    R = pin.rpy.rpyToMatrix(*rng.uniform(-3, 3, 3))
+    p_sensor, p_contact = np.zeros(3), R @ np.array([0.0, 0.0, lever])
+    edge = np.r_[np.full(3, force_range), np.full(3, moment_range)]
+    chain.update(edge, R, p_sensor, p_contact)                   # the bias: +range
+    peak = np.zeros(6)
+    for k in range(400):                                          # then -range, +range, ...
+        F, _ = chain.update(edge * (-1.0 if (k // 3) % 2 == 0 else 1.0), R, p_sensor,
+                            p_contact)
+        peak = np.maximum(peak, np.abs(F))
+    assert peak[:3].max() <= bound_f and peak[3:].max() <= bound_m
+    assert peak[:3].max() > force_range                           # the bound is not idle

@@ -48,6 +48,8 @@ class Robot:
     - ``contact_frame``: the operational point; ``sensor_frames``: source -> frame of its
       raw reading.
     - ``finger_stiffness``: N/m, k_s of each load cell.
+    - ``sensor_range``: source -> (force N, moment N m), the largest raw component each
+      sensor reads (a reading beyond it is a bad sample).
     - ``friction``: name -> (n,) arrays: breakaway, coulomb_positive, coulomb_negative
       (N m), viscous (N m s/rad).
     """
@@ -61,6 +63,7 @@ class Robot:
     sensor_frames: Dict[str, str]
     finger_stiffness: float
     friction: Dict[str, np.ndarray]
+    sensor_range: Dict[str, Tuple[float, float]]
 
 
 def _moving_joints(urdf_path: Path) -> Tuple[str, ...]:
@@ -108,9 +111,23 @@ def load_robot(name: str = DEFAULT_ROBOT) -> Robot:
                              f'numbers (joints {list(arm)})')
     for values in [home, *friction.values()]:
         values.setflags(write=False)
-    return Robot(name, str(urdf), arm, load_cells, home, str(field('contact_frame')),
-                 {str(k): str(v) for k, v in dict(field('sensor_frames')).items()},
-                 float(field('finger_stiffness')), friction)
+    frames = {str(k): str(v) for k, v in dict(field('sensor_frames')).items()}
+    ranges = {}
+    for source, limits in dict(field('sensor_range')).items():
+        try:
+            force, moment = float(limits['force']), float(limits['moment'])
+        except (KeyError, TypeError, ValueError):
+            raise ValueError(f'{path}: sensor_range.{source} = {limits!r}: expected '
+                             '{force: N, moment: N m}') from None
+        if not (np.isfinite(force) and force > 0.0 and np.isfinite(moment) and moment >= 0.0):
+            raise ValueError(f'{path}: sensor_range.{source} = {limits!r}: force must be > 0 '
+                             'and moment >= 0, both finite')
+        ranges[str(source)] = (force, moment)
+    missing = sorted(set(frames) - set(ranges))
+    if missing:
+        raise ValueError(f'{path}: sensor_range: no range for the sensors {missing}')
+    return Robot(name, str(urdf), arm, load_cells, home, str(field('contact_frame')), frames,
+                 float(field('finger_stiffness')), friction, ranges)
 
 
 __all__ = ['DEFAULT_ROBOT', 'load_robot', 'Robot', 'urdf_dir']

@@ -30,6 +30,10 @@ def test_the_puma_from_its_urdf_and_configuration():
     assert set(robot.friction) == {'breakaway', 'coulomb_positive', 'coulomb_negative',
                                    'viscous'}
     assert robot.finger_stiffness > 0.0
+    # every sensor has a range; the finger's is within what its load cells can read
+    assert set(robot.sensor_range) == set(robot.sensor_frames)
+    travel = full.upperPositionLimit[full.joints[full.getJointId(robot.load_cell_joints[0])].idx_q]
+    assert robot.sensor_range['finger'][0] <= robot.finger_stiffness * travel
 
 
 def test_bad_robot_files_are_refused_naming_the_field(tmp_path, monkeypatch):
@@ -44,6 +48,9 @@ def test_bad_robot_files_are_refused_naming_the_field(tmp_path, monkeypatch):
         'load_cell_joints': text.replace('finger_load_cell_z]', 'finger_load_cell_w]'),
         'friction.viscous': text.replace('viscous: [5.80,', 'viscous: [.nan,'),
         'urdf': text.replace('urdf: puma560.urdf', 'urdf: puma.urdf'),
+        'sensor_range.wrist': text.replace('wrist: {force: 200.0, moment: 20.0}',
+                                           'wrist: {force: -1.0, moment: 20.0}'),
+        'sensor_range': text.replace('  finger: {force: 200.0, moment: 0.0}\n', ''),
     }
     for field, broken in cases.items():
         (tmp_path / 'puma560.yaml').write_text(broken)

@@ -45,7 +45,7 @@ FORCE_N = 10.0
 
 @dataclass(frozen=True)
 class Config:
-    speeds_mps: Tuple[float, ...] = (0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0)
+    speeds_mps: Tuple[float, ...] = (0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5)
     after_contact_s: float = 0.4
     modes: tuple = None        # None: every mode of MODES
 

@@ -133,6 +133,11 @@ def hold_force(session, direction, newtons: float, position=None, rotation=None,
 #: max_angular_speed_rps (3 rad/s), which refuse a first target whose step would pass them.
 MAX_STEP_M = 0.08
 MAX_STEP_RAD = 0.3
+#: rad/s: the omega = sqrt(k_p) those steps are for; with stiffer gains (the 1000 Hz set-up,
+#: omega = 50 rad/s) a step is shortened by STEP_OMEGA / omega, so that its peak speed stays
+#: the same (an 8 cm step at omega = 50 would peak at 1.5 m/s and take joint 2 past its
+#: URDF velocity limit, where the drive holds).
+STEP_OMEGA = 20.0
 
 
 def move_to(session, position, rotation, settle_s: float = 0.5, twist=None) -> int:
@@ -147,9 +152,13 @@ def move_to(session, position, rotation, settle_s: float = 0.5, twist=None) -> i
     p0, R0 = session.tip_pose()
     position = np.asarray(position, dtype=float)
     turn = pin.log3(R0.T @ np.asarray(rotation, dtype=float))      # in the tip frame, rad
+    coefficients = session.obs.coefficients[-1]
+    # the waypoints' peak speeds stay those of omega = 20 rad/s at the node's own gains
+    scale_p = STEP_OMEGA / np.sqrt(max(coefficients.kp_position, STEP_OMEGA ** 2))
+    scale_r = STEP_OMEGA / np.sqrt(max(coefficients.kp_orientation, STEP_OMEGA ** 2))
     steps = 1 if twist is not None else int(max(
-        np.ceil(np.linalg.norm(position - p0) / MAX_STEP_M),
-        np.ceil(np.linalg.norm(turn) / MAX_STEP_RAD), 1))
+        np.ceil(np.linalg.norm(position - p0) / (MAX_STEP_M * scale_p)),
+        np.ceil(np.linalg.norm(turn) / (MAX_STEP_RAD * scale_r)), 1))
     for k in range(1, steps):
         waypoint = motion_spec(p0 + (position - p0) * k / steps, R0 @ pin.exp3(turn * k / steps))
         session.send(waypoint)

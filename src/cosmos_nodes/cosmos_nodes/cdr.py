@@ -82,7 +82,19 @@ class Layout:
                                  'supported')
 
     def read(self, data: bytes) -> Dict[str, object]:
-        """Return {field: value} of ``data``, a serialized message of this type."""
+        """
+        Return {field: value} of ``data``, a serialized message of this type.
+
+        ValueError when ``data`` is not one (too short for the lengths it gives, or a
+        string that is not UTF-8): what a garbage sample on the topic gives.
+        """
+        try:
+            return self._read(data)
+        except (struct.error, IndexError, UnicodeDecodeError, ValueError) as err:
+            raise ValueError(f'{len(data)} bytes that are not a serialized message of this '
+                             f'type: {err}') from None
+
+    def _read(self, data: bytes) -> Dict[str, object]:
         little = data[1] & 1 == 1
         order = '<' if little else '>'
         buffer = memoryview(data)

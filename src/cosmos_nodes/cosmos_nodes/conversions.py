@@ -260,15 +260,44 @@ def task_from_msg(msg) -> ServoTask:
     return ServoTask(int(msg.task_revision), Mode(mode), twist_duration_s=duration, **arrays)
 
 
-def coefficients_from_msg(msg: DynamicCoefficients, n_expected: int) -> CoefficientArrays:
-    """Unpack and check sizes and finiteness; ValueError names the field."""
+#: Message field -> the CoefficientBounds field that bounds it (the others: finite only).
+BOUNDED_FIELDS = {'j0': 'J0', 'lambda0': 'Lambda0', 'b_tilde': 'B_tilde', 'c_tilde': 'C_tilde',
+                  'g': 'g', 'omega': 'Omega', 'omega_tilde': 'Omega_tilde'}
+_ENTRY_BOUNDS = {}      # (id(bounds), n) -> the flat bound of every entry, in message order
+
+
+def _coefficient_shapes(n: int) -> dict:
+    pairs = n * (n - 1) // 2
+    return {'q': (n,), 'j0': (6, n), 'lambda0': (6, 6), 'b_tilde': (n, pairs),
+            'c_tilde': (n, n), 'g': (n,), 'omega': (6, 6), 'omega_tilde': (6, 6),
+            **{field: (3, 3) for field in MATRIX_GAINS}}
+
+
+def _entry_bounds(bounds, n: int) -> np.ndarray:
+    key = (id(bounds), n)
+    if key not in _ENTRY_BOUNDS:
+        per_field = bounds.field_bounds()
+        parts = []
+        for field, shape in _coefficient_shapes(n).items():
+            name = BOUNDED_FIELDS.get(field)
+            limit = np.inf if name is None else per_field[name]
+            parts.append(np.broadcast_to(limit, shape).ravel())
+        _ENTRY_BOUNDS[key] = (bounds, np.concatenate(parts))
+    return _ENTRY_BOUNDS[key][1]
+
+
+def coefficients_from_msg(msg: DynamicCoefficients, n_expected: int,
+                          bounds=None) -> CoefficientArrays:
+    """
+    Unpack and check sizes, finiteness and (with ``bounds``) magnitudes; ValueError names it.
+
+    ``bounds``: the receiver's cosmos_control.CoefficientBounds (its model's): an entry
+    beyond them did not come from the model.
+    """
     n = int(msg.n)
     if n != n_expected:
         raise ValueError(f'coefficients.n = {n}: expected {n_expected} joints')
-    pairs = n * (n - 1) // 2
-    shapes = {'q': (n,), 'j0': (6, n), 'lambda0': (6, 6), 'b_tilde': (n, pairs),
-              'c_tilde': (n, n), 'g': (n,), 'omega': (6, 6), 'omega_tilde': (6, 6),
-              **{field: (3, 3) for field in MATRIX_GAINS}}
+    shapes = _coefficient_shapes(n)
     arrays = {}
     for field, shape in shapes.items():
         flat = np.asarray(getattr(msg, field), dtype=float)
@@ -276,14 +305,17 @@ def coefficients_from_msg(msg: DynamicCoefficients, n_expected: int) -> Coeffici
         if flat.size != size:
             raise ValueError(f'coefficients.{field} has {flat.size} values: expected {size}')
         arrays[field] = flat.reshape(shape)
-    # One finiteness check for all (servo rate); the slow path names the offending field.
+    # One check for all (servo rate); the slow path names the offending field.
     scalars = np.array([getattr(msg, name) for name in SCALAR_GAINS], dtype=float)
-    if not (np.isfinite(np.concatenate([a.ravel() for a in arrays.values()])).all()
-            and np.isfinite(scalars).all()):
+    entries = np.concatenate([a.ravel() for a in arrays.values()])
+    within = (bounds is None or (np.abs(entries) <= _entry_bounds(bounds, n)).all())
+    if not (within and np.isfinite(entries).all() and np.isfinite(scalars).all()):
         for field, values in arrays.items():
             _finite(f'coefficients.{field}', values)
         for name, value in zip(SCALAR_GAINS, scalars):
             _finite(f'coefficients.{name}', value)
+        problem = bounds.problem(**{BOUNDED_FIELDS[f]: arrays[f] for f in BOUNDED_FIELDS})
+        raise ValueError(f'coefficients.{problem}')
     gains = GainsInForce(*map(float, scalars[:4]), *(arrays[f] for f in MATRIX_GAINS),
                          *map(float, scalars[4:]))
     return CoefficientArrays(arrays['q'], arrays['j0'], arrays['lambda0'], arrays['b_tilde'],

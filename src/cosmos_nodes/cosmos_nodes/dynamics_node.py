@@ -21,8 +21,10 @@ Safety (docs/safety.md): while the simulator holds (/safety/state) the task in f
 free-motion hold of the current pose, renewed every update, and user specifications are
 refused; after /safety/reset that hold stays in force until a new specification arrives, so
 nothing resumes motion by itself. Near a singularity (Lambda0's inverse clamped, eq. 12) the
-status says so. Bad joint states are dropped and counted; max_bad_samples in a row or an
-exception in a callback request the hold.
+status says so. Bad joint states (JointStateCheck; stamps going backwards or more than a
+high-level period ahead of this node's clock, cosmos_nodes.inputs) are dropped and counted,
+floods cut to their budget; max_bad_samples in a row or an exception in a callback request
+the hold. The inputs are re-armed when the hold starts and ends.
 
 Subscribes: /joint_states (sensor_msgs/JointState), /task_spec (cosmos_interfaces/TaskSpec),
             /safety/state (diagnostic_msgs/DiagnosticStatus).
@@ -52,10 +54,9 @@ from cosmos_nodes.node import CosmosNode
 from cosmos_nodes.parameters import (check_rates, input_safety_spec, model_specs, non_negative,
                                      one_of, ParameterError, ParamSpec, positive)
 from cosmos_nodes.runtime import run_node
-from cosmos_nodes.samples import joint_state_problem
 from cosmos_nodes.timing import TickRecorder
-from cosmos_nodes.topics import (CONTROL_QOS, DYNAMICS_JOINT_QOS, SAFETY_STATE_QOS,
-                                 SAFETY_STATE_TOPIC, STATUS_QOS, TASK_QOS, TASK_READER_QOS)
+from cosmos_nodes.topics import (CONTROL_QOS, DYNAMICS_JOINT_QOS, STATUS_QOS, TASK_QOS,
+                                 TASK_READER_QOS)
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 import numpy as np
 from sensor_msgs.msg import JointState
@@ -159,18 +160,19 @@ class DynamicsNode(CosmosNode):
         self.last_tick = None         # tick of the latest coefficients
         self.ticks = TickAnswers()    # the answer to a re-sent tick: the latest coefficients
         self.out_msg = DynamicCoefficients()
-        self.holding = False
         self.joint_msg = None
         self.singular = False
         self.gains_to_log = None      # an accepted user specification's revision
         self.monitor = self.monitor_of('/joint_states')
+        # Off the tick's critical path, this node may be a high-level period behind the
+        # simulator (lockstep.coefficients_due): the joint states may be that far ahead.
+        self.declare_input('/joint_states', lead=self.decimation + 1)
         self.pub = self.create_publisher(DynamicCoefficients, '/dynamics/coefficients',
                                          CONTROL_QOS)
         self.pub_task = self.create_publisher(TaskSpec, '/dynamics/task', TASK_QOS)
         self.pub_task_status = self.create_publisher(DiagnosticStatus, '/dynamics/task_status',
                                                      STATUS_QOS)
-        self.create_subscription(DiagnosticStatus, SAFETY_STATE_TOPIC,
-                                 self.guard(self.on_safety_state), SAFETY_STATE_QOS)
+        self.watch_safety()
         self.create_subscription(JointState, '/joint_states', self.guard(self.on_joint_state),
                                  DYNAMICS_JOINT_QOS)
         self.create_subscription(TaskSpec, '/task_spec', self.guard(self.on_task_spec),
@@ -182,13 +184,14 @@ class DynamicsNode(CosmosNode):
 
     def _on_params(self, changed) -> None:
         self.decimation = decimation(self.params)
+        if '/joint_states' in self.inputs:
+            self.inputs['/joint_states'].stamps.lead = self.decimation + 1
 
-    def on_safety_state(self, msg: DiagnosticStatus) -> None:
-        holding = any(kv.key == 'state' and kv.value == 'hold' for kv in msg.values)
-        if holding and not self.holding:
-            self.get_logger().warning(f'the simulator holds ({msg.message}): the task in '
-                                      'force is a hold of the current pose')
-        self.holding = holding
+    def on_safety_change(self, holding: bool, reason: str) -> None:
+        """Say that the task in force is now a hold of the current pose."""
+        if holding:
+            self.get_logger().warning(f'the simulator holds ({reason}): the task in force is '
+                                      'a hold of the current pose')
 
     def task_decision(self, msg: TaskSpec, accepted: bool, text: str) -> None:
         status = DiagnosticStatus(
@@ -248,9 +251,12 @@ class DynamicsNode(CosmosNode):
             self.task_decision(msg, True, text)
 
     def on_joint_state(self, msg: JointState) -> None:
-        problem = joint_state_problem(msg, self.joint_msg, self.joint_names)
+        topic = '/joint_states'
+        if self.flooded(topic):
+            return
+        problem = self.joint_state_problem(msg)
         if problem is not None:
-            return self.drop(self.monitor, problem, '/joint_states')
+            return self.drop(self.monitor, problem, topic)
         self.monitor.good()
         self.joint_msg = msg
         tick = tick_of(msg.header.stamp, self.period_ns)

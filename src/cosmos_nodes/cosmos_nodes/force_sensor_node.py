@@ -18,10 +18,12 @@ Subscribes: /finger_sensor/raw or /wrist_sensor/raw (geometry_msgs/WrenchStamped
 Publishes:  /force_sensor/wrench, /force_sensor/wrench_rate (geometry_msgs/WrenchStamped,
             frame base_link, N and N m; rate in N/s and N m/s; the rate only while it has a
             subscriber), /diagnostics.
-Safety: a raw reading that is not finite, beyond the sensor's range (range_n, range_nm) or
-stamped before the last one, and a bad joint state, are dropped on arrival and counted (a
-re-sent tick once); max_bad_samples in a row or an exception in a callback request the safe
-hold (/safety/hold_request).
+Safety: a raw reading that is not finite or beyond the sensor's range (the robot
+description's sensor_range), a bad joint state (JointStateCheck), and a sample stamped
+before the input's newest or ahead of this node's clock (cosmos_nodes.inputs), are dropped on
+arrival and counted (a re-sent tick once); a flood is cut to its budget. max_bad_samples in a
+row or an exception in a callback request the safe hold (/safety/hold_request). The inputs
+are re-armed when the safe hold starts and ends.
 Services:   ~/tare (std_srvs/Trigger): average the next tare_samples readings as the bias.
 """
 
@@ -30,12 +32,11 @@ from __future__ import annotations
 from cosmos_control import OperationalSpaceModel, SensingChain, SENSOR_SOURCES
 from cosmos_nodes.conversions import array_to_wrench, wrench_to_array
 from cosmos_nodes.diagnostics import Status
-from cosmos_nodes.lockstep import stamp_to_ns, tick_of, TickAnswers
+from cosmos_nodes.lockstep import tick_of, TickAnswers
 from cosmos_nodes.node import CosmosNode
 from cosmos_nodes.parameters import (check_rates, in_range, input_safety_spec, model_specs, one_of,
                                      ParameterError, ParamSpec, positive)
 from cosmos_nodes.runtime import run_node
-from cosmos_nodes.samples import joint_state_problem
 from cosmos_nodes.timing import TickRecorder
 from cosmos_nodes.topics import CONTROL_QOS
 from geometry_msgs.msg import WrenchStamped
@@ -58,9 +59,6 @@ class ForceSensorNode(CosmosNode):
                       positive),
             ParamSpec('tare_samples', 20, 'Readings averaged by the ~/tare service.',
                       in_range(1, 100000)),
-            ParamSpec('range_n', 200.0, 'Sensor range: a raw force component beyond it is a '
-                      'bad reading, N.', positive),
-            ParamSpec('range_nm', 20.0, 'Sensor range for moments (wrist), N m.', positive),
             input_safety_spec(),
         ]
         super().__init__('force_sensor', specs, on_change=self._on_params,
@@ -77,6 +75,8 @@ class ForceSensorNode(CosmosNode):
         self.readings = {'finger': None, 'wrist': None}    # checked raw[source] as arrays
         self.joint_msg = None
         self.monitor = self.monitor_of('force_sensor inputs')
+        for topic in ('/joint_states', '/finger_sensor/raw', '/wrist_sensor/raw'):
+            self.declare_input(topic)     # a tick's raw reading comes with its joint state
         self.bad_tick = None
         self.ticks = TickAnswers()    # the wrench (and rate) of the tick answered
         # The two output messages are refilled every tick (publish() serializes at once;
@@ -94,6 +94,7 @@ class ForceSensorNode(CosmosNode):
         self.create_subscription(JointState, '/joint_states', self.guard(self.on_joint_state),
                                  CONTROL_QOS)
         self.create_service(Trigger, '~/tare', self.on_tare)
+        self.watch_safety()
         self.status.report(Status.OK, f'source {self.params["source"]}')
 
     def _cross_check(self, values) -> None:
@@ -143,21 +144,22 @@ class ForceSensorNode(CosmosNode):
         self.on_raw('wrist', msg)
 
     def on_raw(self, source: str, msg: WrenchStamped) -> None:
-        last = self.raw[source]
-        if last is not None and stamp_to_ns(msg.header.stamp) < stamp_to_ns(last.header.stamp):
-            return self.bad_sample(None, f'{source}_sensor/raw: stamp goes backwards (tick '
-                                   f'{tick_of(msg.header.stamp, self.period_ns)} after '
-                                   f'{tick_of(last.header.stamp, self.period_ns)})')
+        topic = f'/{source}_sensor/raw'
+        if self.flooded(topic):
+            return
         reading = wrench_to_array(msg.wrench)
         tick = tick_of(msg.header.stamp, self.period_ns)
         if not np.isfinite(reading).all():
-            return self.bad_sample(tick, f'{source}_sensor/raw = {reading.tolist()}: not '
-                                   'finite')
+            return self.bad_sample(tick, f'{topic} = {reading.tolist()}: not finite')
+        force_range, moment_range = self.robot.sensor_range[source]
         peak_force, peak_moment = np.abs(reading[:3]).max(), np.abs(reading[3:]).max()
-        if peak_force > self.params['range_n'] or peak_moment > self.params['range_nm']:
+        if peak_force > force_range or peak_moment > moment_range:
             return self.bad_sample(
-                tick, f'{source}_sensor/raw = {reading.round(3).tolist()}: beyond the sensor '
-                f'range {self.params["range_n"]} N / {self.params["range_nm"]} N m')
+                tick, f'{topic} = {reading.round(3).tolist()}: beyond the sensor range '
+                f'{force_range} N / {moment_range} N m (robot description, sensor_range)')
+        problem = self.take_stamp(topic, msg.header.stamp)
+        if problem is not None:
+            return self.bad_sample(tick, problem)
         self.monitor.good()
         self.raw[source], self.readings[source] = msg, reading
         self.try_publish()
@@ -170,9 +172,12 @@ class ForceSensorNode(CosmosNode):
         self.drop(self.monitor, problem)
 
     def on_joint_state(self, msg: JointState) -> None:
-        problem = joint_state_problem(msg, self.joint_msg, self.joint_names)
+        topic = '/joint_states'
+        if self.flooded(topic):
+            return
+        problem = self.joint_state_problem(msg)
         if problem is not None:
-            return self.bad_sample(None, f'/joint_states: {problem}')
+            return self.bad_sample(None, problem)
         self.joint_msg = msg
         self.ticks.see(tick_of(msg.header.stamp, self.period_ns))
         self.try_publish(trigger=True)

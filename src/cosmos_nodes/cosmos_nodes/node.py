@@ -4,21 +4,42 @@ CosmosNode: the plumbing every COSMOS node shares, so that a node only defines i
 Parameters (the shared rates and the real-time priority, the node's own specs, checked at
 start-up and on every change), the status on /diagnostics, the readiness line, hold
 requests, callbacks that log an exception and request the hold instead of raising, the
-count of bad samples per input, the robot model from cosmos_description, and the
-benchmark's tick recorder.
+count of bad samples per input, the stamp and flood rules of every input with the
+node's own clock (cosmos_nodes.inputs), re-armed when the safe hold starts and ends
+(/safety/state), the robot model from cosmos_description, and the benchmark's tick
+recorder.
 """
 
 from __future__ import annotations
 
+import time
 from typing import Any, Callable, Dict, Iterable, Optional, Sequence
 
 from cosmos_control import load_model, SampleMonitor
 from cosmos_description import load_robot
 from cosmos_nodes.diagnostics import guarded, HoldRequester, ReadyLine, Status
-from cosmos_nodes.lockstep import period_ns
+from cosmos_nodes.inputs import FloodGuard, ReceiverClock, StampRule
+from cosmos_nodes.lockstep import period_ns, tick_of
 from cosmos_nodes.parameters import declare_parameters, ParamSpec, shared_rate_specs
+from cosmos_nodes.samples import JointStateCheck
 from cosmos_nodes.timing import TickRecorder
+from cosmos_nodes.topics import SAFETY_STATE_QOS, SAFETY_STATE_TOPIC
+from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
+
+
+class Input:
+    """One input's flood budget and stamp rule (cosmos_nodes.inputs)."""
+
+    def __init__(self, topic: str, lead: int, period_s: float, rate_hz: float,
+                 trigger: bool) -> None:
+        self.topic = topic
+        self.flood = FloodGuard(topic, rate_hz)
+        self.stamps = StampRule(topic, lead, period_s, confirm_jumps=trigger)
+
+    def rearm(self) -> None:
+        self.flood.rearm()
+        self.stamps.rearm()
 
 
 class CosmosNode(Node):
@@ -29,7 +50,8 @@ class CosmosNode(Node):
     ``status``, ``ready``
     (``ready(text)`` once), ``holds`` (HoldRequester), ``timing`` (None unless the
     benchmark asks), ``period_ns`` (the control period), and after ``load_model`` the robot
-    ``model`` and its ``joint_names``.
+    ``model`` and its ``joint_names``; ``clock`` (ReceiverClock), ``holding`` (the
+    simulator's safe hold, after ``watch_safety``).
     """
 
     def __init__(self, name: str, specs: Iterable[ParamSpec],
@@ -43,12 +65,23 @@ class CosmosNode(Node):
         self.holds = HoldRequester(self, self.status)
         self.timing = TickRecorder.from_environment(name)   # benchmark only
         self._on_change = on_change
+        self.inputs: Dict[str, Input] = {}
+        self.clock: Optional[ReceiverClock] = None
         self.params = declare_parameters(self, list(shared_rate_specs()) + list(specs),
                                          on_change=self._changed, cross_check=cross_check)
         self.period_ns = period_ns(self.params)
+        self.clock = ReceiverClock(self.period_ns * 1e-9)
+        self.holding = False
+        self._flood_reported = 0.0
+        self._last_joint = None     # (tick, positions) of the last joint state taken
 
     def _changed(self, changed: Dict[str, Any]) -> None:
         self.period_ns = period_ns(self.params)
+        if self.clock is not None:
+            self.clock.period_s = self.period_ns * 1e-9
+        for gate in self.inputs.values():
+            gate.stamps.period_s = self.period_ns * 1e-9
+            gate.flood.rate_hz = float(self.params['servo_rate_hz'])
         if self._on_change is not None:
             self._on_change(changed)
 
@@ -61,7 +94,100 @@ class CosmosNode(Node):
         self.model = load_model(urdf_path or self.robot.urdf_path,
                                 locked_joints=self.robot.load_cell_joints)
         self.joint_names: Sequence[str] = tuple(self.model.names[1:])
+        self.joint_check = JointStateCheck.of(self.model)
         return self.model
+
+    # ------------------------------------------------------------------ inputs
+    def declare_input(self, topic: str, lead: int = 1) -> Input:
+        """
+        Declare an input: its stamp rule (``lead`` ticks ahead at most) and flood budget.
+
+        /joint_states is every node's trigger: it sets the node's clock (``take_stamp``).
+        """
+        self.inputs[topic] = Input(topic, lead, self.period_ns * 1e-9,
+                                   self.params['servo_rate_hz'], topic == '/joint_states')
+        return self.inputs[topic]
+
+    def flooded(self, topic: str, clock: Optional[float] = None) -> bool:
+        """
+        Return True when a sample of ``topic`` arriving now is beyond its flood budget.
+
+        The caller drops it; the excess is reported on /diagnostics at most once a second.
+        Judge this first: a flood costs the node the least so. ``clock``: the node's tick
+        when it keeps its own (the simulator); by default the ReceiverClock's.
+        """
+        wall = time.monotonic()
+        gate = self.inputs[topic]
+        if gate.flood.admit(self.clock.now(wall) if clock is None else clock, wall):
+            return False
+        if wall - self._flood_reported > 1.0:
+            self._flood_reported = wall
+            line = gate.flood.report()
+            self.get_logger().warning(line)
+            self.status.report(Status.WARN, line)
+        return True
+
+    def take_stamp(self, topic: str, stamp, trigger: bool = False) -> Optional[str]:
+        """
+        Judge a sample's stamp (inputs.StampRule); None: it is the input's reference now.
+
+        Call it last, once the sample's values are checked. ``trigger``: the sample is the
+        joint state of a tick, and sets the node's clock. Otherwise return the problem
+        (naming the topic and the stamp): the caller drops the sample as bad.
+        """
+        wall = time.monotonic()
+        tick = tick_of(stamp, self.period_ns)
+        gate = self.inputs[topic]
+        problem = gate.stamps.problem(tick, self.clock.now(wall))
+        if problem is not None:
+            return problem
+        gate.stamps.accept(tick, None if trigger else self.clock.tick)
+        if trigger:
+            self.clock.take(tick, wall)
+        return None
+
+    def joint_state_problem(self, msg) -> Optional[str]:
+        """
+        Judge a joint state (every node's trigger); None: it is the node's clock now.
+
+        Its values (samples.JointStateCheck), its step from the last one taken (a jump no
+        joint can make) and its stamp (``take_stamp``), in that order; the problem names
+        the topic.
+        """
+        problem = self.joint_check.problem(msg)
+        if problem is None and self._last_joint is not None:
+            tick = tick_of(msg.header.stamp, self.period_ns)
+            last_tick, last_q = self._last_joint
+            problem = self.joint_check.jump_problem(msg.position, tick - last_tick, last_q,
+                                                    self.period_ns * 1e-9)
+        if problem is not None:
+            return f'/joint_states: {problem}'
+        problem = self.take_stamp('/joint_states', msg.header.stamp, trigger=True)
+        if problem is None:
+            self._last_joint = (tick_of(msg.header.stamp, self.period_ns), msg.position)
+        return problem
+
+    def rearm_inputs(self) -> None:
+        """Forget every input's stamp reference, the clock and the last joint state."""
+        self._last_joint = None
+        self.clock.rearm()
+        for gate in self.inputs.values():
+            gate.rearm()
+
+    def watch_safety(self) -> None:
+        """Follow /safety/state: ``holding``; re-arm the inputs when the hold starts or ends."""
+        self.create_subscription(DiagnosticStatus, SAFETY_STATE_TOPIC,
+                                 self.guard(self._on_safety_state), SAFETY_STATE_QOS)
+
+    def _on_safety_state(self, msg: DiagnosticStatus) -> None:
+        holding = any(kv.key == 'state' and kv.value == 'hold' for kv in msg.values)
+        if holding != self.holding:
+            self.holding = holding
+            self.rearm_inputs()
+            self.on_safety_change(holding, msg.message)
+
+    def on_safety_change(self, holding: bool, reason: str) -> None:
+        """Handle the start (``holding``, its reason) or the end of the simulator's hold."""
 
     def guard(self, callback: Callable) -> Callable:
         """Return ``callback`` wrapped: an exception is logged, reported and held on."""

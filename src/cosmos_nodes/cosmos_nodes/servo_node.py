@@ -27,8 +27,13 @@ stamp of the first coefficients that carry it): x_d(t) = pose_d + twist_d t
 (cosmos_control.moving_reference), for twist_duration_s when it is given, so one
 specification describes a constant-velocity motion (and where it stops).
 
-Safety (docs/safety.md): every input is checked on arrival (names, sizes, finite values,
-stamps going backwards); a bad sample is dropped and counted. In lockstep the servo waits for
+Safety (docs/safety.md): every input is checked on arrival (names, sizes, finite values
+within what the arm, the sensor and the model can give: JointStateCheck,
+applied_wrench_bound, CoefficientBounds; stamps neither going backwards nor ahead of this
+node's clock, and floods cut to the budget: cosmos_nodes.inputs); a bad sample is dropped and
+counted, and the inputs are re-armed when the safe hold starts and ends. The contribution is
+saturated at the peak torques (the URDF's effort limits): no torque message of the graph asks
+for more than the drive can apply (the drive drops one that does). In lockstep the servo waits for
 the exact inputs of a tick: the wrench of that tick, and the coefficients of the last update
 tick before it (lockstep.coefficients_due: the dynamics node is off the tick's critical
 path, as COSMOS's high-level processor was; lockstep.choose_inputs); when the simulator has
@@ -49,8 +54,9 @@ Publishes:  /<node>/torque (sensor_msgs/JointState, effort = joint torque contri
 from __future__ import annotations
 
 import collections
+from typing import Optional
 
-from cosmos_control import control_laws as laws
+from cosmos_control import applied_wrench_bound, control_laws as laws
 from cosmos_control import ImpactTransition, Mode, moving_reference, OperationalSpaceModel
 from cosmos_interfaces.msg import DynamicCoefficients
 from cosmos_nodes.conversions import (coefficients_from_msg, SerializedCoefficients, task_from_msg,
@@ -62,7 +68,6 @@ from cosmos_nodes.node import CosmosNode
 from cosmos_nodes.parameters import (check_rates, in_range, input_safety_spec, model_specs,
                                      non_negative, one_of, ParamSpec, positive)
 from cosmos_nodes.runtime import run_node
-from cosmos_nodes.samples import joint_state_problem
 from cosmos_nodes.timing import TickRecorder
 from cosmos_nodes.topics import CONTROL_QOS
 from geometry_msgs.msg import WrenchStamped
@@ -122,6 +127,9 @@ class ServoNode(CosmosNode):
         model = self.load_model(self.params['urdf_path'])
         self.kinematics = OperationalSpaceModel(model, frame=self.params['contact_frame'])
         self.n = model.nv
+        self.coefficient_bounds = self.kinematics.coefficient_bounds()
+        self.peak_torque = np.array(model.effortLimit, dtype=float)   # N m, the URDF's
+        self.wrench_bound = self.applied_wrench_bounds()
         self.transition = ImpactTransition(self.params['transition_duration_s'],
                                            self.params['contact_threshold_n'],
                                            self.params['impact_transition_control'],
@@ -138,6 +146,9 @@ class ServoNode(CosmosNode):
         self.monitors = {k: self.monitor_of(k) for k in (
             '/joint_states', '/dynamics/coefficients', '/force_sensor/wrench',
             '/force_sensor/wrench_rate')}
+        for topic in self.monitors:
+            self.declare_input(topic)     # all computed from the joint state of the same tick
+        self.saturated = False
         self.ticks = TickAnswers()    # the torque of the tick answered, for its re-sends
         self.injected = -1            # fault_injection_exception_tick already raised for
         self.wrench_rate = np.zeros(6)
@@ -162,7 +173,21 @@ class ServoNode(CosmosNode):
         # coefficients) is not 0: a message less per tick, and the sensor publishes the
         # rate only while someone subscribes.
         self.rate_subscription = None
+        self.watch_safety()
         self.status.report(Status.OK, 'waiting for coefficients')
+
+    def applied_wrench_bounds(self) -> np.ndarray:
+        """Return the (6,) bound of |F_s| over the robot's sensors (applied_wrench_bound)."""
+        frames = self.robot.sensor_frames
+        names = [self.kinematics.frame, *frames.values()]
+        poses = self.kinematics.frame_poses(self.robot.home_q, names)
+        contact = poses[0][0]
+        bound = np.zeros(2)
+        for (position, _), source in zip(poses[1:], frames):
+            lever = float(np.linalg.norm(position - contact))   # rigid: the same at any q
+            bound = np.maximum(bound, applied_wrench_bound(*self.robot.sensor_range[source],
+                                                           lever))
+        return np.repeat(bound, 3)
 
     def _subscribe_rate(self) -> None:
         self.rate_subscription = self.create_subscription(
@@ -185,10 +210,13 @@ class ServoNode(CosmosNode):
         self.holds.request('shutting down')
 
     def on_joint_state(self, msg: JointState) -> None:
-        problem = joint_state_problem(msg, self.joint_msg, self.joint_names)
+        topic = '/joint_states'
+        if self.flooded(topic):
+            return
+        problem = self.joint_state_problem(msg)
         if problem is not None:
-            return self.bad_sample('/joint_states', problem)
-        self.monitors['/joint_states'].good()
+            return self.bad_sample(topic, problem)
+        self.monitors[topic].good()
         tick = tick_of(msg.header.stamp, self.period_ns)
         inject = self.params['fault_injection_exception_tick']
         if 0 <= inject <= tick and inject != self.injected:
@@ -200,17 +228,20 @@ class ServoNode(CosmosNode):
 
     def on_coefficients(self, msg) -> None:
         """Take coefficients: serialized bytes (the subscription) or a DynamicCoefficients."""
-        if isinstance(msg, (bytes, bytearray, memoryview)):
-            msg = SerializedCoefficients(msg)
+        topic = '/dynamics/coefficients'
+        if self.flooded(topic):
+            return
         try:
-            coeffs = coefficients_from_msg(msg, self.n)
+            if isinstance(msg, (bytes, bytearray, memoryview)):
+                msg = SerializedCoefficients(msg)
+            coeffs = coefficients_from_msg(msg, self.n, self.coefficient_bounds)
+            laws.check_block_diagonal(coeffs.Omega, coeffs.Omega_tilde)
         except ValueError as err:
-            return self.bad_sample('/dynamics/coefficients', str(err))
-        latest = self.latest_coeffs
-        if latest is not None and stamp_to_ns(msg.header.stamp) < stamp_to_ns(
-                latest.header.stamp) and msg.task_revision <= latest.task_revision:
-            return self.bad_sample('/dynamics/coefficients', 'stamp goes backwards')
-        self.monitors['/dynamics/coefficients'].good()
+            return self.bad_sample(topic, str(err))
+        problem = self.take_stamp(topic, msg.header.stamp)
+        if problem is not None:
+            return self.bad_sample(topic, problem)
+        self.monitors[topic].good()
         self.latest_coeffs = msg
         tick = tick_of(msg.header.stamp, self.period_ns)
         history = self.coeff_history
@@ -222,23 +253,40 @@ class ServoNode(CosmosNode):
         self.try_answer()
 
     def on_wrench(self, msg: WrenchStamped) -> None:
+        topic = '/force_sensor/wrench'
+        if self.flooded(topic):
+            return
         values = wrench_to_array(msg.wrench)
-        if not np.isfinite(values).all():
-            return self.bad_sample('/force_sensor/wrench', f'wrench = {values.tolist()}: not '
-                                   'finite')
-        if self.wrench_msg is not None and stamp_to_ns(msg.header.stamp) < stamp_to_ns(
-                self.wrench_msg.header.stamp):
-            return self.bad_sample('/force_sensor/wrench', 'stamp goes backwards')
+        problem = (self.wrench_problem('wrench', values)
+                   or self.take_stamp(topic, msg.header.stamp))
+        if problem is not None:
+            return self.bad_sample(topic, problem)
         self.wrench_msg, self.wrench_values = msg, values
         self.try_answer()
 
     def on_wrench_rate(self, msg: WrenchStamped) -> None:
+        topic = '/force_sensor/wrench_rate'
+        if self.flooded(topic):
+            return
         values = wrench_to_array(msg.wrench)
         if not np.isfinite(values).all():
-            return self.bad_sample('/force_sensor/wrench_rate', f'wrench rate = '
-                                   f'{values.tolist()}: not finite')
-        self.monitors['/force_sensor/wrench_rate'].good()
+            return self.bad_sample(topic, f'wrench rate = {values.tolist()}: not finite')
+        problem = self.take_stamp(topic, msg.header.stamp)
+        if problem is not None:
+            return self.bad_sample(topic, problem)
+        self.monitors[topic].good()
         self.wrench_rate = values
+
+    def wrench_problem(self, field: str, values: np.ndarray) -> Optional[str]:
+        """Return why a wrench (6,) is not the sensor's: not finite, or beyond its bound."""
+        if not np.isfinite(values).all():
+            return f'{field} = {values.tolist()}: not finite'
+        beyond = np.abs(values) > self.wrench_bound
+        if beyond.any():
+            i = int(np.argmax(beyond))
+            return (f'{field}[{i}] = {values[i]:.6g} {"N" if i < 3 else "N m"}: beyond what the '
+                    f'force sensor can give, {self.wrench_bound[i]:.4g} (sensor range)')
+        return None
 
     # ------------------------------------------------------------------ servo
     def try_answer(self, trigger: bool = False) -> None:
@@ -326,12 +374,25 @@ class ServoNode(CosmosNode):
         tau = laws.servo_contribution(self.block, c, reference, state, gains)
         if self.params['add_dynamics_compensation']:
             tau = tau + laws.b_tilde_from_coefficients(c.B_tilde, c.C_tilde, qd) + c.g
+        tau = self.saturate(tick, tau)
         out = self.out_msg
         out.header.stamp = js.header.stamp
         out.effort = tau.tolist()
         if self.status.message != mode.label:
             self.status.report(Status.OK, mode.label, tick=tick, task_revision=t.revision)
         return out
+
+    def saturate(self, tick: int, tau: np.ndarray) -> np.ndarray:
+        """Clip the contribution at the peak torques; say so at the first tick of a run."""
+        # ndarray.clip: np.clip's wrapper costs several us (servo rate)
+        clipped = tau.clip(-self.peak_torque, self.peak_torque)
+        saturated = bool((clipped != tau).any())
+        if saturated and not self.saturated:
+            joints = [self.joint_names[i] for i in np.flatnonzero(clipped != tau)]
+            self.status.report(Status.WARN, f'contribution saturated at the peak torque of '
+                               f'{joints}', tick=tick)
+        self.saturated = saturated
+        return clipped
 
 
 def main_position(args=None):

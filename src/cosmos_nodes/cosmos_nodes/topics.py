@@ -74,6 +74,7 @@ SAFETY_STATE_QOS = QoSProfile(
 HOLD_REQUEST_TOPIC = '/safety/hold_request'
 SAFETY_STATE_TOPIC = '/safety/state'
 SAFETY_RESET_SERVICE = '/safety/reset'
+SAFETY_RECOVER_SERVICE = '/safety/recover'
 
 #: Every topic of the graph and its type.
 TOPIC_TYPES = {

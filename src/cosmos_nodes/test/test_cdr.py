@@ -79,6 +79,24 @@ def test_layout_of_joint_state_and_wrench():
     assert got == {'header.frame_id': 'finger', 'wrench.torque.z': -2.5}
 
 
+def test_bytes_that_are_no_message_are_a_value_error():
+    """Garbage on the topic: truncated, or lengths beyond the buffer (never struct.error)."""
+    rng = np.random.default_rng(5)
+    data = serialize_message(random_coefficients(rng))
+    layout = Layout(DynamicCoefficients, FIELDS)
+    cases = [data[:len(data) // 2], data[:6], data[:4] + b'\xff' * (len(data) - 4)]
+    cases += [data[:4] + rng.integers(0, 256, size=260, dtype=np.uint8).tobytes()
+              for _ in range(50)]
+    refused = 0
+    for garbage in cases:
+        try:
+            layout.read(garbage)
+        except ValueError as err:
+            assert 'not a serialized message' in str(err)
+            refused += 1
+    assert refused >= 3          # the truncated and the all-0xff ones at least
+
+
 def test_unknown_field_is_named():
     with pytest.raises(ValueError, match='nope'):
         Layout(JointState, ('nope',))

@@ -235,6 +235,25 @@ def test_coefficients_nan_rejected(coefficients, field):
     assert field_and_value(str(err.value), f'coefficients.{field}', 'nan'), str(err.value)
 
 
+@pytest.mark.parametrize('field,name', [('j0', 'J0'), ('lambda0', 'Lambda0'),
+                                        ('b_tilde', 'B_tilde'), ('c_tilde', 'C_tilde'),
+                                        ('g', 'g'), ('omega_tilde', 'Omega_tilde')])
+def test_coefficients_beyond_the_models_bounds_rejected(urdf_path, coefficients, field, name):
+    """A huge but finite entry did not come from the model: named with its bound."""
+    bounds = controller_model(urdf_path).coefficient_bounds()
+    msg = coefficients_msg(coefficients)
+    assert coefficients_from_msg(msg, 6, bounds) is not None      # the real ones pass
+    values = list(getattr(msg, field))
+    values[1] = 1e12
+    setattr(msg, field, values)
+    coefficients_from_msg(msg, 6)                                 # no bounds: finite is all
+    with pytest.raises(ValueError) as err:
+        coefficients_from_msg(msg, 6, bounds)
+    text = str(err.value)
+    assert text.startswith(f'coefficients.{name}[') and '1e+12' in text, text
+    assert 'beyond the largest value' in text, text
+
+
 def test_the_task_travels_decoded_with_the_coefficients(coefficients):
     """What a servo needs of the task in force, in the coefficients; checked on arrival."""
     msg = coefficients_msg(coefficients)

@@ -22,15 +22,22 @@ happens, and stays latched until the service /safety/reset succeeds:
   - a hold request on /safety/hold_request from any node (its name and reason are kept);
   - a contribution whose torque is not finite or whose stamp is stale (going backwards,
     or older than contribution_timeout_ticks); max_bad_samples in a row with wrong names
-    or length or a stamp ahead of the simulator; each bad one is dropped and counted;
+    or length, a torque beyond a joint's peak torque or a stamp ahead of the simulator;
+    each bad one is dropped (never clipped into the command) and counted;
   - a contribution missing: in real time, none newer than contribution_timeout_ticks ticks;
     in lockstep, no complete tick for lockstep_timeout_s of wall time (a stalled process);
   - the commanded torque saturated for saturation_hold_s in a row;
   - a joint moving outward that the hold (q + qd T_d) would not stop before
-    joint_limit_margin_rad of its limit.
+    joint_limit_margin_rad of its limit;
+  - a joint beyond its velocity limit (the URDF's), or one the torque about to be applied
+    would carry past it (puma_sim.drive.velocity_prediction): that tick's torque is the hold's.
+A contribution topic beyond its flood budget (cosmos_nodes.inputs.FloodGuard: one sample a
+tick plus the servo rate in wall time) has its excess dropped and reported, not counted.
 In the hold the simulator keeps stepping (in lockstep at the servo rate of the wall clock:
 there is no contribution to wait for). Reset succeeds only when every contribution is fresh
-and valid again; the torque then moves from the hold to the command within the rate limit.
+and valid again and no joint is inside its limit margin; the torque then moves from the
+hold to the command within the rate limit. A joint inside its margin is first moved out by
+/safety/recover (in the hold, at recovery_speed_rps, the other joints held).
 
 Publishes (stamp = simulated time t_k = k / servo_rate_hz):
   /joint_states        sensor_msgs/JointState (rad, rad/s, applied N m)
@@ -47,7 +54,13 @@ Publishes (stamp = simulated time t_k = k / servo_rate_hz):
                        bad samples per contribution, saturated and rate-limited ticks
 Services:
   /safety/reset        std_srvs/Trigger: leave the hold (refused, with the reason, while a
-                       contribution is missing, stale or bad)
+                       contribution is missing, stale or bad, or a joint is inside its
+                       limit margin)
+  /safety/recover      std_srvs/Trigger: in the hold only, move every joint inside its limit
+                       margin (or past its limit) inward at recovery_speed_rps until it is
+                       the margin plus RECOVERY_HYSTERESIS_RAD inside, the others held;
+                       /safety/state value 'recovery' says running, then done (still
+                       holding: /safety/reset next), stalled or aborted
 Subscribes:
   contributions        sensor_msgs/JointState, effort = joint torques (N m)
   /puma_sim/external_force  geometry_msgs/WrenchStamped (frame base_link): a force applied
@@ -70,13 +83,14 @@ from cosmos_nodes.parameters import (check_rates, existing_file, finite_list, in
                                      ParamSpec, positive, shared_rate_specs)
 from cosmos_nodes.runtime import run_node
 from cosmos_nodes.timing import TickRecorder
-from cosmos_nodes.topics import (CONTROL_QOS, HOLD_REQUEST_TOPIC, SAFETY_RESET_SERVICE,
-                                 SAFETY_STATE_QOS, SAFETY_STATE_TOPIC, STATUS_QOS)
+from cosmos_nodes.topics import (CONTROL_QOS, HOLD_REQUEST_TOPIC, SAFETY_RECOVER_SERVICE,
+                                 SAFETY_RESET_SERVICE, SAFETY_STATE_QOS, SAFETY_STATE_TOPIC,
+                                 STATUS_QOS)
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 from puma_sim.config import default_environment, default_robot, SimulationConfig
-from puma_sim.drive import Drive
+from puma_sim.drive import ArmDynamics, Drive, recovery_speed_problem
 from puma_sim.simulation import PumaSimulation, urdf_effort_limits
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -150,6 +164,9 @@ def safety_specs() -> list:
                   'to 50 ms when a fast motion starts).', positive),
         ParamSpec('joint_limit_margin_rad', 0.1, 'Hold when a joint moving outward would stop '
                   'this close to its limit (or past it) under the hold, rad.', non_negative),
+        ParamSpec('recovery_speed_rps', 0.2, 'Speed at which /safety/recover moves a joint out '
+                  'of its limit margin, rad/s (at most half the smallest URDF velocity limit, '
+                  '1.51 rad/s of joint2; 0.2 rad/s covers the 0.12 rad in 0.6 s).', positive),
     ]
 
 
@@ -214,9 +231,12 @@ class PumaSimNode(CosmosNode):
             raise ParameterError(
                 f"parameter 'hold_time_constant_s' = {self.params['hold_time_constant_s']!r}: "
                 f'must be at least two control periods ({2.0 * period} s)')
-        holder = HoldController(
-            load_model(self.params['urdf_path'], locked_joints=self.robot.load_cell_joints),
-            self.params['hold_time_constant_s'])
+        model = load_model(self.params['urdf_path'], locked_joints=self.robot.load_cell_joints)
+        holder = HoldController(model, self.params['hold_time_constant_s'])
+        problem = recovery_speed_problem(self.params['recovery_speed_rps'], model.velocityLimit)
+        if problem is not None:
+            raise ParameterError(f"parameter 'recovery_speed_rps' = "
+                                 f"{self.params['recovery_speed_rps']!r}: {problem}")
         self.drive = Drive(
             self.sources, self.robot.arm_joints, self.sim.joint_lower, self.sim.joint_upper,
             self.sim.torque_limits, self.params['torque_rate_limit'], period, holder,
@@ -225,7 +245,9 @@ class PumaSimNode(CosmosNode):
             max_bad_samples=self.params['max_bad_samples'],
             saturation_hold_s=self.params['saturation_hold_s'],
             joint_limit_margin_rad=self.params['joint_limit_margin_rad'],
-            lockstep_timeout_s=self.params['lockstep_timeout_s'])
+            lockstep_timeout_s=self.params['lockstep_timeout_s'], dynamics=ArmDynamics(model),
+            velocity_limits=model.velocityLimit,
+            recovery_speed_rps=self.params['recovery_speed_rps'])
         self.hold_timer = None
         # One message object per published topic, refilled every tick: publish() serializes
         # at once, and building nested messages costs more than filling them.
@@ -241,6 +263,7 @@ class PumaSimNode(CosmosNode):
                                                  CONTROL_QOS)
         self.pub_clock = self.create_publisher(Clock, '/clock', CONTROL_QOS)
         for topic in self.sources:
+            self.declare_input(topic)     # its flood budget (the drive judges the stamps)
             self.create_subscription(
                 JointState, topic,
                 self.guard(lambda msg, t=topic: self.on_contribution(t, msg)),
@@ -252,6 +275,7 @@ class PumaSimNode(CosmosNode):
         self.create_subscription(DiagnosticStatus, HOLD_REQUEST_TOPIC,
                                  self.guard(self.on_hold_request), STATUS_QOS)
         self.create_service(Trigger, SAFETY_RESET_SERVICE, self.on_reset)
+        self.create_service(Trigger, SAFETY_RECOVER_SERVICE, self.on_recover)
         self.publish_safety()
         if self.params['lockstep']:
             self.create_timer(0.01, self.guard(self.watchdog))
@@ -327,6 +351,8 @@ class PumaSimNode(CosmosNode):
         return (rx, ry, rz, 0.0, 0.0, 0.0)
 
     def on_contribution(self, topic: str, msg: JointState) -> None:
+        if self.flooded(topic, clock=float(self.tick)):
+            return      # beyond the topic's budget (cosmos_nodes.inputs): dropped, reported
         effort = np.asarray(msg.effort, dtype=float)
         tick = int(round(stamp_to_ns(msg.header.stamp) / self.period_ns))
         was_holding = self.drive.holding
@@ -353,9 +379,12 @@ class PumaSimNode(CosmosNode):
         self.hold(f'exception in a callback: {err!r}')
 
     def hold(self, reason: str) -> None:
-        """Latch the safe hold with its reason; see the module docstring."""
+        """Latch the safe hold with its reason (a running recovery ends); module docstring."""
+        recovering = self.drive.recovering
         if self.drive.hold(reason):
             self.on_hold_started(reason)
+        elif recovering and not self.drive.recovering:
+            self.on_recovery_ended(self.drive.recovery_message)
 
     def on_hold_started(self, reason: str) -> None:
         """Say that the drive has latched the hold, and step on without contributions."""
@@ -372,9 +401,35 @@ class PumaSimNode(CosmosNode):
             self.advance()
 
     def on_hold_request(self, msg: DiagnosticStatus) -> None:
+        recovering = self.drive.recovering
         started = self.drive.request_hold(f'{msg.name}: {msg.message}')
         if started is not None:
             self.on_hold_started(started)
+        elif recovering and not self.drive.recovering:
+            self.on_recovery_ended(self.drive.recovery_message)
+
+    def on_recover(self, request, response):
+        q, qd = self.sim.joint_state()
+        decision = self.drive.recover(q, qd)
+        response.success, response.message = decision.success, decision.message
+        if not decision.success:
+            self.get_logger().warning(response.message)
+        elif decision.started:
+            self.get_logger().info(response.message)
+            self.status.report(Status.ERROR, f'hold: {self.drive.reason}; {response.message}',
+                               tick=self.tick)
+            self.publish_safety()
+        return response
+
+    def on_recovery_ended(self, message: str) -> None:
+        """Say how a recovery ended (done: info; stalled, aborted: error), still holding."""
+        if self.drive.recovery_state == 'done':
+            self.get_logger().info(message)
+        else:
+            self.get_logger().error(message)
+        self.status.report(Status.ERROR, f'hold: {self.drive.reason}; {message}',
+                           tick=self.tick)
+        self.publish_safety()
 
     def on_reset(self, request, response):
         q, qd = self.sim.joint_state()
@@ -435,6 +490,8 @@ class PumaSimNode(CosmosNode):
             self.status.report(Status.WARN, warning, tick=self.tick)
         if decision.hold is not None:
             self.on_hold_started(decision.hold)
+        if decision.recovery is not None:
+            self.on_recovery_ended(decision.recovery)
         self.applied = self.sim.step(decision.torque)
         if not self.ready.done and not self.drive.unheard():
             mode = 'lockstep' if self.params['lockstep'] else 'real time'

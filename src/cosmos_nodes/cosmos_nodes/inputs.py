@@ -1,0 +1,182 @@
+"""
+The stamp and flood rules every reader of a control topic applies (pure: ticks and seconds).
+
+Why (docs/safety.md, 'Stamps and floods'): a reader compares each sample's stamp with the
+newest one it accepted, so that an old sample never replaces a newer one. If a sample
+stamped far in the future were accepted, every later valid sample would "go backwards"
+and be refused for ever: one message would take the graph out of service. So a sample may
+become the reference only if its stamp is plausible against the receiver's own clock:
+
+- ``ReceiverClock``: the receiver's simulated time in ticks, the tick of its newest
+  accepted trigger (the joint state of tick k), advanced by the wall time since then at
+  the servo rate (in real time and in the safe hold the simulator steps with the wall
+  clock; in lockstep it only waits for the receiver, so the allowance only loosens).
+- ``StampRule``: one input's stamps. A sample stamped before the input's newest accepted
+  one goes backwards; one stamped more than ``lead`` ticks after the receiver's clock is
+  ahead. Either is dropped and never becomes the reference; a sample taken ahead of the
+  receiver's newest trigger makes that trigger's tick the reference (``accept``'s cap), not
+  its own. ``lead`` is how far the input can legitimately run ahead of the receiver: one
+  tick for what is computed from the same joint state (a wrench, coefficients, a raw
+  reading, the joint state itself at a node the simulator waits for), a high-level period
+  plus one tick for the dynamics node's joint states (it is off the tick's critical path:
+  lockstep.coefficients_due). For the trigger stream itself (``confirm_jumps``), a sample
+  that comes after one refused as ahead and is stamped no earlier than it is taken: the
+  stream really is there (a node that lagged behind a simulator running with the wall
+  clock); a single sample ahead, followed by the stream where it was, stays refused.
+- ``FloodGuard``: one input's budget of samples: ``burst`` at most, refilled by one per
+  tick the receiver's clock advances and by the servo rate in wall time (a publisher sends
+  one sample a tick, and re-sends of an unanswered tick come resend_period_s apart, far
+  slower). A sample beyond the budget is excess: dropped and counted, not a bad sample, so
+  a flood degrades the input while it lasts and leaves no fault behind.
+
+``rearm()`` forgets the references (and refills the budget): a node re-arms its inputs when
+the safe hold starts and when it is left, so that no reference survives a hold.
+"""
+
+from __future__ import annotations
+
+from typing import Optional
+
+
+class ReceiverClock:
+    """
+    A receiver's simulated time, in ticks (module docstring).
+
+    :param period_s: the control period T, s (the shared servo rate's).
+    """
+
+    def __init__(self, period_s: float) -> None:
+        if not period_s > 0.0:
+            raise ValueError(f'period_s = {period_s!r}: must be > 0')
+        self.period_s = float(period_s)
+        self.tick: Optional[int] = None       # the newest accepted trigger's tick
+        self.wall: float = 0.0                # wall time (s) when it was accepted
+
+    def now(self, wall: float) -> Optional[float]:
+        """Return the clock at wall time ``wall`` (s), in ticks; None before any trigger."""
+        if self.tick is None:
+            return None
+        return self.tick + max(0.0, wall - self.wall) / self.period_s
+
+    def take(self, tick: int, wall: float) -> None:
+        """Take an accepted trigger of ``tick`` at wall time ``wall`` (s)."""
+        self.tick, self.wall = int(tick), float(wall)
+
+    def rearm(self) -> None:
+        """Forget the trigger: the next one sets the clock, whatever its stamp."""
+        self.tick = None
+
+
+class StampRule:
+    """
+    The stamps of one input (module docstring): not backwards, not ahead of the clock.
+
+    :param topic: the input's name, for the reasons.
+    :param lead: how many ticks a sample may be stamped after the receiver's clock.
+    :param period_s: the control period, s (the reasons give stamps in s).
+    :param confirm_jumps: the input is the receiver's trigger (module docstring).
+    """
+
+    def __init__(self, topic: str, lead: int, period_s: float,
+                 confirm_jumps: bool = False) -> None:
+        if int(lead) < 0:
+            raise ValueError(f'lead = {lead!r}: must be >= 0 ticks')
+        self.topic = topic
+        self.lead = int(lead)
+        self.period_s = float(period_s)
+        self.confirm_jumps = bool(confirm_jumps)
+        self.reference: Optional[int] = None  # the newest accepted sample's tick
+        self.ahead: Optional[int] = None      # the last sample refused as ahead, if the last
+
+    def problem(self, tick: int, clock: Optional[float]) -> Optional[str]:
+        """
+        Return why a sample stamped ``tick`` is refused, or None.
+
+        ``clock``: the receiver's clock (ReceiverClock.now), None when it has none yet (then
+        only the backwards rule applies).
+        """
+        T = self.period_s
+        if self.reference is not None and tick < self.reference:
+            return (f'{self.topic}: stamp {tick * T:.3f} s (tick {tick}) goes backwards (newest '
+                    f'accepted: tick {self.reference})')
+        if clock is not None and tick > clock + self.lead + 1e-6:   # 1e-6: rounding of now()
+            if self.confirm_jumps and self.ahead is not None and tick >= self.ahead:
+                return None         # the stream has jumped: the one before was no outlier
+            self.ahead = tick
+            return (f'{self.topic}: stamp {tick * T:.3f} s (tick {tick}) is ahead of this '
+                    f"node's clock, tick {clock:.0f} (limit: {self.lead} tick"
+                    f'{"s" if self.lead != 1 else ""} ahead)')
+        return None
+
+    def accept(self, tick: int, cap: Optional[int] = None) -> None:
+        """
+        Make ``tick`` the reference (after ``problem`` found none), at most ``cap``.
+
+        ``cap``: the receiver's newest trigger tick (ReceiverClock.tick) for an input that
+        is not the trigger, None for none. A sample stamped ahead of it (within ``lead``)
+        is taken, but the reference stops at the tick the receiver is at: a sample of the
+        next tick that races in before this tick's own (from a second publisher) does not
+        make this tick's own go backwards.
+        """
+        self.reference = int(tick) if cap is None else min(int(tick), int(cap))
+        self.ahead = None
+
+    def rearm(self) -> None:
+        """Forget the reference: the next sample is judged against the clock only."""
+        self.reference = self.ahead = None
+
+
+class FloodGuard:
+    """
+    The sample budget of one input (module docstring).
+
+    :param topic: the input's name, for the report.
+    :param rate_hz: the wall-time refill, samples/s (the servo rate).
+    :param burst: the budget's size, samples.
+    """
+
+    def __init__(self, topic: str, rate_hz: float, burst: int = 4) -> None:
+        if not rate_hz > 0.0 or int(burst) < 1:
+            raise ValueError(f'rate_hz = {rate_hz!r}, burst = {burst!r}: must be > 0 and >= 1')
+        self.topic = topic
+        self.rate_hz = float(rate_hz)
+        self.burst = int(burst)
+        self.tokens = float(self.burst)
+        self.last_wall: Optional[float] = None
+        self.last_clock: Optional[float] = None
+        self.excess = 0               # samples dropped as excess so far
+        self.reported = 0             # ... of which ``report`` has told
+
+    def admit(self, clock: Optional[float], wall: float) -> bool:
+        """
+        Return True when a sample arriving now fits the budget (and take it from it).
+
+        ``clock``: the receiver's clock in ticks (None: none yet); ``wall``: s.
+        """
+        refill = 0.0
+        if self.last_wall is not None:
+            refill += max(0.0, wall - self.last_wall) * self.rate_hz
+        if clock is not None and self.last_clock is not None:
+            refill += max(0.0, clock - self.last_clock)
+        self.last_wall, self.last_clock = wall, clock
+        self.tokens = min(float(self.burst), self.tokens + refill)
+        if self.tokens >= 1.0:
+            self.tokens -= 1.0
+            return True
+        self.excess += 1
+        return False
+
+    def report(self) -> Optional[str]:
+        """Return a line on the excess since the last report, or None when there is none."""
+        new = self.excess - self.reported
+        if new == 0:
+            return None
+        self.reported = self.excess
+        return (f'{self.topic}: flood: {new} samples beyond the budget dropped ({self.excess} '
+                f'so far; budget: one per tick, {self.rate_hz:g} per s of wall time, '
+                f'bursts of {self.burst})')
+
+    def rearm(self) -> None:
+        """Refill the budget and forget the times."""
+        self.tokens = float(self.burst)
+        self.last_wall = self.last_clock = None
