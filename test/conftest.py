@@ -33,7 +33,7 @@ _RUNNING: List[CosmosGraph] = []
 
 
 def start_graph(log_dir: str, overrides=None, order=None, wait: bool = True, name='observer',
-                remaps=None):
+                remaps=None, params_files=()):
     """
     Start a graph and an Observer; the caller stops both (see the fixtures).
 
@@ -43,7 +43,7 @@ def start_graph(log_dir: str, overrides=None, order=None, wait: bool = True, nam
     assert not running, 'another graph is still running in this domain'
     graph, observer = start_observed_graph(log_dir, overrides, order, wait,
                                            name=f'graph_test_{name}', urdf=URDF,
-                                           remaps=remaps)
+                                           remaps=remaps, params_files=params_files)
     _RUNNING.append(graph)
     return graph, observer
 
@@ -53,9 +53,10 @@ def make_graph(ros, tmp_path):
     """Return a factory starting graphs with parameter overrides; all are stopped after."""
     started = []
 
-    def factory(overrides=None, order=None, wait: bool = True, remaps=None):
+    def factory(overrides=None, order=None, wait: bool = True, remaps=None, params_files=()):
         pair = start_graph(str(tmp_path / f'graph{len(started)}'), overrides, order, wait,
-                           name=f'observer{len(started)}', remaps=remaps)
+                           name=f'observer{len(started)}', remaps=remaps,
+                           params_files=params_files)
         started.append(pair)
         return pair
 
@@ -63,6 +64,10 @@ def make_graph(ros, tmp_path):
     for graph, observer in started:
         observer.destroy()
         graph.stop()
+
+
+#: config/cosmos_mujoco.yaml: the MuJoCo plant with the rotor inertias, in every model too.
+MUJOCO_FILES = (os.path.join(REPO, 'config', 'cosmos_mujoco.yaml'),)
 
 
 def simulator_params() -> dict:

@@ -24,3 +24,7 @@ friction:
   coulomb_positive: [24.7, 13.6, 7.09, 0.85, 0.67, 0.30]      # N m, for qd > 0
   coulomb_negative: [27.2, 7.65, 5.64, 1.29, 1.04, 0.81]      # N m (magnitude), for qd < 0
   viscous: [5.80, 9.50, 3.98, 0.41, 0.43, 0.22]               # N m s/rad
+# Reflected rotor inertia Jm G^2 of each joint's motor, joint side, kg m^2 (Armstrong, Khatib
+# and Burdick 1986, as Corke tabulates them): joint armature in a plant that models it (the
+# MuJoCo backend) and then in the controller's model too (parameter rotor_inertia).
+rotor_inertia: [0.784, 2.325, 0.577, 0.191, 0.171, 0.194]

@@ -73,14 +73,19 @@ _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 def load_model(urdf_path: Union[str, Path], locked_joints: Sequence[str] = (),
-               reference_configuration: Optional[np.ndarray] = None) -> pin.Model:
+               reference_configuration: Optional[np.ndarray] = None,
+               armature: Optional[Sequence[float]] = None) -> pin.Model:
     """
     Build a Pinocchio model from a URDF, locking the named joints.
 
     :param urdf_path: path of the URDF file (fixed base; its root link is R0).
     :param locked_joints: joint names to remove (pin.buildReducedModel); they are frozen at
         ``reference_configuration`` (default: pin.neutral, i.e. 0 for revolute/prismatic).
-    :raises ValueError: if a locked joint does not exist (naming it).
+    :param armature: (nv,) kg m^2 (or kg), the reflected rotor inertia of each remaining
+        joint (``model.armature``: added to the diagonal of M(q) by crba, aba and
+        computeMinverse, hence to Lambda0 of eq. 7); None: none (the bare linkage).
+    :raises ValueError: if a locked joint does not exist (naming it), or for an armature of
+        the wrong length, not finite or negative.
     """
     full = pin.buildModelFromUrdf(str(urdf_path))
     ids = []
@@ -88,11 +93,18 @@ def load_model(urdf_path: Union[str, Path], locked_joints: Sequence[str] = (),
         if not full.existJointName(name):
             raise ValueError(f'locked_joints: no joint named {name!r} in {urdf_path}')
         ids.append(full.getJointId(name))
-    if not ids:
-        return full
-    q_ref = pin.neutral(full) if reference_configuration is None else np.asarray(
-        reference_configuration, dtype=float)
-    return pin.buildReducedModel(full, ids, q_ref)
+    model = full
+    if ids:
+        q_ref = pin.neutral(full) if reference_configuration is None else np.asarray(
+            reference_configuration, dtype=float)
+        model = pin.buildReducedModel(full, ids, q_ref)
+    if armature is not None:
+        values = np.asarray(armature, dtype=float)
+        if values.shape != (model.nv,) or not np.isfinite(values).all() or (values < 0).any():
+            raise ValueError(f'armature = {values.tolist()}: expected {model.nv} finite values '
+                             '>= 0 (kg m^2, one per joint of the model)')
+        model.armature = values.copy()
+    return model
 
 
 @functools.lru_cache(maxsize=None)

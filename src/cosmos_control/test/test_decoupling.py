@@ -14,8 +14,10 @@ from cosmos_control import (
     BlockGains,
     EndEffectorState,
     free_motion_torque,
+    load_model,
     Mode,
     motion_command,
+    OperationalSpaceModel,
     TaskReference,
 )
 import numpy as np
@@ -50,14 +52,15 @@ def semi_implicit_euler_reference(steps: int, x0: float) -> np.ndarray:
 
 
 def simulate(osm, position_d, rotation_d, trajectory=None, use_b_tilde=True,
-             q0=Q_START, qd0=None, duration=DURATION):
+             q0=Q_START, qd0=None, duration=DURATION, plant=None):
     """
     Run the loop; return (t, errors) with errors[k] = [x - x_d; delta_phi] at step k.
 
     ``trajectory(t) -> (p_d, v_d, a_d)`` makes the desired position move (orientation
     fixed). With ``use_b_tilde=False`` the joint Coriolis vector b replaces b_tilde.
+    ``plant``: the Pinocchio model the loop integrates (default: the controller's own).
     """
-    model = osm.model
+    model = osm.model if plant is None else plant
     data = model.createData()
     q = q0.copy()
     qd = np.zeros(model.nv) if qd0 is None else qd0.copy()
@@ -90,13 +93,23 @@ def simulate(osm, position_d, rotation_d, trajectory=None, use_b_tilde=True,
 
 
 @pytest.fixture(scope='module')
+def osm_rotors(robot):
+    """Give the controller's model with the PUMA's reflected rotor inertias as armature."""
+    return OperationalSpaceModel(load_model(robot.urdf_path, robot.load_cell_joints,
+                                            armature=robot.rotor_inertia),
+                                 robot.contact_frame)
+
+
+@pytest.fixture(scope='module')
 def start_pose(osm):
     c = osm.compute(Q_START)
     return c.position.copy(), c.rotation.copy()
 
 
+@pytest.mark.parametrize('rotors', [False, True], ids=['linkage', 'rotors'])
 @pytest.mark.parametrize('axis', range(6))
-def test_set_point_step_follows_the_unit_mass_response(osm, start_pose, axis):
+def test_set_point_step_follows_the_unit_mass_response(osm, osm_rotors, start_pose, axis,
+                                                       rotors):
     """
     Step of 5 cm (axes 0-2) or 0.1 rad (axes 3-5) about one R0 axis.
 
@@ -106,8 +119,12 @@ def test_set_point_step_follows_the_unit_mass_response(osm, start_pose, axis):
     closed form by e_int ~ 0.3 dt omega |step| (6e-4 of the step, computed below); the
     arm is allowed 1.5 e_int + 1e-7 (joint-space integration differs from task-space at
     O(dt^2) per step). Cross-coupling must stay below 1e-4 of the step: ideal decoupling
-    gives 0, the integration leaves O(dt) residues.
+    gives 0, the integration leaves O(dt) residues. ``rotors``: plant and controller both
+    carry the reflected rotor inertias (robot description, as joint armature): eq. 14 with
+    that model's Lambda0 decouples the heavier arm to the same unit mass.
     """
+    if rotors:
+        osm = osm_rotors
     position, rotation = start_pose
     position_d, rotation_d = position.copy(), rotation.copy()
     if axis < 3:
@@ -156,3 +173,25 @@ def test_b_tilde_not_b_is_needed_on_a_fast_trajectory(osm, start_pose):
     assert worst_b_tilde < 1e-4   # integration level (m / rad)
     assert worst_b > 1e-3         # millimetres: a real tracking error
     assert worst_b > 20.0 * worst_b_tilde
+
+
+def test_a_model_without_the_rotors_does_not_decouple_a_plant_with_them(osm, osm_rotors,
+                                                                        start_pose):
+    """
+    Controller without the rotor inertias, plant with them: the wrist no longer follows.
+
+    The 0.1 rad step about x0 asks the wrist for accelerations whose torques the rigid
+    model sizes for link inertias 100 to 5000 times smaller than the rotors' (robot
+    description): the plant's closed loop becomes x'' = Lambda_true^-1 Lambda0 F*, far
+    slower than the unit mass. The same step with both models agreeing follows it to
+    1.5 e_int (test above); here the error is a good part of the step, and the rotation
+    moves the position by millimetres.
+    """
+    position, rotation = start_pose
+    step = STEP_ROTATION
+    rotation_d = pin.exp3(-step * np.eye(3)[0]) @ rotation
+    t, errors = simulate(osm, position.copy(), rotation_d, plant=osm_rotors.model)
+    closed_form = critically_damped(t, step)
+    assert np.abs(errors[:, 3] - closed_form).max() > 0.1 * step
+    # and the rotation couples into the position (decoupled: below 1e-4 of the step)
+    assert np.abs(errors[:, :3]).max() > 1e-3

@@ -1,5 +1,7 @@
 """Operational-space coefficients checked against independent Pinocchio algorithms."""
 
+import math
+
 from conftest import (
     finite_difference_jdot_qd,
     is_well_conditioned,
@@ -45,6 +47,31 @@ def test_puma_controller_model_is_6_dof(puma_model, urdf_path, robot):
     assert full.nq == 9 and all(full.existJointName(n) for n in robot.load_cell_joints)
     with pytest.raises(ValueError, match="locked_joints.*'no_such_joint'"):
         load_model(urdf_path, ['no_such_joint'])
+
+
+def test_rotor_inertia_is_the_armature_of_m_and_lambda0(puma_model, robot, osm):
+    """M(q) gains diag(rotor_inertia), and Lambda0 = (J0 M^-1 J0^T)^-1 (eq. 7) with it."""
+    assert not puma_model.armature.any()        # the bare linkage by default
+    model = load_model(robot.urdf_path, robot.load_cell_joints, armature=robot.rotor_inertia)
+    np.testing.assert_array_equal(model.armature, robot.rotor_inertia)
+    q = robot.home_q
+    M0 = pin.crba(puma_model, puma_model.createData(), q)
+    M1 = pin.crba(model, model.createData(), q)
+    np.testing.assert_allclose(np.diag(M1 - M0), robot.rotor_inertia, atol=1e-12)
+    heavy = OperationalSpaceModel(model, robot.contact_frame).compute(q)
+    c = osm.compute(q)
+    M = np.triu(M1) + np.triu(M1, 1).T
+    expected = np.linalg.inv(heavy.J0 @ np.linalg.solve(M, heavy.J0.T))
+    np.testing.assert_allclose(heavy.Lambda0, expected, rtol=1e-8,
+                               atol=1e-10 * np.abs(expected).max())
+    # the wrist's rotors (>= 0.171 kg m^2) dominate the rotational part of Lambda0: its
+    # lightest direction (the finger spinning, the bare links' 3e-4 kg m^2) gets hundreds
+    # of times heavier
+    lightest = [np.linalg.eigvalsh(x.Lambda0[3:, 3:])[0] for x in (c, heavy)]
+    assert lightest[1] > 100.0 * lightest[0]
+    for bad in ([0.1] * 5, [-0.1] + [0.1] * 5, [math.nan] * 6):
+        with pytest.raises(ValueError, match='armature = .*expected 6 finite values >= 0'):
+            load_model(robot.urdf_path, robot.load_cell_joints, armature=bad)
 
 
 def test_model_refuses_bad_arguments(puma_model, osm):

@@ -52,6 +52,8 @@ class Robot:
       sensor reads (a reading beyond it is a bad sample).
     - ``friction``: name -> (n,) arrays: breakaway, coulomb_positive, coulomb_negative
       (N m), viscous (N m s/rad).
+    - ``rotor_inertia`` (n,): kg m^2, each joint's reflected rotor inertia Jm G^2 (joint
+      side), for a plant and a model that carry it as joint armature.
     """
 
     name: str
@@ -64,6 +66,7 @@ class Robot:
     finger_stiffness: float
     friction: Dict[str, np.ndarray]
     sensor_range: Dict[str, Tuple[float, float]]
+    rotor_inertia: np.ndarray
 
 
 def _moving_joints(urdf_path: Path) -> Tuple[str, ...]:
@@ -105,11 +108,16 @@ def load_robot(name: str = DEFAULT_ROBOT) -> Robot:
     arm = tuple(j for j in moving if j not in load_cells)
     home = np.asarray(field('home_q'), dtype=float)
     friction = {k: np.asarray(v, dtype=float) for k, v in dict(field('friction')).items()}
-    for key, values in [('home_q', home)] + [(f'friction.{k}', v) for k, v in friction.items()]:
+    rotors = np.asarray(field('rotor_inertia'), dtype=float)
+    arrays = [('home_q', home), ('rotor_inertia', rotors)] + [
+        (f'friction.{k}', v) for k, v in friction.items()]
+    for key, values in arrays:
         if values.shape != (len(arm),) or not np.isfinite(values).all():
             raise ValueError(f'{path}: {key} = {values.tolist()}: expected {len(arm)} finite '
                              f'numbers (joints {list(arm)})')
-    for values in [home, *friction.values()]:
+    if (rotors < 0.0).any():
+        raise ValueError(f'{path}: rotor_inertia = {rotors.tolist()}: must be >= 0 kg m^2')
+    for _, values in arrays:
         values.setflags(write=False)
     frames = {str(k): str(v) for k, v in dict(field('sensor_frames')).items()}
     ranges = {}
@@ -127,7 +135,7 @@ def load_robot(name: str = DEFAULT_ROBOT) -> Robot:
     if missing:
         raise ValueError(f'{path}: sensor_range: no range for the sensors {missing}')
     return Robot(name, str(urdf), arm, load_cells, home, str(field('contact_frame')), frames,
-                 float(field('finger_stiffness')), friction, ranges)
+                 float(field('finger_stiffness')), friction, ranges, rotors)
 
 
 __all__ = ['DEFAULT_ROBOT', 'load_robot', 'Robot', 'urdf_dir']

@@ -34,6 +34,10 @@ def test_the_puma_from_its_urdf_and_configuration():
     assert set(robot.sensor_range) == set(robot.sensor_frames)
     travel = full.upperPositionLimit[full.joints[full.getJointId(robot.load_cell_joints[0])].idx_q]
     assert robot.sensor_range['finger'][0] <= robot.finger_stiffness * travel
+    # the motors' reflected inertias: on the real arm they outweigh the wrist links' own
+    assert robot.rotor_inertia.shape == (6,) and not robot.rotor_inertia.flags.writeable
+    link_inertia = [full.inertias[full.getJointId(j)].inertia[2, 2] for j in robot.arm_joints]
+    assert (robot.rotor_inertia[3:] > 50.0 * np.asarray(link_inertia[3:])).all()
 
 
 def test_bad_robot_files_are_refused_naming_the_field(tmp_path, monkeypatch):
@@ -51,6 +55,7 @@ def test_bad_robot_files_are_refused_naming_the_field(tmp_path, monkeypatch):
         'sensor_range.wrist': text.replace('wrist: {force: 200.0, moment: 20.0}',
                                            'wrist: {force: -1.0, moment: 20.0}'),
         'sensor_range': text.replace('  finger: {force: 200.0, moment: 0.0}\n', ''),
+        'rotor_inertia': text.replace('rotor_inertia: [0.784,', 'rotor_inertia: [-0.784,'),
     }
     for field, broken in cases.items():
         (tmp_path / 'puma560.yaml').write_text(broken)

@@ -4,6 +4,7 @@ scripts/demo: the paper's experiments on the simulated PUMA through the real fiv
     scripts/demo                      every experiment (about 15 minutes on 2 cores)
     scripts/demo impact sliding       only these
     scripts/demo --quick              the short versions the tests run
+    scripts/demo --backend mujoco     on the PUMA with its rotor inertias (MuJoCo plant)
     scripts/demo --list               what there is
 
 Each experiment starts its own graph (fresh processes, lockstep), drives it with task
@@ -39,6 +40,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--run', default=None,
                         help='name of this run (default: date-time, e.g. 20250101-120000)')
     parser.add_argument('--list', action='store_true', help='list the experiments and exit')
+    parser.add_argument('--backend', choices=('pybullet', 'mujoco'), default='pybullet',
+                        help='plant of the simulator: pybullet (default: the bare linkage) '
+                        'or mujoco (the PUMA with its rotor inertias, config/cosmos_mujoco.yaml)')
     parser.add_argument('--strict', action='store_true',
                         help='exit with status 2 when a target is missed')
     return parser
@@ -85,7 +89,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     try:
         for index, name in enumerate(names, start=1):
             result = run_experiment(load(name), out_dir, quick=args.quick, index=index,
-                                    total=len(names), log=log)
+                                    total=len(names), log=log, backend=args.backend)
             results.append(result)
             report.write_summary(summary_path, report.summary(
                 results, run, time.monotonic() - started, vars(args)))

@@ -152,7 +152,7 @@ class Session:
         """
         self.ctx = ctx
         self.label = label
-        self.params_files = tuple(params_files)
+        self.params_files = tuple(params_files) + tuple(ctx.params_files)
         overrides = {k: dict(v) for k, v in (overrides or {}).items()}
         self.pace = pace
         self._pace_pub = None
@@ -418,8 +418,11 @@ class ExperimentContext:
     """Where an experiment runs: output directory, its MCAP file, progress, its Result."""
 
     def __init__(self, name: str, title: str, out_dir: str, quick: bool = False,
-                 index: int = 1, total: int = 1, log: Callable[[str], None] = print):
+                 index: int = 1, total: int = 1, log: Callable[[str], None] = print,
+                 params_files: Sequence[str] = ()):
+        """params_files: given to every session after its own (the plant: BACKEND_FILES)."""
         self.name = name
+        self.params_files = tuple(params_files)
         self.out_dir = out_dir
         self.quick = quick
         self.index, self.total = index, total
@@ -466,15 +469,29 @@ class ExperimentContext:
             self.result.bag_counts = dict(self._bag.counts)
 
 
+#: The params files that select each plant (after the experiments' own), in config/.
+BACKEND_FILES = {'pybullet': (), 'mujoco': ('cosmos_mujoco.yaml',)}
+
+
+def backend_paths(backend: str) -> Tuple[str, ...]:
+    """Return the installed params files of ``backend`` (BACKEND_FILES)."""
+    from cosmos_bringup.graph import share_dir
+    return tuple(os.path.join(share_dir(), 'config', f) for f in BACKEND_FILES[backend])
+
+
 def run_experiment(module, out_dir: str, quick: bool = False, index: int = 1,
-                   total: int = 1, log: Callable[[str], None] = print) -> Result:
+                   total: int = 1, log: Callable[[str], None] = print,
+                   backend: str = 'pybullet') -> Result:
     """
     Run one experiment module; return its Result (status 'error' with the traceback if it failed).
+
+    ``backend``: the simulator's plant for every session (BACKEND_FILES).
 
     Ctrl-C (KeyboardInterrupt) stops the experiment: its graph is stopped and its MCAP
     file closed, and the Result comes back with status 'interrupted' (the caller stops).
     """
-    ctx = ExperimentContext(module.NAME, module.TITLE, out_dir, quick, index, total, log)
+    ctx = ExperimentContext(module.NAME, module.TITLE, out_dir, quick, index, total, log,
+                            params_files=backend_paths(backend))
     ctx.progress(f'{module.TITLE}{" (quick)" if quick else ""}')
     try:
         module.run(ctx)

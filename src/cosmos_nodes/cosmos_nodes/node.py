@@ -90,9 +90,13 @@ class CosmosNode(Node):
         Return the controller's model of the robot: its URDF, the load cells locked.
 
         Sets ``joint_names``: the joints every JointState of the graph names, in order.
+        With the parameter rotor_inertia (parameters.rotor_spec) the joints carry the robot
+        description's reflected rotor inertias as armature.
         """
+        rotors = self.params.get('rotor_inertia', False)
         self.model = load_model(urdf_path or self.robot.urdf_path,
-                                locked_joints=self.robot.load_cell_joints)
+                                locked_joints=self.robot.load_cell_joints,
+                                armature=self.robot.rotor_inertia if rotors else None)
         self.joint_names: Sequence[str] = tuple(self.model.names[1:])
         self.joint_check = JointStateCheck.of(self.model)
         return self.model

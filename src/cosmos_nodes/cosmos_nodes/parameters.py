@@ -161,6 +161,20 @@ def check_rates(values: Dict[str, Any]) -> None:
             f"({values['servo_rate_hz']}) / dynamics_rate_hz must be a whole number >= 1")
 
 
+def rotor_spec() -> ParamSpec:
+    """
+    Return rotor_inertia: whether the robot has its motors' reflected inertias.
+
+    One parameter for every node (config '/**'): the simulator's plant and the controller's
+    model carry the robot description's rotor_inertia as joint armature both, or neither.
+    """
+    return ParamSpec('rotor_inertia', False,
+                     "true: the robot description's reflected rotor inertias (Jm G^2) are "
+                     'joint armature of the plant and of every controller model (the '
+                     'simulator needs backend mujoco for them); false: the bare linkage.',
+                     one_of(True, False), read_only=True)
+
+
 def model_specs() -> list:
     """Return the parameters naming the robot model and the operational point."""
     robot = load_robot()
@@ -171,6 +185,7 @@ def model_specs() -> list:
         ParamSpec('contact_frame', robot.contact_frame,
                   'Operational point: URDF frame at the finger-tip contact point.',
                   _non_empty, read_only=True),
+        rotor_spec(),
     ]
 
 

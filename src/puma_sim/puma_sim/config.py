@@ -224,6 +224,10 @@ class SimulationConfig:
     friction_enabled: bool = False
     friction_scale: float = 1.0          # multiplies the robot's friction values
     friction_stick_velocity: float = 1.0e-3  # rad/s, below it the breakaway torque holds
+    # kg m^2, joint side, per arm joint: the motors' reflected rotor inertia (G^2 J_m),
+    # MuJoCo's joint armature (added to the diagonal of M(q)); None: no rotors. PyBullet has
+    # no joint armature: PumaSimulation refuses a nonzero value.
+    rotor_inertia: Optional[Vector] = None
     solver_iterations: int = 50          # PyBullet constraint solver iterations
     # PyBullet stops iterating below this residual; its default 1e-7 lets friction-stuck
     # joints creep (about 3e-4 rad in 0.5 s); 1e-14 costs under 10 % more time.
@@ -283,6 +287,11 @@ class SimulationConfig:
         _check_scalar('friction_scale', self.friction_scale, 0.0, 10.0)
         _check_scalar('friction_stick_velocity', self.friction_stick_velocity, 0.0, 1.0,
                       strict_lower=True)
+        if self.rotor_inertia is not None:
+            rotor = _check_vector('rotor_inertia', self.rotor_inertia, 6)
+            if np.any(rotor < 0.0):
+                _fail('rotor_inertia', self.rotor_inertia,
+                      'must be >= 0 (kg m^2, joint side) for every arm joint')
         if (isinstance(self.solver_iterations, bool)
                 or not isinstance(self.solver_iterations, (int, np.integer))
                 or not 1 <= self.solver_iterations <= 1000):

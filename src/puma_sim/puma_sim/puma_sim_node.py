@@ -80,7 +80,7 @@ from cosmos_nodes.lockstep import ns_to_stamp, stamp_to_ns
 from cosmos_nodes.node import CosmosNode
 from cosmos_nodes.parameters import (check_rates, existing_file, finite_list, in_range,
                                      input_safety_spec, non_negative, one_of, ParameterError,
-                                     ParamSpec, positive, shared_rate_specs)
+                                     ParamSpec, positive, rotor_spec, shared_rate_specs)
 from cosmos_nodes.runtime import run_node
 from cosmos_nodes.timing import TickRecorder
 from cosmos_nodes.topics import (CONTROL_QOS, HOLD_REQUEST_TOPIC, SAFETY_RECOVER_SERVICE,
@@ -192,8 +192,12 @@ def node_specs() -> list:
     return [
         ParamSpec('urdf_path', robot.urdf_path, 'Robot description (URDF).',
                   existing_file, True),
-        ParamSpec('gui', False, 'Open the PyBullet GUI instead of DIRECT.',
-                  one_of(True, False), True),
+        ParamSpec('backend', 'pybullet', 'Physics engine of the plant: pybullet (the bare '
+                  'linkage: PyBullet has no joint armature) or mujoco (puma_sim.mujoco_plant; '
+                  'needed for rotor_inertia).', one_of('pybullet', 'mujoco'), True),
+        rotor_spec(),
+        ParamSpec('gui', False, 'Open the PyBullet GUI instead of running headless '
+                  '(backend pybullet only).', one_of(True, False), True),
         ParamSpec('physics_dt', 0.0005, 'Physics step, s (<= 1 ms; the servo period must '
                   'be a whole number of steps).', positive, True),
         ParamSpec('initial_q', robot.home_q.tolist(), 'Initial joint positions, rad (default: the '
@@ -212,12 +216,20 @@ def node_specs() -> list:
     ] + safety_specs() + environment_specs()
 
 
+def make_plant(backend: str, config: SimulationConfig):
+    """Return the plant of ``backend`` ('pybullet' or 'mujoco') built from ``config``."""
+    if backend == 'mujoco':
+        from puma_sim.mujoco_plant import MujocoSimulation
+        return MujocoSimulation(config)
+    return PumaSimulation(config)
+
+
 class PumaSimNode(CosmosNode):
     """The simulated PUMA 560: lockstep or real-time torque-controlled plant."""
 
     def __init__(self):
         super().__init__('puma_sim', node_specs(), cross_check=check_rates)
-        self.sim = PumaSimulation(self._sim_config())
+        self.sim = make_plant(self.params['backend'], self._sim_config())
         self.sim.reset(np.asarray(self.params['initial_q'], dtype=float))
 
         self.sources = list(self.params['contributions'])
@@ -231,7 +243,8 @@ class PumaSimNode(CosmosNode):
             raise ParameterError(
                 f"parameter 'hold_time_constant_s' = {self.params['hold_time_constant_s']!r}: "
                 f'must be at least two control periods ({2.0 * period} s)')
-        model = load_model(self.params['urdf_path'], locked_joints=self.robot.load_cell_joints)
+        model = load_model(self.params['urdf_path'], locked_joints=self.robot.load_cell_joints,
+                           armature=self.sim.config.rotor_inertia)
         holder = HoldController(model, self.params['hold_time_constant_s'])
         problem = recovery_speed_problem(self.params['recovery_speed_rps'], model.velocityLimit)
         if problem is not None:
@@ -303,10 +316,14 @@ class PumaSimNode(CosmosNode):
                 prefix = f'{obj}.'
                 env[obj] = {k[len(prefix):]: v for k, v in p.items()
                             if k.startswith(prefix) and k != f'{obj}.enabled'}
+        if p['rotor_inertia'] and p['backend'] != 'mujoco':
+            raise ParameterError(f"parameter 'rotor_inertia' = True: backend "
+                                 f"{p['backend']!r} has no joint armature; use backend:=mujoco")
         return SimulationConfig(
             urdf_path=p['urdf_path'], gui=p['gui'], control_period=self.period_ns * 1e-9,
             physics_dt=p['physics_dt'], friction_enabled=p['joint_friction'],
-            k_s=p['finger_stiffness'], environment=env)
+            k_s=p['finger_stiffness'], environment=env,
+            rotor_inertia=self.robot.rotor_inertia.tolist() if p['rotor_inertia'] else None)
 
     # ------------------------------------------------------------------ I/O
     def stamp_ns(self) -> int:

@@ -90,8 +90,9 @@ from typing import Optional, Tuple
 import xml.etree.ElementTree as ElementTree
 
 import numpy as np
-from puma_sim.config import (_check_scalar, _check_vector, _fail, default_robot, ObjectSpec,
-                             SimulationConfig, Vector)
+from puma_sim.config import (_fail, default_robot, ObjectSpec, SimulationConfig,
+                             Vector)
+from puma_sim.plant import load_cell_damping, PlantState
 import pybullet as p
 
 
@@ -164,12 +165,16 @@ class Pose:
     rotation: np.ndarray
 
 
-class PumaSimulation:
+class PumaSimulation(PlantState):
     """The PUMA 560 with force wrist and finger force sensor in its own PyBullet client."""
 
     def __init__(self, config: Optional[SimulationConfig] = None):
         cfg = copy.deepcopy(config) if config is not None else SimulationConfig()
         cfg.validate()
+        if cfg.rotor_inertia is not None and np.any(np.asarray(cfg.rotor_inertia) != 0.0):
+            _fail('rotor_inertia', cfg.rotor_inertia, 'PumaSimulation cannot model rotor '
+                  'inertia (PyBullet has no joint armature); use None or zeros here, or the '
+                  'MuJoCo plant (puma_sim.mujoco_plant.MujocoSimulation)')
         self.config = cfg
         self.robot = default_robot()
         self.urdf_path = cfg.urdf_path or self.robot.urdf_path
@@ -268,15 +273,8 @@ class PumaSimulation:
                                             if self._in_subtree(k, j)) for j in self.cell_idx])
         self.tool_mass = sum(masses[k] for k in range(n) if self._in_subtree(k, self.wrist_idx))
         self.k_s = float(cfg.k_s)
-        self.c_s = 2.0 * cfg.load_cell_damping_ratio * np.sqrt(self.k_s * self.load_cell_mass)
-        # The spring is explicit (symplectic Euler): a = w dt must satisfy
-        # a^2 + 4 zeta a < 4; demand 3/4 of that for margin (contact stiffens the tip).
-        a = math.sqrt(self.k_s / float(self.load_cell_mass.min())) * self.physics_dt
-        zeta = float(cfg.load_cell_damping_ratio)
-        if a * a + 4.0 * zeta * a >= 3.0:
-            _fail('k_s', cfg.k_s, f'too stiff for physics_dt = {self.physics_dt} with the '
-                  f'{1e3 * self.load_cell_mass.min():.0f} g sprung mass and damping ratio '
-                  f'{zeta}: need (w dt)^2 + 4 zeta w dt < 3, have {a * a + 4 * zeta * a:.3g}')
+        self.c_s = load_cell_damping(self.k_s, self.load_cell_mass,
+                                     cfg.load_cell_damping_ratio, self.physics_dt, cfg.k_s)
 
         self.environment_ids = {}
         for name, spec in cfg.environment.items():
@@ -360,12 +358,6 @@ class PumaSimulation:
                 pass
             self.client_id = -1
 
-    def __enter__(self) -> 'PumaSimulation':
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
     def __del__(self):
         try:
             self.close()
@@ -378,14 +370,7 @@ class PumaSimulation:
 
         Load cells at zero deflection, time 0, no external force, zero applied torque.
         """
-        q = _check_vector('q', self.config.q_home if q is None else q, 6)
-        qd = np.zeros(6) if qd is None else _check_vector('qd', qd, 6)
-        margin = 1e-9
-        bad = np.flatnonzero((q < self.joint_lower - margin) | (q > self.joint_upper + margin))
-        if bad.size:
-            j = int(bad[0])
-            _fail(f'q[{j}]', float(q[j]), f'outside the joint limits [{self.joint_lower[j]:.6g}'
-                  f', {self.joint_upper[j]:.6g}] rad')
+        q, qd = self._start_state(q, qd)
         cid, rid = self.client_id, self.robot_id
         for j, qj, vj in zip(self.arm_idx, q, qd):
             p.resetJointState(rid, j, float(qj), float(vj), physicsClientId=cid)
@@ -478,76 +463,6 @@ class PumaSimulation:
             reading = reading + self._rng.normal(0.0, self.config.load_cell_noise_std, 3)
         self._reading = reading
         self._wrist = None      # read when asked for (wrist_wrench): most runs never do
-
-    # ------------------------------------------------------------------ external push
-    def apply_external_force(self, force_R0: Vector, duration: float = math.inf) -> None:
-        """
-        Push the tip with force_R0 (3,), N, in R0, at finger_contact, for `duration` s.
-
-        The force acts on the finger_tip body (beyond the load cells, so they sense it) and
-        starts with the next physics step; it lasts ceil(duration / physics_dt) physics steps
-        (math.inf: until replaced). A new call replaces the previous push; a zero force ends
-        it.
-        """
-        f = _check_vector('force_R0', force_R0, 3)
-        duration = _check_scalar('duration', duration, 0.0) if duration != math.inf \
-            else math.inf
-        if not np.any(f) or duration == 0.0:
-            self._ext_force = None
-            return
-        self._ext_force = f.tolist()
-        self._ext_end = (self._physics_steps + math.ceil(duration / self.physics_dt - 1e-9)
-                         if math.isfinite(duration) else math.inf)
-
-    def set_external_force(self, force_R0: Vector) -> None:
-        """Push the tip with force_R0 (N, R0) until replaced; zero removes the push."""
-        self.apply_external_force(force_R0, math.inf)
-
-    def external_force(self) -> np.ndarray:
-        """Return the push that the next physics step applies (3,), N, R0 (zero if none)."""
-        if self._ext_force is None or self._physics_steps >= self._ext_end:
-            return np.zeros(3)
-        return np.array(self._ext_force)
-
-    # ------------------------------------------------------------------ getters
-    @property
-    def time(self) -> float:
-        """Return the simulated time since the last reset, s (control steps * period)."""
-        return self._steps * self.control_period
-
-    @property
-    def steps(self) -> int:
-        """Return the number of control steps since the last reset."""
-        return self._steps
-
-    def joint_state(self) -> tuple:
-        """(q, qd) of the six arm joints: rad, rad/s."""
-        return self._q.copy(), self._qd.copy()
-
-    def applied_torque(self) -> np.ndarray:
-        """Arm torque applied over the last control period, after saturation (6,), N m."""
-        return self._applied.copy()
-
-    def friction_torque(self) -> np.ndarray:
-        """Joint friction torque of the last physics step (6,), N m, opposing motion (0: off)."""
-        return self._friction_torque.copy()
-
-    def load_cell_deflection(self) -> np.ndarray:
-        """Deflections delta of the three load cells (3,), m, finger axes."""
-        return self._delta.copy()
-
-    def load_cell_velocity(self) -> np.ndarray:
-        """Deflection rates of the three load cells (3,), m/s, finger axes."""
-        return self._delta_dot.copy()
-
-    def load_cell_readings(self) -> np.ndarray:
-        """
-        Raw finger sensor r = k_s * delta + bias + noise (3,), N, finger axes.
-
-        r is the force the environment exerts on the tip (plus the sprung mass's weight and
-        inertia); the finger applies -r to the environment.
-        """
-        return self._reading.copy()
 
     def wrist_wrench(self) -> np.ndarray:
         """

@@ -85,19 +85,37 @@ def model() -> Model:
     return Model(URDF)
 
 
-@pytest.fixture
-def make_sim():
-    """Return a factory of simulations that are all closed after the test."""
+def _plant_factory(plant_class):
+    """Yield a factory of ``plant_class`` simulations, all closed after the test."""
     sims = []
 
-    def factory(**kwargs) -> PumaSimulation:
-        sim = PumaSimulation(SimulationConfig(**kwargs))
+    def factory(**kwargs):
+        sim = plant_class(SimulationConfig(**kwargs))
         sims.append(sim)
         return sim
 
     yield factory
     for sim in sims:
         sim.close()
+
+
+@pytest.fixture
+def make_sim():
+    """Return a factory of PyBullet simulations that are all closed after the test."""
+    yield from _plant_factory(PumaSimulation)
+
+
+@pytest.fixture
+def make_mujoco():
+    """Return a factory of MuJoCo simulations that are all closed after the test."""
+    from puma_sim.mujoco_plant import MujocoSimulation
+    yield from _plant_factory(MujocoSimulation)
+
+
+@pytest.fixture(params=['pybullet', 'mujoco'])
+def make_plant(request):
+    """Return the factory of each backend in turn (a test that holds for both plants)."""
+    return request.getfixturevalue('make_sim' if request.param == 'pybullet' else 'make_mujoco')
 
 
 def pytest_report_header(config):

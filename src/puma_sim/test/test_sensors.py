@@ -99,15 +99,15 @@ def test_sliding_friction_sign(make_sim, model):
     assert seen[0] < -0.9 * 0.3 * normal         # friction on the tip opposes the motion
 
 
-def test_wrist_wrench_frame_and_sign(make_sim, model):
+def test_wrist_wrench_frame_and_sign(make_plant, model):
     """
-    Hold the arm still, push the tip with a known F (R0); compare with statics.
+    Hold the arm still, push the tip with a known F (R0); compare with statics (both plants).
 
     Expected (tool on wrist, wrist_ft_sensor axes, moments about its origin): the push
     F plus the tool's weight, and the moment of F about the sensor origin. The arm is held
     by tau = g(q) - J^T F, so it stays still; 1e-3 tolerance covers its residual motion.
     """
-    sim = make_sim(environment={})
+    sim = make_plant(environment={})
     push = np.array([3.0, -2.0, 5.0])
     sim.set_external_force(push)
     for _ in range(100):
