@@ -447,7 +447,11 @@ class Drive:
             return (f'stamp of tick {tick} goes backwards (last accepted tick {latest[0]})',
                     True)
         if tick > self.tick:
-            return f'stamp of tick {tick} is ahead of the simulator (tick {self.tick})', False
+            # This drive has published no joint state of that tick: the contribution is
+            # another publisher's, or the answer to a joint state another node published.
+            return (f'stamp of tick {tick} is ahead of the simulator (tick {self.tick}): not '
+                    f'the answer to a /joint_states of this simulator (a second publisher on '
+                    f'/joint_states or on the contribution topic)', False)
         age = self.timeout_ticks
         if tick < self.tick - age:
             return (f'stamp of tick {tick} is stale: more than {age} ticks before {self.tick}',

@@ -260,7 +260,9 @@ def test_bad_contributions_are_dropped_counted_and_hold_after_five(make_drive):
         (drive.contribution(POS, 2, wrong, REST), f'name = {wrong}: expected {NAMES}'),
         (drive.contribution(POS, 2, NAMES, np.zeros(5)), 'effort has 5 values: expected 6'),
         (drive.contribution(POS, 3, NAMES, REST),
-         'stamp of tick 3 is ahead of the simulator (tick 2)'),
+         'stamp of tick 3 is ahead of the simulator (tick 2): not the answer to a '
+         '/joint_states of this simulator (a second publisher on /joint_states or on the '
+         'contribution topic)'),
     ]
     for decision, text in problems:
         assert (decision.taken, decision.dropped, decision.hold) == (False, text, None)
