@@ -52,7 +52,7 @@ unlike PyBullet's 10 um). The damper is explicit (v from the start of the step),
 (apparent mass M = m_tip + m_v, springs k_e + k_s, dampers c_e + c_s) is stable only for
 (K h^2 + 2 C h) / M < 4; the plant chooses m_v = (K h^2 + 2 C h) / 3 per body (3/4 of the
 bound, ignoring the tip's own 20 g) and d = m_v A^ / (1 + m_v A^); for the default bodies
-(k_e 1e5, c_e 500, h 0.5 ms) m_v = 0.18 kg, d = 0.89. A body needing d > 0.999 (c_e
+(k_e 1e5, c_e 500, h 0.5 ms) m_v = 0.19 kg, d = 0.90. A body needing d > 0.999 (c_e
 above about 6e4 N s/m at 0.5 ms) is refused. Friction rows: R_t = R / impratio with
 impratio = 10, so a sticking tip creeps at v_t = f_t / (10 c_e) (2e-4 m/s at 1 N); the
 cone is the body's Coulomb coefficient (the environment geom has the higher priority, so
@@ -74,7 +74,7 @@ Rotor inertia: config.rotor_inertia (kg m^2, joint side, None: none) is each arm
 MuJoCo `armature`, added to the diagonal of M(q). PumaSimulation refuses it.
 
 Where it differs from PumaSimulation: the contact's virtual normal mass m_v (transients of
-the tip in contact are slower: about 140 Hz instead of PyBullet's 440 Hz for the default
+the tip in contact are slower: 135 Hz instead of PyBullet's 436 Hz for the default
 table; the quasi-static force is the same), no resting slop, tangential creep while
 sticking (PyBullet's friction is a hard velocity constraint), the soft joint friction's
 creep, rotor inertia, and no GUI (gui=True is refused). Free motion is the same ODE and the
@@ -302,13 +302,7 @@ class MujocoSimulation(PlantState):
             self.contact_virtual_mass[name] = m_v
         self._env_geoms = set(self.environment_ids.values())
 
-        self._friction_scale = float(cfg.friction_scale)
-        friction = {k: np.array([self._friction_scale * float(v) for v in values])
-                    for k, values in robot.friction.items()}
-        self._breakaway = friction['breakaway']
-        self._coulomb_pos = friction['coulomb_positive']
-        self._coulomb_neg = friction['coulomb_negative']
-        self._viscous = friction['viscous']
+        self._set_friction(cfg, robot, np.array)
         self._rng = np.random.default_rng(int(cfg.noise_seed))
         self._bias = np.asarray(cfg.load_cell_bias, dtype=float)
         self._force_adr = int(model.sensor_adr[mujoco.mj_name2id(

@@ -52,6 +52,22 @@ class PlantState:
     def __exit__(self, *exc) -> None:
         self.close()
 
+    def _set_friction(self, cfg, robot, kind=list) -> None:
+        """
+        Take the robot description's joint friction times cfg.friction_scale (N m, N m s/rad).
+
+        Sets ``_breakaway``, ``_coulomb_pos``, ``_coulomb_neg`` (magnitude) and ``_viscous``,
+        each of the six joints as ``kind`` (list: the PyBullet step's float loop; np.array:
+        the MuJoCo step's vectorised bound).
+        """
+        self._friction_scale = float(cfg.friction_scale)
+        friction = {k: kind([self._friction_scale * float(v) for v in values])
+                    for k, values in robot.friction.items()}
+        self._breakaway = friction['breakaway']
+        self._coulomb_pos = friction['coulomb_positive']
+        self._coulomb_neg = friction['coulomb_negative']
+        self._viscous = friction['viscous']
+
     def _start_state(self, q: Optional[Vector], qd: Optional[Vector]) -> tuple:
         """
         Return the (q, qd) a reset starts from, checked: 6 finite values each, q in limits.

@@ -281,13 +281,7 @@ class PumaSimulation(PlantState):
             self.environment_ids[name] = self._create_object(spec)
         self._env_ids = list(self.environment_ids.values())
 
-        self._friction_scale = float(cfg.friction_scale)
-        friction = {k: [self._friction_scale * float(v) for v in values]
-                    for k, values in robot.friction.items()}
-        self._breakaway = friction['breakaway']
-        self._coulomb_pos = friction['coulomb_positive']
-        self._coulomb_neg = friction['coulomb_negative']
-        self._viscous = friction['viscous']
+        self._set_friction(cfg, robot)
         self._rng = np.random.default_rng(int(cfg.noise_seed))
         self._bias = np.asarray(cfg.load_cell_bias, dtype=float)
         if cfg.gui:
