@@ -70,6 +70,9 @@ def test_the_puma_with_rotors_is_decoupled_by_its_own_model(make_graph):
     expected, rigid = heavy.compute(q).Lambda0, bare.compute(q).Lambda0
     np.testing.assert_allclose(lambda0, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
     assert np.abs(lambda0 - rigid).max() > 0.1 * np.abs(rigid).max()
+    # and the Observer started with these files models the same robot (what the
+    # experiments' predictions use)
+    np.testing.assert_allclose(obs.kin.compute(q).Lambda0, expected, rtol=1e-12, atol=0.0)
 
     for axis in range(3):
         p0, R0 = obs.tip_pose()

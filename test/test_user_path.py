@@ -2,16 +2,19 @@
 The path the README gives a user, and the README's figures on it.
 
 The five nodes are started as the README says (`ros2 run <pkg> <exe> --ros-args
---params-file config/cosmos.yaml`, nothing else), they are driven only with
+--params-file config/cosmos.yaml`, nothing else; for the PUMA with rotors
+`--params-file config/cosmos_mujoco.yaml` after it), they are driven only with
 `scripts/task_spec` (a process of its own per command), and the test process only records
 (an Observer, like any subscriber a user would run). The targets are the README's, on the
-TRUE contact force (/puma_sim/contact):
+TRUE contact force (/puma_sim/contact), in the README's column of each plant:
 
-- a force step 10 -> 20 N: rise <= 18 ms (the paper's), overshoot <= 10 %, steady-state
-  error <= 0.05 N (the loop of eq. 22 has no steady-state error without friction; the
-  simulated joints have none here);
-- impacts with eq. 18 at 0.1, 0.3, 0.5 m/s: no loss of contact after the first touch (the
-  force never falls back to 0.01 N, a thousandth of the command), no safe hold;
+- a force step 10 -> 20 N: rise <= 18 ms (the paper's); its steady-state error is the
+  table friction left on the tip, coupled into the force direction through Lambda0^-1
+  (cosmos_control.coupled_force_error with the dynamics node's Lambda0 and k_f), and on
+  the bare linkage (PyBullet) at most 0.05 N with an overshoot <= 10 %;
+- impacts with eq. 18 at 0.1, 0.3, 0.5 m/s (with rotors: 0.1 m/s, the paper's limit): no
+  loss of contact after the first touch (the force never falls back to 0.01 N, a
+  thousandth of the command), no safe hold;
 - `move` after an impact rises to its target (it must not keep the approach's velocity);
 - sliding at 5 cm/s pressing 10 N: the normal-force error is the table friction coupled
   through Lambda0^-1 (cosmos_control.coupled_force_error on the recorded states), as
@@ -23,9 +26,11 @@ test_parameters.py checks the README's `-p` after config/cosmos.yaml.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import subprocess
 import time
+from typing import Optional, Tuple
 
 from conftest import REPO, start_graph
 from cosmos_commander.coefficients import gains_in_force
@@ -38,6 +43,7 @@ import pytest
 
 TASK_SPEC = os.path.join(REPO, 'scripts', 'task_spec')
 CONFIG = os.path.join(REPO, 'config', 'cosmos.yaml')
+MUJOCO = os.path.join(REPO, 'config', 'cosmos_mujoco.yaml')
 DOWN = np.array([0.0, 0.0, -1.0])
 TABLE_TOP = 0.25                 # m, config/cosmos.yaml's table
 CONTACT_LOST_N = 0.01            # a thousandth of the 10 N command
@@ -82,21 +88,51 @@ def latest_force(obs) -> float:
     return float(wrench_to_array(obs.contact[-1].wrench)[:3] @ DOWN) if obs.contact else 0.0
 
 
-@pytest.fixture(scope='module')
-def user_graph(ros, tmp_path_factory):
-    graph, obs = start_graph(str(tmp_path_factory.mktemp('user_graph')), name='user')
-    yield graph, obs
+@dataclasses.dataclass(frozen=True)
+class Column:
+    """A plant's column of the README's table: its params files and its figures."""
+
+    extra_files: Tuple[str, ...]        # after config/cosmos.yaml
+    overshoot_pct: Optional[float]      # target of the force step (None: none)
+    steady_state_n: Optional[float]     # target of the force step's error (None: none)
+    impact_speeds: Tuple[float, ...]    # bounce-free with eq. 18, m/s
+
+
+COLUMNS = {'pybullet': Column((), 10.0, 0.05, (0.1, 0.3, 0.5)),
+           'mujoco': Column((MUJOCO,), None, None, (0.1,))}
+
+
+@pytest.fixture(scope='module', params=sorted(COLUMNS))
+def user_graph(ros, tmp_path_factory, request):
+    column = COLUMNS[request.param]
+    graph, obs = start_graph(str(tmp_path_factory.mktemp(f'user_graph_{request.param}')),
+                             name='user', params_files=column.extra_files)
+    yield graph, obs, column
     obs.destroy()
     graph.stop()
 
 
+def assert_coupled(measured, predicted) -> None:
+    """Assert the mean normal-force error is the coupled friction's (coupled_force_error)."""
+    mean, model = float(np.mean(measured)), float(np.mean(predicted))
+    assert abs(mean - model) < 0.25 * abs(model) + 0.05, (mean, model)
+
+
+def lambda0_inv(obs, ns: int) -> np.ndarray:
+    """Lambda0^-1 (R0) of the dynamics node's last update at or before ``ns``: its model."""
+    before = [c for c in obs.coefficients if stamp_to_ns(c.header.stamp) <= ns]
+    last = max(before, key=lambda c: stamp_to_ns(c.header.stamp))
+    return np.linalg.inv(np.reshape(last.lambda0, (6, 6)))
+
+
 def test_the_nodes_are_started_as_the_readme_says_and_say_when_ready(user_graph):
-    graph, obs = user_graph
+    graph, obs, column = user_graph
+    files = [os.path.realpath(f) for f in (CONFIG, *column.extra_files)]
     for proc in graph.processes:
         command = proc.popen.args
         assert command[1:4] == ['run', graph_package(proc.name), proc.name], command
-        assert command[4:] == ['--ros-args', '--params-file', graph.params_files[0]], command
-        assert os.path.realpath(graph.params_files[0]) == os.path.realpath(CONFIG)
+        assert command[4] == '--ros-args' and command[5::2] == ['--params-file'] * len(files)
+        assert [os.path.realpath(f) for f in command[6::2]] == files, command
         obs.spin_until(lambda p=proc: 'ready: ' in p.log_tail(200), 30.0, f'{proc.name} ready')
     sim = next(p for p in graph.processes if p.name == 'puma_sim').log_tail(200)
     assert 'ready: graph complete' in sim and 'ticking (lockstep, 200 Hz)' in sim, sim
@@ -108,7 +144,7 @@ def graph_package(executable: str) -> str:
 
 
 def test_force_step_and_impacts_as_a_user_drives_them(user_graph):
-    graph, obs = user_graph
+    graph, obs, column = user_graph
     # touch the table from the home pose (5 cm above it) with eq. 18, 10 N
     out = task_spec(graph, obs, 'force', '--newtons', '10', '--direction', '0', '0', '-1',
                     '--mode', 'impact_transition')
@@ -130,12 +166,25 @@ def test_force_step_and_impacts_as_a_user_drives_them(user_graph):
     initial = float(f[t < t_step].mean())
     step = step_metrics(t, f, t_step, t_step + 0.6, 20.0, initial)
     assert step.rise_time_s is not None and step.rise_time_s <= 0.018, step
-    assert step.overshoot_pct <= 10.0, step
-    assert step.steady_state_error <= 0.05, step
+    if column.overshoot_pct is not None:
+        assert step.overshoot_pct <= column.overshoot_pct, step
+    if column.steady_state_n is not None:
+        assert step.steady_state_error <= column.steady_state_n, step
+    # what is left is the friction holding the tip, through Lambda0^-1 (eq. 17 / 22)
+    k_f = gains_in_force(obs.coefficients[-1], DOWN)['k_f']
+    measured, predicted = [], []
+    for m in obs.contact:
+        ns = stamp_to_ns(m.header.stamp)
+        if t_step + 0.5 <= ns * 1e-9 < t_step + 0.6:
+            w = wrench_to_array(m.wrench)[:3]
+            measured.append(float(w @ DOWN) - 20.0)
+            predicted.append(coupled_force_error(lambda0_inv(obs, ns), DOWN,
+                                                 w - (w @ DOWN) * DOWN, k_f))
+    assert_coupled(measured, predicted)
 
     # --- impacts with eq. 18, each from a height that lets the approach reach its speed
     p_tip, _ = obs.tip_pose()
-    for speed in (0.1, 0.3, 0.5):
+    for speed in column.impact_speeds:
         height = 0.01 + 0.1 * speed
         task_spec(graph, obs, 'move', '--position', f'{p_tip[0]:.5f}', f'{p_tip[1]:.5f}',
                   f'{TABLE_TOP + height:.5f}')
@@ -167,7 +216,7 @@ def test_force_step_and_impacts_as_a_user_drives_them(user_graph):
 
 def test_sliding_as_a_user_drives_it(user_graph):
     """0.2 m at 5 cm/s pressing 10 N: the error is the friction coupled by Lambda0^-1."""
-    graph, obs = user_graph
+    graph, obs, _ = user_graph
     start = np.array([0.45, obs.tip_pose()[0][1], TABLE_TOP + 0.01])
     task_spec(graph, obs, 'move', '--position', *(f'{v:.5f}' for v in start))
     obs.run_for(1.0, graph)
@@ -194,14 +243,12 @@ def test_sliding_as_a_user_drives_it(user_graph):
         if not (t0 + 0.5 <= ns * 1e-9 < t1) or ns not in states:
             continue
         w = wrench_to_array(m.wrench)[:3]
-        q = np.asarray(states[ns].position, dtype=float)
         gain = k_f[int(k_f_t[np.searchsorted(k_f_t, ns, side='right') - 1])]
         f_t = w - (w @ DOWN) * DOWN
         measured.append(float(w @ DOWN) - 10.0)
-        predicted.append(coupled_force_error(obs.kin.compute(q).Lambda0_inv, DOWN, f_t, gain))
+        predicted.append(coupled_force_error(lambda0_inv(obs, ns), DOWN, f_t, gain))
     assert len(measured) > 400            # 3.5 s at 200 Hz, a few samples missed at most
-    mean, model = float(np.mean(measured)), float(np.mean(predicted))
-    assert abs(mean - model) < 0.25 * abs(model) + 0.05, (mean, model)
+    assert_coupled(measured, predicted)
     # the reference stopped 0.2 m on, and so did the tip (friction keeps it a little short,
     # as it lags while sliding: the in-plane error of the README's sliding row)
     ends = [obs.tip_pose(m)[0][0] for m in obs.joint_states

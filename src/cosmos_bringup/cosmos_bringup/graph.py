@@ -333,6 +333,8 @@ def start_observed_graph(log_dir: str, overrides=None, order=None, wait: bool = 
     remaps: CosmosGraph.remaps; a remapped publisher's topic then needs a relay before
     `wait` can see it publish (start with wait=False, add the relay, then wait).
     params_files: more params files after config/cosmos.yaml (e.g. config/cosmos_1khz.yaml).
+    The Observer's model has the rotor inertias when the simulator has them (its parameter
+    rotor_inertia from these files and overrides; every node carries the same).
     """
     from cosmos_commander.observer import Observer
     graph = CosmosGraph(params_files=[default_params_file(), *params_files],
@@ -341,7 +343,9 @@ def start_observed_graph(log_dir: str, overrides=None, order=None, wait: bool = 
     observer = None
     try:
         graph.start()
-        observer = Observer(name, urdf=urdf)
+        rotors = (overrides or {}).get('puma_sim', {}).get(
+            'rotor_inertia', simulator_parameters(graph.params_files)['rotor_inertia'])
+        observer = Observer(name, urdf=urdf, rotor_inertia=bool(rotors))
         if wait:
             graph.wait_until_publishing(observer.node, timeout=90.0,
                                         executor=observer.executor)

@@ -38,14 +38,23 @@ OBSERVER_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT,
 class Observer:
     """Records the graph's topics; spins until conditions on simulated time hold."""
 
-    def __init__(self, name: str = 'cosmos_observer', urdf: Optional[str] = None):
+    def __init__(self, name: str = 'cosmos_observer', urdf: Optional[str] = None,
+                 rotor_inertia: bool = False):
+        """
+        Create the node; ``kin`` is the robot's model (the URDF's, or ``urdf``).
+
+        rotor_inertia: the model carries the robot description's rotor inertias, as the
+        graph's nodes do with their parameter ``rotor_inertia`` (Lambda0 of the robot
+        being observed; the kinematics are the same either way).
+        """
         self.node = rclpy.create_node(name)
         self.executor = rclpy.executors.SingleThreadedExecutor()
         self.executor.add_node(self.node)
         robot = load_robot()
-        self.kin = OperationalSpaceModel(load_model(urdf or robot.urdf_path,
-                                                    robot.load_cell_joints),
-                                         frame=robot.contact_frame)
+        self.kin = OperationalSpaceModel(
+            load_model(urdf or robot.urdf_path, robot.load_cell_joints,
+                       armature=robot.rotor_inertia if rotor_inertia else None),
+            frame=robot.contact_frame)
         self.joint_states: List[JointState] = []
         self.coefficients: List[DynamicCoefficients] = []
         self.wrench: List[WrenchStamped] = []

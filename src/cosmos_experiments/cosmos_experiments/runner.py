@@ -358,7 +358,7 @@ class Session:
         return np.asarray(self.obs.joint_states[-1].position, dtype=float)
 
     def coefficients(self):
-        """Library coefficients at the current configuration (controller model)."""
+        """Library coefficients at the current configuration (the graph's model, rotors too)."""
         return self.obs.kin.compute(self.q())
 
     def gains(self, direction) -> Dict[str, float]:

@@ -83,24 +83,19 @@ def slide(ctx, cfg: Config, run_cfg: Setup, q_start) -> dict:
         times = session.revision_times()
         tc, w = session.wrench_series('/puma_sim/contact')
         tp, positions, _ = session.tip_series()
-        tq, q, _ = session.joint_series()
-        k_f_t, k_f = designed_k_f(session.messages('/dynamics/coefficients'))
+        k_f_t, k_f, Lambda0_inv = designed_k_f(session.messages('/dynamics/coefficients'))
     t_start = times[slide_rev]
     t_stop = t_start + duration
     # The coupling of friction into the force loop, predicted sample by sample from the
-    # controller model at the recorded configuration, the recorded friction force and the
-    # k_f the dynamics node had designed for that moment.
-    kin = tasks.controller_model()
+    # recorded friction force with the Lambda0 and the k_f of the dynamics node's last update
+    # before it (the model in force: with the rotor inertias when the graph has them).
     steady = window(tc, t_start + TRANSIENT_S, t_stop)
-    q_at = {round(t, 6): qi for t, qi in zip(tq, q)}
     predicted = np.full(tc.shape, np.nan)
-    k_f_at = k_f[np.clip(np.searchsorted(k_f_t, tc, side='right') - 1, 0, None)]
+    last = np.clip(np.searchsorted(k_f_t, tc, side='right') - 1, 0, None)
+    k_f_at = k_f[last]
     for i in np.flatnonzero(steady):
-        qi = q_at.get(round(tc[i], 6))
-        if qi is not None:
-            f_t = w[i, :3] - (w[i, :3] @ tasks.DOWN) * tasks.DOWN
-            predicted[i] = coupled_force_error(kin.compute(qi).Lambda0_inv, tasks.DOWN, f_t,
-                                               k_f_at[i])
+        f_t = w[i, :3] - (w[i, :3] @ tasks.DOWN) * tasks.DOWN
+        predicted[i] = coupled_force_error(Lambda0_inv[last[i]], tasks.DOWN, f_t, k_f_at[i])
     travelled = np.clip(tp, t_start, t_stop) - t_start
     desired = p0 + np.outer(travelled, twist[:3])
     desired[tp >= t_stop] = end
@@ -112,12 +107,18 @@ def slide(ctx, cfg: Config, run_cfg: Setup, q_start) -> dict:
 
 
 def designed_k_f(messages):
-    """Return (t, k_f along -z0) of the /dynamics/coefficients messages, in time order."""
+    """
+    Return (t, k_f along -z0, Lambda0^-1) of the /dynamics/coefficients messages, in time order.
+
+    t: s (sim time); Lambda0^-1: (N, 6, 6), the inverse of each update's Lambda0 (R0).
+    """
     from cosmos_commander.coefficients import gains_in_force
     from cosmos_nodes.lockstep import stamp_to_ns
-    pairs = sorted({stamp_to_ns(m.header.stamp) * 1e-9: gains_in_force(m, tasks.DOWN)['k_f']
-                    for m in messages}.items())
-    return np.array([t for t, _ in pairs]), np.array([k for _, k in pairs])
+    latest = {stamp_to_ns(m.header.stamp) * 1e-9: m for m in messages}
+    times = sorted(latest)
+    return (np.array(times),
+            np.array([gains_in_force(latest[t], tasks.DOWN)['k_f'] for t in times]),
+            np.array([np.linalg.inv(np.reshape(latest[t].lambda0, (6, 6))) for t in times]))
 
 
 def run(ctx) -> None:

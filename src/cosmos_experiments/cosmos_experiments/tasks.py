@@ -31,7 +31,12 @@ def sim_param(key: str):
 
 @functools.lru_cache(maxsize=1)
 def controller_model():
-    """Return the controller's kinematic/dynamic model (as the Observer has it)."""
+    """
+    Return the robot's model without rotors, for kinematics only (poses, inverse kinematics).
+
+    Dynamics come from the graph: Session.coefficients() (the Observer's model, with the
+    rotor inertias when the graph has them) or the dynamics node's /dynamics/coefficients.
+    """
     from cosmos_control import load_model, OperationalSpaceModel
     from cosmos_description import load_robot
     robot = load_robot()

@@ -73,9 +73,9 @@ to the Coulomb torque (joints 4-6: below the breakaway torque) and the joint bre
 Rotor inertia: config.rotor_inertia (kg m^2, joint side, None: none) is each arm joint's
 MuJoCo `armature`, added to the diagonal of M(q). PumaSimulation refuses it.
 
-Where it differs from PumaSimulation: the contact's virtual normal mass m_v (transients of
-the tip in contact are slower: 135 Hz instead of PyBullet's 436 Hz for the default
-table; the quasi-static force is the same), no resting slop, tangential creep while
+Where it differs from PumaSimulation: the contact's explicit damper with the virtual normal
+mass m_v (PyBullet's implicit damper acts as an added mass h (c_e + h k_e), 0.28 kg for the
+default table; the quasi-static force is the same), no resting slop, tangential creep while
 sticking (PyBullet's friction is a hard velocity constraint), the soft joint friction's
 creep, rotor inertia, and no GUI (gui=True is refused). Free motion is the same ODE and the
 same integrator: the joint trajectories agree to rounding (1e-14 rad over 1 s).
