@@ -33,7 +33,7 @@ _RUNNING: List[CosmosGraph] = []
 
 
 def start_graph(log_dir: str, overrides=None, order=None, wait: bool = True, name='observer',
-                remaps=None, params_files=()):
+                remaps=None, params_files=(), compose=()):
     """
     Start a graph and an Observer; the caller stops both (see the fixtures).
 
@@ -43,7 +43,8 @@ def start_graph(log_dir: str, overrides=None, order=None, wait: bool = True, nam
     assert not running, 'another graph is still running in this domain'
     graph, observer = start_observed_graph(log_dir, overrides, order, wait,
                                            name=f'graph_test_{name}', urdf=URDF,
-                                           remaps=remaps, params_files=params_files)
+                                           remaps=remaps, params_files=params_files,
+                                           compose=compose)
     _RUNNING.append(graph)
     return graph, observer
 
@@ -53,10 +54,11 @@ def make_graph(ros, tmp_path):
     """Return a factory starting graphs with parameter overrides; all are stopped after."""
     started = []
 
-    def factory(overrides=None, order=None, wait: bool = True, remaps=None, params_files=()):
+    def factory(overrides=None, order=None, wait: bool = True, remaps=None, params_files=(),
+                compose=()):
         pair = start_graph(str(tmp_path / f'graph{len(started)}'), overrides, order, wait,
                            name=f'observer{len(started)}', remaps=remaps,
-                           params_files=params_files)
+                           params_files=params_files, compose=compose)
         started.append(pair)
         return pair
 

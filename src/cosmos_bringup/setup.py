@@ -49,6 +49,7 @@ setup(
     entry_points={
         'console_scripts': [
             'bringup = cosmos_bringup.graph:main',
+            'container = cosmos_bringup.container:main',
         ],
     },
 )

@@ -1,5 +1,5 @@
 """
-Start and stop the five-node COSMOS graph, each node its own process.
+Start and stop the five-node COSMOS graph, each node its own process (or composed).
 
 launch is not available from the PyPI wheels, so this does what a launch file would: start
 every node with `ros2 run`, wait until each is up and publishing, and stop them all (SIGINT,
@@ -17,7 +17,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, List, Optional, Sequence, Tuple
 
 NODES = (
     # (package, executable, topic that shows it is publishing)
@@ -27,6 +27,34 @@ NODES = (
     ('cosmos_nodes', 'position_servo', '/position_servo/torque'),
     ('cosmos_nodes', 'orientation_servo', '/orientation_servo/torque'),
 )
+
+
+#: --compose of scripts/bringup and scripts/demo.
+COMPOSE_HELP = ("run these nodes in one process, one executor: 'chain' (puma_sim, force_sensor "
+                "and both servos; dynamics in its own), 'all', or executables joined by "
+                'commas; may be repeated (default: one process per node)')
+
+
+def compose_groups(groups) -> Tuple[Tuple[str, ...], ...]:
+    """
+    Return checked composition groups: each a tuple of NODES' executables, none in two.
+
+    A group may be a name of cosmos_bringup.container.GROUPS ('chain', 'all') or
+    executables joined by commas ('puma_sim,force_sensor'), as --compose takes it.
+    ValueError names the unknown or repeated executable.
+    """
+    from cosmos_bringup.container import check_names, GROUPS
+    out = []
+    for group in groups or ():
+        if isinstance(group, str) and ',' in group:
+            group = [g for g in group.split(',') if g]
+        if isinstance(group, str) and group not in GROUPS:
+            raise ValueError(f'compose: {group!r} is not one of {", ".join(GROUPS)} '
+                             '(or a list of executables)')
+        out.append(tuple(GROUPS[group]) if isinstance(group, str) else tuple(group))
+    check_names([exe for members in out for exe in members], [n[1] for n in NODES],
+                'compose: {name!r} is not one of {known}', 'compose: {name!r} is in two groups')
+    return tuple(out)
 
 
 def share_dir() -> str:
@@ -80,9 +108,14 @@ def node_environment(base: Optional[Dict[str, str]] = None) -> Dict[str, str]:
 
 @dataclass
 class GraphProcess:
-    name: str
+    name: str                   # the executable; a composed process: its nodes joined by '+'
     popen: subprocess.Popen
     log_path: str
+    nodes: Tuple[str, ...] = ()  # the node executables it runs (default: (name,))
+
+    def __post_init__(self):
+        if not self.nodes:
+            self.nodes = (self.name,)
 
     def log_tail(self, lines: int = 30) -> str:
         try:
@@ -106,6 +139,10 @@ class CosmosGraph:
     as a user adds them).
     expect_dead: executables stopped on purpose (kill(), interrupt()); check_alive() ignores
     them until restart().
+    compose: groups of executables, each run as ONE process (`ros2 run cosmos_bringup
+    container <names>`: one executor, the nodes unchanged); the rest one process each. A
+    composed process is named by its nodes joined by '+' (kill(), restart() take that name),
+    and started where its first node would be.
     """
 
     params_files: Sequence[str] = ()
@@ -117,8 +154,10 @@ class CosmosGraph:
     remaps: Dict[str, Dict[str, str]] = field(default_factory=dict)
     expect_dead: set[str] = field(default_factory=set)
     extra_arguments: Dict[str, List[str]] = field(default_factory=dict)
+    compose: Sequence[Sequence[str]] = ()
 
     def __post_init__(self):
+        self.compose = compose_groups(self.compose)
         if not self.params_files:
             self.params_files = [default_params_file()]
         if self.log_dir is None:
@@ -126,20 +165,33 @@ class CosmosGraph:
         os.makedirs(self.log_dir, exist_ok=True)
 
     # ------------------------------------------------------------------ start
-    def command(self, package: str, executable: str) -> List[str]:
+    def command(self, package: str, executable: str,
+                nodes: Optional[Sequence[str]] = None) -> List[str]:
+        """
+        Return the `ros2 run` command of one process: a node, or (``nodes``) a container.
+
+        In a container a remap is given for its node only (`-r node:from:=to`).
+        """
         ros2 = shutil.which('ros2')
         if ros2 is None:
             raise RuntimeError("no 'ros2' on PATH: source install/setup.bash first")
-        cmd = [ros2, 'run', package, executable, '--ros-args']
-        for source, target in (self.remaps or {}).get(executable, {}).items():
-            cmd += ['-r', f'{source}:={target}']
+        members = list(nodes) if nodes else [executable]
+        if nodes:
+            cmd = [ros2, 'run', 'cosmos_bringup', 'container', *members, '--ros-args']
+        else:
+            cmd = [ros2, 'run', package, executable, '--ros-args']
+        for member in members:
+            for source, target in (self.remaps or {}).get(member, {}).items():
+                cmd += ['-r', f'{member}:{source}:={target}' if nodes else f'{source}:={target}']
         for path in self.params_files:
             cmd += ['--params-file', path]
         if self.overrides:
             # A YAML file after the others: node-specific entries of a params file win over
             # `-p name:=value` (seen with these wheels), so overrides go in a file too.
             cmd += ['--params-file', self._overrides_file()]
-        return cmd + list(self.extra_arguments.get(executable, ()))
+        for member in members:
+            cmd += list(self.extra_arguments.get(member, ()))
+        return cmd
 
     def _overrides_file(self) -> str:
         import yaml
@@ -153,16 +205,24 @@ class CosmosGraph:
     def start(self) -> 'CosmosGraph':
         order = list(self.order) if self.order else [n[1] for n in NODES]
         by_exe = {n[1]: n for n in NODES}
+        group_of = {exe: tuple(g) for g in self.compose for exe in g}
+        started = set()
         for exe in order:
-            package, executable, _ = by_exe[exe]
-            self.processes.append(self._spawn(package, executable))
+            group = group_of.get(exe)
+            if group is None:
+                self.processes.append(self._spawn(by_exe[exe][0], exe))
+            elif group not in started:
+                started.add(group)
+                self.processes.append(self._spawn('cosmos_bringup', '+'.join(group),
+                                                  nodes=group))
         return self
 
-    def _spawn(self, package: str, executable: str, banner: Optional[str] = None
-               ) -> GraphProcess:
+    def _spawn(self, package: str, executable: str, banner: Optional[str] = None,
+               nodes: Optional[Sequence[str]] = None) -> GraphProcess:
         """
-        Start one node in a session of its own; its log to <log_dir>/<executable>.log.
+        Start one process in a session of its own; its log to <log_dir>/<executable>.log.
 
+        nodes: the executables of a composed process (``executable``: their '+' name).
         banner: append to the log after this line (a restart), else start the log afresh.
         """
         log_path = os.path.join(self.log_dir, f'{executable}.log')
@@ -171,12 +231,12 @@ class CosmosGraph:
             if banner is not None:
                 log.write(f'\n{banner}\n')
                 log.flush()
-            popen = subprocess.Popen(self.command(package, executable), stdout=log,
+            popen = subprocess.Popen(self.command(package, executable, nodes), stdout=log,
                                      stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                      start_new_session=True, env=node_environment(self.env))
         finally:
             log.close()
-        return GraphProcess(executable, popen, log_path)
+        return GraphProcess(executable, popen, log_path, tuple(nodes or ()))
 
     def check_alive(self) -> None:
         for proc in self.processes:
@@ -197,15 +257,16 @@ class CosmosGraph:
         from cosmos_nodes.topics import CONTROL_QOS, TOPIC_TYPES
         seen = set()
         subs = []
+        running = {exe for p in self.processes for exe in p.nodes}
         for _, exe, topic in NODES:
-            if exe not in [p.name for p in self.processes]:
+            if exe not in running:
                 continue
             # raw: only the arrival matters, so nothing is deserialized (a sample the
             # message type cannot take, e.g. left by a killed process, cannot stop the wait)
             subs.append(node.create_subscription(
                 TOPIC_TYPES[topic], topic, lambda _m, t=topic: seen.add(t), CONTROL_QOS,
                 raw=True))
-        wanted = {t for _, exe, t in NODES if exe in [p.name for p in self.processes]}
+        wanted = {t for _, exe, t in NODES if exe in running}
         deadline = time.monotonic() + timeout
         try:
             while not wanted <= seen:
@@ -288,7 +349,8 @@ class CosmosGraph:
         it again.
         """
         by_exe = {n[1]: n for n in NODES}
-        package = by_exe[executable][0]
+        nodes = next((p.nodes for p in self.processes if p.name == executable), (executable,))
+        package = by_exe[executable][0] if len(nodes) == 1 else 'cosmos_bringup'
         index = None
         for i, proc in enumerate(self.processes):
             if proc.name != executable:
@@ -303,7 +365,8 @@ class CosmosGraph:
             except (ProcessLookupError, PermissionError):
                 pass
         new = self._spawn(package, executable,
-                          banner=f'--- CosmosGraph.restart({executable!r}) ---')
+                          banner=f'--- CosmosGraph.restart({executable!r}) ---',
+                          nodes=nodes if len(nodes) > 1 else None)
         if index is None:
             self.processes.append(new)
         else:
@@ -324,7 +387,7 @@ class CosmosGraph:
 
 def start_observed_graph(log_dir: str, overrides=None, order=None, wait: bool = True,
                          name: str = 'cosmos_observer', urdf: Optional[str] = None,
-                         remaps=None, params_files=()):
+                         remaps=None, params_files=(), compose=()):
     """
     Start the graph and an Observer; wait until every node publishes and coefficients flow.
 
@@ -333,13 +396,14 @@ def start_observed_graph(log_dir: str, overrides=None, order=None, wait: bool = 
     remaps: CosmosGraph.remaps; a remapped publisher's topic then needs a relay before
     `wait` can see it publish (start with wait=False, add the relay, then wait).
     params_files: more params files after config/cosmos.yaml (e.g. config/cosmos_1khz.yaml).
+    compose: CosmosGraph.compose (default: one process per node).
     The Observer's model has the rotor inertias when the simulator has them (its parameter
     rotor_inertia from these files and overrides; every node carries the same).
     """
     from cosmos_commander.observer import Observer
     graph = CosmosGraph(params_files=[default_params_file(), *params_files],
                         overrides=overrides or {}, order=order, log_dir=log_dir,
-                        remaps=remaps or {})
+                        remaps=remaps or {}, compose=compose)
     observer = None
     try:
         graph.start()
@@ -375,7 +439,13 @@ def main(argv=None) -> int:
     parser.add_argument('--log-dir', default=None, help='where each node writes its log')
     parser.add_argument('--timeout', type=float, default=60.0,
                         help='seconds to wait for every node to publish (default 60)')
+    parser.add_argument('--compose', action='append', default=[], metavar='GROUP',
+                        help=COMPOSE_HELP)
     args = parser.parse_args(argv)
+    try:
+        compose = compose_groups(args.compose)
+    except ValueError as err:
+        parser.error(str(err))
     for path in args.params_file:
         if not os.path.isfile(path):
             parser.error(f'--params-file {path!r}: no such file')
@@ -386,7 +456,8 @@ def main(argv=None) -> int:
     # starts background jobs with it ignored.
     signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, signal.default_int_handler)
-    graph = CosmosGraph(params_files=args.params_file or (), log_dir=args.log_dir)
+    graph = CosmosGraph(params_files=args.params_file or (), log_dir=args.log_dir,
+                        compose=compose)
     # Without rclpy's signal handlers: theirs chain to the Python one through pybind11,
     # which failed ('Unable to convert call argument') when Ctrl-C came during the wait.
     from rclpy.signals import SignalHandlerOptions
@@ -395,8 +466,8 @@ def main(argv=None) -> int:
     status = 0
     try:
         graph.start()
-        print(f'bringup: started {len(graph.processes)} nodes; logs in {graph.log_dir}',
-              flush=True)
+        print(f'bringup: started {sum(len(p.nodes) for p in graph.processes)} nodes in '
+              f'{len(graph.processes)} processes; logs in {graph.log_dir}', flush=True)
         graph.wait_until_publishing(node, timeout=args.timeout)
         print('bringup: every node is up and publishing; Ctrl-C stops them all', flush=True)
         while True:

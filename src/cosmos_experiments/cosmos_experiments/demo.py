@@ -1,10 +1,11 @@
 """
 scripts/demo: the paper's experiments on the simulated PUMA through the real five-node graph.
 
-    scripts/demo                      every experiment (about 15 minutes on 2 cores)
+    scripts/demo                      every experiment (about 4 minutes on 2 cores)
     scripts/demo impact sliding       only these
     scripts/demo --quick              the short versions the tests run
     scripts/demo --backend mujoco     on the PUMA with its rotor inertias (MuJoCo plant)
+    scripts/demo --compose all        the five nodes in one process (or 'chain', ...)
     scripts/demo --list               what there is
 
 Each experiment starts its own graph (fresh processes, lockstep), drives it with task
@@ -26,6 +27,7 @@ from typing import List, Optional
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from cosmos_bringup.graph import COMPOSE_HELP
     from cosmos_experiments import NAMES
     parser = argparse.ArgumentParser(
         prog='scripts/demo', description='Run the COSMOS experiments (Khatib & Burdick, '
@@ -43,6 +45,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--backend', choices=('pybullet', 'mujoco'), default='pybullet',
                         help='plant of the simulator: pybullet (default: the bare linkage) '
                         'or mujoco (the PUMA with its rotor inertias, config/cosmos_mujoco.yaml)')
+    parser.add_argument('--compose', action='append', default=[], metavar='GROUP',
+                        help=COMPOSE_HELP)
     parser.add_argument('--strict', action='store_true',
                         help='exit with status 2 when a target is missed')
     return parser
@@ -64,6 +68,11 @@ def main(argv: Optional[List[str]] = None) -> int:
     unknown = [n for n in names if n not in NAMES]
     if unknown:
         parser.error(f'unknown experiment(s) {", ".join(unknown)}; known: {", ".join(NAMES)}')
+    from cosmos_bringup.graph import compose_groups
+    try:
+        compose = compose_groups(args.compose)
+    except ValueError as err:
+        parser.error(str(err))
 
     import rclpy
     from rclpy.signals import SignalHandlerOptions
@@ -89,7 +98,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     try:
         for index, name in enumerate(names, start=1):
             result = run_experiment(load(name), out_dir, quick=args.quick, index=index,
-                                    total=len(names), log=log, backend=args.backend)
+                                    total=len(names), log=log, backend=args.backend,
+                                    compose=compose)
             results.append(result)
             report.write_summary(summary_path, report.summary(
                 results, run, time.monotonic() - started, vars(args)))

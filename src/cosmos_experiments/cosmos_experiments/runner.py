@@ -175,7 +175,7 @@ class Session:
         self.ctx.progress(f'{self.label}: starting the graph')
         self.graph, self.obs = start_observed_graph(
             log_dir, self.overrides, name=f'experiment_{self.ctx.name}',
-            params_files=self.params_files)
+            params_files=self.params_files, compose=self.ctx.compose)
         try:
             self.recorder = TopicRecorder(self.obs.node, self.ctx.bag)
             self.recorder.discover()
@@ -357,10 +357,6 @@ class Session:
     def q(self) -> np.ndarray:
         return np.asarray(self.obs.joint_states[-1].position, dtype=float)
 
-    def coefficients(self):
-        """Library coefficients at the current configuration (the graph's model, rotors too)."""
-        return self.obs.kin.compute(self.q())
-
     def gains(self, direction) -> Dict[str, float]:
         """Return the force-loop gains in force along ``direction`` (gains_in_force)."""
         from cosmos_commander.coefficients import gains_in_force
@@ -419,10 +415,17 @@ class ExperimentContext:
 
     def __init__(self, name: str, title: str, out_dir: str, quick: bool = False,
                  index: int = 1, total: int = 1, log: Callable[[str], None] = print,
-                 params_files: Sequence[str] = ()):
-        """params_files: given to every session after its own (the plant: BACKEND_FILES)."""
+                 params_files: Sequence[str] = (), compose: Sequence = ()):
+        """
+        Set up the context of one experiment.
+
+        params_files: given to every session after its own (the plant: BACKEND_FILES).
+        compose: the processes of every session's graph (CosmosGraph.compose; default one
+        process per node).
+        """
         self.name = name
         self.params_files = tuple(params_files)
+        self.compose = tuple(compose)
         self.out_dir = out_dir
         self.quick = quick
         self.index, self.total = index, total
@@ -481,17 +484,18 @@ def backend_paths(backend: str) -> Tuple[str, ...]:
 
 def run_experiment(module, out_dir: str, quick: bool = False, index: int = 1,
                    total: int = 1, log: Callable[[str], None] = print,
-                   backend: str = 'pybullet') -> Result:
+                   backend: str = 'pybullet', compose: Sequence = ()) -> Result:
     """
     Run one experiment module; return its Result (status 'error' with the traceback if it failed).
 
-    ``backend``: the simulator's plant for every session (BACKEND_FILES).
+    ``backend``: the simulator's plant for every session (BACKEND_FILES); ``compose``: its
+    processes (CosmosGraph.compose).
 
     Ctrl-C (KeyboardInterrupt) stops the experiment: its graph is stopped and its MCAP
     file closed, and the Result comes back with status 'interrupted' (the caller stops).
     """
     ctx = ExperimentContext(module.NAME, module.TITLE, out_dir, quick, index, total, log,
-                            params_files=backend_paths(backend))
+                            params_files=backend_paths(backend), compose=compose)
     ctx.progress(f'{module.TITLE}{" (quick)" if quick else ""}')
     try:
         module.run(ctx)

@@ -7,7 +7,7 @@ without an exception (ros2/demos' main()).
 
 from __future__ import annotations
 
-from typing import Callable, Optional
+from typing import Callable, Optional, Sequence
 
 from cosmos_nodes.parameters import ParameterError
 from rclpy.node import Node
@@ -91,11 +91,20 @@ def spin(executor, stop: Optional[_StopRequest] = None) -> None:
 
 
 def run_node(factory: Callable[[], Node], args=None) -> None:
+    """ros2/demos main() for one node: ``run_nodes([factory], args)``."""
+    run_nodes([factory], args)
+
+
+def run_nodes(factories: Sequence[Callable[[], Node]], args=None) -> None:
     """
     ros2/demos main(): init, spin, clean shutdown on Ctrl-C or external shutdown.
 
-    The node is spun by ``make_executor()``. A ParameterError at construction is printed as
-    one clear line and exits with status 2.
+    The nodes are built in order and spun together by one ``make_executor()`` (composition:
+    several nodes in one process, each unchanged, talking over the same topics). A
+    ParameterError at construction is printed as one clear line and exits with status 2 (the
+    nodes built before it are destroyed). The process takes the largest realtime_priority
+    any of its nodes asks for (one process, one scheduling class). On Ctrl-C every node's
+    on_shutdown() runs, in order.
     """
     import signal
     import sys
@@ -112,26 +121,34 @@ def run_node(factory: Callable[[], Node], args=None) -> None:
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    node = None
+    nodes = []
     try:
-        node = factory()
-        problem = set_realtime_priority(getattr(node, 'params', {}).get('realtime_priority', 0))
+        for factory in factories:
+            nodes.append(factory())
+        priority = max(getattr(n, 'params', {}).get('realtime_priority', 0) for n in nodes)
+        problem = set_realtime_priority(priority)
         if problem is not None:
-            node.get_logger().warning(problem)
+            nodes[0].get_logger().warning(problem)
         executor = make_executor()
-        executor.add_node(node)
+        for node in nodes:
+            executor.add_node(node)
         spin(executor, stop)
-        handler = getattr(node, 'on_shutdown', None)
-        if stop.signal is not None and handler is not None and rclpy.ok():
-            handler()
+        if stop.signal is not None:
+            for node in nodes:
+                handler = getattr(node, 'on_shutdown', None)
+                if handler is not None and rclpy.ok():
+                    handler()
     except ParameterError as err:
         print(f'error: {err}', file=sys.stderr)
+        for node in nodes:
+            node.destroy_node()
+        nodes = []
         rclpy.try_shutdown()
         sys.exit(2)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
+        for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
 

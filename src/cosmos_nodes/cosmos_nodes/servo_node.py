@@ -395,9 +395,19 @@ class ServoNode(CosmosNode):
         return clipped
 
 
+def position_servo() -> ServoNode:
+    """Return the position servo (the translation rows of eq. 17)."""
+    return ServoNode('translation')
+
+
+def orientation_servo() -> ServoNode:
+    """Return the orientation servo (the rotation rows of eq. 17)."""
+    return ServoNode('rotation')
+
+
 def main_position(args=None):
-    run_node(lambda: ServoNode('translation'), args)
+    run_node(position_servo, args)
 
 
 def main_orientation(args=None):
-    run_node(lambda: ServoNode('rotation'), args)
+    run_node(orientation_servo, args)

@@ -10,7 +10,7 @@ import math
 from conftest import R_DOWN, ROBOT, TABLE_TOP, URDF
 import numpy as np
 import pinocchio as pin
-from puma_sim.config import SimulationConfig
+from puma_sim.config import default_environment, SimulationConfig
 from puma_sim.mujoco_plant import FRICTION_IMPEDANCE, MujocoSimulation
 from puma_sim.simulation import PumaSimulation
 import pytest
@@ -321,3 +321,47 @@ def test_pybullet_refuses_rotors():
 def test_mujoco_refuses_gui():
     with pytest.raises(ValueError, match='gui = True'):
         MujocoSimulation(SimulationConfig(gui=True))
+
+
+#: Ray offsets (m) from each body's top point, in x0 and y0: inside every body's top face
+#: (the boxes are 0.3-0.4 m across, the cylinder 0.1 m wide and 0.3 m long) and clear of the
+#: home tip, 5 cm above the table's top point.
+RAY_OFFSETS = [(dx, dy) for dx in (-0.12, -0.05, 0.05, 0.12) for dy in (-0.03, 0.0, 0.03)]
+
+
+def _ray_pybullet(sim, x, y):
+    import pybullet as p
+    hit = p.rayTest([x, y, 2.0], [x, y, -1.0], physicsClientId=sim.client_id)[0]
+    return hit[0], np.array(hit[3]), np.array(hit[4])
+
+
+def _ray_mujoco(sim, x, y):
+    import mujoco
+    geom, normal = np.full(1, -1, dtype=np.int32), np.zeros(3)
+    start = np.array([x, y, 2.0])
+    mujoco.mj_kinematics(sim.model, sim.data)     # the geoms' poses (derived, no state)
+    distance = mujoco.mj_ray(sim.model, sim.data, start, np.array([0.0, 0.0, -1.0]), None,
+                             True, -1, geom, normal)
+    return int(geom[0]), start - np.array([0.0, 0.0, distance]), normal
+
+
+@pytest.mark.parametrize('name', ['table', 'incline', 'cylinder'])
+def test_environment_bodies_are_the_same_in_both_plants(make_sim, make_mujoco, name):
+    """
+    Rays down over each body hit the same surface, at the same point, with one normal.
+
+    Both plants build the bodies from the same ObjectSpec (puma_sim.config) with their
+    engine's primitives. Boxes agree to rounding; PyBullet's ray test on a cylinder is a
+    convex cast with its collision margin, good to 2e-3 m (test_environment.py).
+    """
+    sim, mj = make_sim(), make_mujoco()
+    top = default_environment()[name].top_point()
+    tol = 2e-3 if name == 'cylinder' else 1e-9
+    for dx, dy in RAY_OFFSETS:
+        x, y = top[0] + dx, top[1] + dy
+        body, point_pb, normal_pb = _ray_pybullet(sim, x, y)
+        geom, point_mj, normal_mj = _ray_mujoco(mj, x, y)
+        assert body == sim.environment_ids[name], (name, dx, dy)
+        assert geom == mj.environment_ids[name], (name, dx, dy)
+        assert point_mj == pytest.approx(point_pb, abs=tol), (name, dx, dy)
+        assert normal_mj == pytest.approx(normal_pb, abs=max(tol, 1e-9) / 0.05), (name, dx, dy)
