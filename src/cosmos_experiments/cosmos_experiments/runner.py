@@ -157,6 +157,9 @@ class Session:
         self.pace = pace
         self._pace_pub = None
         self._paced_stamp = None
+        self._pace_held: Optional[Callable[[], bool]] = None   # while true: no pace answer
+        self._acted_t = None              # sim time of the last tick run_until acted on
+        self._update_period_ns: Optional[int] = None   # the dynamics node's, learnt
         if pace:
             sim = overrides.setdefault('puma_sim', {})
             sim['contributions'] = list(sim.get('contributions', DEFAULT_CONTRIBUTIONS)) + [
@@ -184,8 +187,10 @@ class Session:
                 'overrides': json.dumps(_plain(self.overrides)),
                 'params_files': json.dumps([os.path.basename(f) for f in self.params_files]),
                 'started_wall_ns': time.time_ns()})
-            self.run_until(lambda: bool(self.obs.joint_states and self.obs.coefficients),
-                           'first joint state and coefficients')
+            # paced: until two updates, which give the dynamics node's update period
+            self.run_until(lambda: bool(self.obs.joint_states and self.obs.coefficients) and (
+                not self.pace or self._update_period_ns is not None),
+                'first joint state and coefficients')
         except BaseException:
             self._stop()
             raise
@@ -227,36 +232,76 @@ class Session:
 
         Raises TimeoutError when the simulation makes no progress for STALL_TIMEOUT_S of
         wall time, or when max_sim_s of simulated time pass first.
+
+        Paced (pace=True), this process is a lockstep participant: predicate and action see
+        every message of the newest tick k and none of a later one (_tick_complete), and
+        tick k is answered only after them, so the run returns frozen at the first tick whose
+        messages satisfy the predicate, whatever the processes' speeds.
         """
         obs, executor = self.obs, self.obs.executor
         start = self.sim_time
         last_t, last_progress = start, time.monotonic()
-        while not predicate():
+        while True:
+            complete = not self.pace or self._tick_complete()
+            if complete and predicate():
+                return
             if obs.holding and not self._resetting:
                 raise SafeHold(f'{self.label}: {what}: safe hold at sim time {obs.sim_time:.3f}'
                                f' s: {obs.hold_reason}')
+            if self.pace and complete:
+                t = obs.sim_time
+                if action is not None and t != self._acted_t:
+                    self._acted_t = t
+                    action(t)
+                self._answer_pace()
             executor.spin_once(timeout_sec=0.005)
             self._drain()
             now = time.monotonic()
             t = obs.sim_time
             if t != last_t:
                 last_t, last_progress = t, now
-                if action is not None:
+                if action is not None and not self.pace:
                     action(t)
             elif now - last_progress > STALL_TIMEOUT_S:
                 self.graph.check_alive()
                 raise TimeoutError(f'{self.label}: {what}: no simulated progress for '
                                    f'{STALL_TIMEOUT_S} s (sim time {t:.3f} s)')
-            self._answer_pace()
             if max_sim_s is not None and t - start > max_sim_s:
                 raise TimeoutError(f'{self.label}: {what}: not reached within {max_sim_s} s '
                                    'of simulated time')
             self.recorder.discover(min_interval_s=1.0)
             self.ctx.tick()
 
+    def _tick_complete(self) -> bool:
+        """
+        Return True when every message of the newest tick k is in (paced, run_until).
+
+        The joint state of k, and of each tick-stamped stream that has delivered before (the
+        true contact wrench, the sensed wrench), the sample of k; at a dynamics update tick
+        (a multiple of the update period, learnt from the first two updates) its
+        coefficients. Nothing of tick k + 1 exists before this process has answered k.
+        """
+        from cosmos_nodes.lockstep import stamp_to_ns
+        obs = self.obs
+        if not obs.joint_states:
+            return False
+        ns = stamp_to_ns(obs.joint_states[-1].header.stamp)
+        for stream in (obs.contact, obs.wrench):
+            if stream and stamp_to_ns(stream[-1].header.stamp) != ns:
+                return False
+        if self._update_period_ns is None and obs.coefficients:
+            stamps = sorted({stamp_to_ns(c.header.stamp) for c in obs.coefficients})
+            if len(stamps) >= 2:
+                self._update_period_ns = stamps[1] - stamps[0]
+        if self._update_period_ns and ns % self._update_period_ns == 0:
+            return bool(obs.coefficients) and stamp_to_ns(obs.coefficients[-1].header.stamp) == ns
+        return True
+
     def _answer_pace(self) -> None:
         """Pacing: answer the newest joint state with a zero contribution (see __init__)."""
         if not self.pace or not self.obs.joint_states:
+            return
+        if self._pace_held is not None and self._pace_held():
             return
         from cosmos_description import load_robot
         from cosmos_nodes.topics import CONTROL_QOS
@@ -325,14 +370,25 @@ class Session:
 
     # ------------------------------------------------------------------ commands
     def send(self, spec) -> int:
-        """Publish a TaskSpec; wait until accepted (ValueError: rejected); return its revision."""
+        """
+        Publish a TaskSpec; wait until accepted (ValueError: rejected); return its revision.
+
+        Paced, lockstep holds at the tick run_until left it on (every message of it in,
+        the dynamics node's update of it too) until the node has decided the
+        specification, so it is in force from the node's next update on: a tick fixed by
+        the run alone.
+        """
         self.run_until(lambda: self.obs.task_pub.get_subscription_count() > 0,
                        'dynamics subscribed to /task_spec')
         stamp = self.obs.publish_task(spec)
+        if self.pace:
+            self._pace_held = lambda: self.obs.decision(stamp) is None
         try:
             return self.obs.await_decision(stamp, self.run_until, spec)
         except ValueError as err:
             raise ValueError(f'{self.label}: {err}') from None
+        finally:
+            self._pace_held = None
 
     def publish(self, spec) -> None:
         """Publish a TaskSpec without waiting (time-varying specifications)."""

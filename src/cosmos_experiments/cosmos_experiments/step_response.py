@@ -117,7 +117,8 @@ def run(ctx) -> None:
     for run_cfg in cfg.runs:
         overrides = {'puma_sim': {'initial_q': q_start.tolist(),
                                   'joint_friction': run_cfg.stiction}}
-        with ctx.session(run_cfg.label, overrides,
+        # paced: the run is a lockstep participant, each step on a tick fixed by the run
+        with ctx.session(run_cfg.label, overrides, pace=True,
                          params_files=run_cfg.setup.paths()) as session:
             ctx.progress(f'{run_cfg.label}: approach and touch')
             tasks.touch(session, tasks.DOWN, cfg.low_n)

@@ -9,10 +9,11 @@ lockstep the simulator publishes tick k and steps only when every contribution f
 come; a node answers tick k only with inputs of tick k (the coefficients: of the last
 high-level update before k, ``coefficients_due``), so what the graph computes from its ticks
 is the same on a slow or a loaded machine (a task specification is bound to no tick: it
-takes effect at the first dynamics update after it arrives). A tick nobody answered is
-published again after resend_period_s, and every node answers a re-sent tick again with the
-same answer (``TickAnswers``): a lost sample delays a tick and changes nothing in the result
-(docs/design.md, 'Lockstep and QoS').
+takes effect at the first dynamics update after it arrives; an experiment that paces
+lockstep holds it while its specification is decided: docs/deployment.md). A tick nobody
+answered is published again after resend_period_s, and every node answers a re-sent tick
+again with the same answer (``TickAnswers``): a lost sample delays a tick and changes
+nothing in the result (docs/design.md, 'Lockstep and QoS').
 """
 
 from __future__ import annotations
