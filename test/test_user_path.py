@@ -33,7 +33,7 @@ import time
 from typing import Optional, Tuple
 
 from conftest import REPO, start_graph
-from cosmos_commander.coefficients import gains_in_force
+from cosmos_commander.coefficients import gains_in_force, lambda0_inverse, latest_at
 from cosmos_commander.metrics import bounces, step_metrics
 from cosmos_control import coupled_force_error
 from cosmos_nodes.conversions import wrench_to_array
@@ -120,9 +120,7 @@ def assert_coupled(measured, predicted) -> None:
 
 def lambda0_inv(obs, ns: int) -> np.ndarray:
     """Lambda0^-1 (R0) of the dynamics node's last update at or before ``ns``: its model."""
-    before = [c for c in obs.coefficients if stamp_to_ns(c.header.stamp) <= ns]
-    last = max(before, key=lambda c: stamp_to_ns(c.header.stamp))
-    return np.linalg.inv(np.reshape(last.lambda0, (6, 6)))
+    return lambda0_inverse(latest_at(obs.coefficients, ns))
 
 
 def test_the_nodes_are_started_as_the_readme_says_and_say_when_ready(user_graph):

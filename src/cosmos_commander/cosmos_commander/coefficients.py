@@ -14,6 +14,18 @@ from typing import Dict, Sequence
 import numpy as np
 
 
+def lambda0_inverse(coefficients) -> np.ndarray:
+    """Return Lambda0^-1 (6 x 6, R0) of a message: the dynamics node's model at its q."""
+    return np.linalg.inv(np.reshape(np.asarray(coefficients.lambda0, dtype=float), (6, 6)))
+
+
+def latest_at(messages, t_ns: int):
+    """Return the last of the coefficients ``messages`` stamped at or before t_ns (sim ns)."""
+    from cosmos_nodes.lockstep import stamp_to_ns
+    return max((m for m in messages if stamp_to_ns(m.header.stamp) <= t_ns),
+               key=lambda m: stamp_to_ns(m.header.stamp))
+
+
 def gains_in_force(coefficients, direction: Sequence[float]) -> Dict[str, float]:
     """
     Return the force-loop gains a DynamicCoefficients message carries along ``direction``.

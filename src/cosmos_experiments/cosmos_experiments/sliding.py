@@ -112,13 +112,13 @@ def designed_k_f(messages):
 
     t: s (sim time); Lambda0^-1: (N, 6, 6), the inverse of each update's Lambda0 (R0).
     """
-    from cosmos_commander.coefficients import gains_in_force
+    from cosmos_commander.coefficients import gains_in_force, lambda0_inverse
     from cosmos_nodes.lockstep import stamp_to_ns
     latest = {stamp_to_ns(m.header.stamp) * 1e-9: m for m in messages}
     times = sorted(latest)
     return (np.array(times),
             np.array([gains_in_force(latest[t], tasks.DOWN)['k_f'] for t in times]),
-            np.array([np.linalg.inv(np.reshape(latest[t].lambda0, (6, 6))) for t in times]))
+            np.array([lambda0_inverse(latest[t]) for t in times]))
 
 
 def run(ctx) -> None:

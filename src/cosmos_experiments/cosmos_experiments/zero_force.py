@@ -32,7 +32,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import List, Tuple
 
-from cosmos_commander.coefficients import gains_in_force
+from cosmos_commander.coefficients import gains_in_force, lambda0_inverse, latest_at
 from cosmos_commander.metrics import crossing_time, value_at, window
 from cosmos_commander.specs import force_spec
 from cosmos_control import effective_mass
@@ -95,13 +95,6 @@ def push_until_moving(ctx, session, cfg: Config) -> Tuple:
     return pushes, t_ramp, p_rest
 
 
-def coefficients_at(messages, t: float):
-    """Return the last /dynamics/coefficients message stamped at or before t (s)."""
-    from cosmos_nodes.lockstep import stamp_to_ns
-    before = [m for m in messages if stamp_to_ns(m.header.stamp) * 1e-9 <= t + 1e-12]
-    return max(before, key=lambda m: stamp_to_ns(m.header.stamp))
-
-
 def run(ctx) -> None:
     cfg = QUICK if ctx.quick else Config()
     ctx.result.parameters.update({'direction': DIRECTION.tolist(),
@@ -119,11 +112,10 @@ def run(ctx) -> None:
             pushes, t_ramp, p_rest = push_until_moving(ctx, session, cfg)
             # the gains and the mass of the dynamics node's last update before the push
             # (a recorded tick: the same in every run of a lockstep graph)
-            ramp_coefficients = coefficients_at(session.messages('/dynamics/coefficients'),
-                                                t_ramp)
+            ramp_coefficients = latest_at(session.messages('/dynamics/coefficients'),
+                                          int(round(t_ramp * 1e9)))
             gains = gains_in_force(ramp_coefficients, DIRECTION)
-            m_x = effective_mass(np.linalg.inv(np.reshape(ramp_coefficients.lambda0, (6, 6))),
-                                 DIRECTION)
+            m_x = effective_mass(lambda0_inverse(ramp_coefficients), DIRECTION)
             r.parameters[f'{label}_gains'] = gains
             t, q, qd = session.joint_series()
             ts, ws = session.wrench_series('/force_sensor/wrench')
