@@ -239,6 +239,30 @@ ROLE_OF = {'puma_sim': 'sim', 'force_sensor': 'sensor', 'dynamics': 'dynamics',
            'position_servo': 'position_servo', 'orientation_servo': 'orientation_servo'}
 
 
+#: The layouts the benchmark measures: one process per node (the default, the mission's
+#: distributed graph), and the container's groups (cosmos_bringup.container.GROUPS).
+LAYOUTS = ('split', 'chain', 'all')
+
+
+def layout_groups(layout: str) -> Tuple[Tuple[str, ...], ...]:
+    """Return a layout's composed groups of executables (compose_groups); split: none."""
+    from cosmos_bringup.graph import compose_groups
+    if layout not in LAYOUTS:
+        raise ValueError(f'layout {layout!r}: not one of {", ".join(LAYOUTS)}')
+    return () if layout == 'split' else compose_groups([layout])
+
+
+def processes_of(names, groups) -> List[Tuple[str, ...]]:
+    """Return the processes of a layout: each a tuple of ``names``, in the order given."""
+    group_of = {n: tuple(g) for g in groups for n in g}
+    out: List[Tuple[str, ...]] = []
+    for name in names:
+        members = group_of.get(name, (name,))
+        if members not in out:
+            out.append(members)
+    return out
+
+
 def priority_of(role: str, priority: Tuple[int, int]) -> int:
     """realtime_priority of a node or role: priority = (critical path, dynamics)."""
     return priority[1] if role == 'dynamics' else priority[0]
@@ -257,15 +281,16 @@ def graph_overrides(rate_hz: float, dynamics_hz: float, lockstep: bool,
 
 def run_graph(rate_hz: float, dynamics_hz: float, lockstep: bool, warmup: float,
               seconds: float, executor: str, log_dir: str,
-              priority: Tuple[int, int] = (0, 0)) -> dict:
-    """Start the five nodes, measure a window without observing them, stop, analyse."""
+              priority: Tuple[int, int] = (0, 0), layout: str = 'split') -> dict:
+    """Start the five nodes in ``layout``, measure a window unobserved, stop, analyse."""
     import rclpy
 
     from cosmos_bringup.graph import CosmosGraph
     timing_dir = tempfile.mkdtemp(prefix='timing_', dir=log_dir)
     env = dict(os.environ, COSMOS_EXECUTOR=executor, **{ENV_VAR: timing_dir})
     graph = CosmosGraph(overrides=graph_overrides(rate_hz, dynamics_hz, lockstep, priority),
-                        log_dir=os.path.join(log_dir, os.path.basename(timing_dir)), env=env)
+                        log_dir=os.path.join(log_dir, os.path.basename(timing_dir)), env=env,
+                        compose=layout_groups(layout))
     node = rclpy.create_node('cosmos_benchmark')
     try:
         graph.start()
@@ -279,32 +304,36 @@ def run_graph(rate_hz: float, dynamics_hz: float, lockstep: bool, warmup: float,
             node.destroy_node()
         graph.stop()
     records = load_records(timing_dir)
-    missing = sorted(set(pids) - set(records))
+    missing = sorted(set(ROLE_OF) - set(records))
     if missing:
         raise RuntimeError(f'no timing record from {missing} (logs in {graph.log_dir})')
     decimation = int(round(rate_hz / dynamics_hz))
     result = analyse(records, window, rate_hz, decimation, lockstep)
     result.update(mode='lockstep' if lockstep else 'real time', servo_rate_hz=rate_hz,
+                  layout=layout,
                   dynamics_rate_hz=dynamics_hz, executor=executor, records_dir=timing_dir)
     return result
 
 
 def run_limit(rate_hz: float, decimation: int, warmup: float, seconds: float,
-              executor: str, log_dir: str, priority: Tuple[int, int] = (0, 0)) -> dict:
-    """Run the bare rclpy ping-pong (bench_limit) in lockstep and measure it the same way."""
-    from cosmos_benchmark.bench_limit import ROLES
+              executor: str, log_dir: str, priority: Tuple[int, int] = (0, 0),
+              layout: str = 'split') -> dict:
+    """Run the bare rclpy ping-pong (bench_limit) in lockstep in ``layout``, measured alike."""
     timing_dir = tempfile.mkdtemp(prefix='limit_', dir=log_dir)
     env = dict(os.environ, COSMOS_EXECUTOR=executor, PYTHONUNBUFFERED='1',
                **{ENV_VAR: timing_dir})
     procs: List[subprocess.Popen] = []
     names = []
     try:
-        for role in ROLES:
+        for members in processes_of(list(ROLE_OF), layout_groups(layout)):
+            roles = [ROLE_OF[m] for m in members]
+            role = '+'.join(roles)
+            prio = max(priority_of(r, priority) for r in roles)
             log = open(os.path.join(timing_dir, f'{role}.log'), 'w')
             procs.append(subprocess.Popen(
-                [sys.executable, '-m', 'cosmos_benchmark.bench_limit', role, '--rate',
+                [sys.executable, '-m', 'cosmos_benchmark.bench_limit', *roles, '--rate',
                  str(rate_hz), '--decimation', str(decimation),
-                 '--realtime-priority', str(priority_of(role, priority))],
+                 '--realtime-priority', str(prio)],
                 stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env,
                 start_new_session=True))
             log.close()
@@ -324,7 +353,7 @@ def run_limit(rate_hz: float, decimation: int, warmup: float, seconds: float,
     result = analyse(records, window, rate_hz, decimation, True, sim='sim',
                      sensor='sensor', dynamics='dynamics')
     result.update(mode='lockstep', servo_rate_hz=rate_hz, executor=executor,
-                  records_dir=timing_dir)
+                  records_dir=timing_dir, layout=layout)
     return result
 
 

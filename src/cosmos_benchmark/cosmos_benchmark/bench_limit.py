@@ -18,7 +18,8 @@ Every stand-in answers from inside its subscription callbacks, spun by the execu
 graph nodes use (cosmos_nodes.runtime.make_executor and spin), so the ticks per second it
 reaches is what rclpy and the middleware themselves allow on this machine.
 
-Run one role: ``python -m cosmos_benchmark.bench_limit ROLE --rate HZ --decimation N``.
+Run one role, or several in one process (a composed layout):
+``python -m cosmos_benchmark.bench_limit ROLE [ROLE ...] --rate HZ --decimation N``.
 """
 
 from __future__ import annotations
@@ -266,9 +267,11 @@ class LimitNode(Node):
 
 
 def main(argv=None) -> int:
-    """Run one stand-in until SIGINT."""
+    """Run stand-ins until SIGINT: one role, or several in one process (a composed layout)."""
     parser = argparse.ArgumentParser(prog='bench_limit', description=__doc__.split('\n\n')[0])
-    parser.add_argument('role', choices=ROLES)
+    parser.add_argument('roles', nargs='+', choices=ROLES, metavar='ROLE',
+                        help=f'one or more of {", ".join(ROLES)}: several are spun by one '
+                        'executor in one process, as the container composes the nodes')
     parser.add_argument('--rate', type=float, default=1000.0, help='tick rate, Hz')
     parser.add_argument('--decimation', type=int, default=2,
                         help='ticks per coefficient message')
@@ -279,20 +282,25 @@ def main(argv=None) -> int:
     args, ros_args = parser.parse_known_args(argv)
     if not 0 <= args.realtime_priority <= 98:
         parser.error(f'--realtime-priority = {args.realtime_priority}: must be in [0, 98]')
+    if len(set(args.roles)) != len(args.roles):
+        parser.error(f'roles {args.roles}: each at most once')
     rclpy.init(args=[sys.argv[0]] + ros_args)
-    node = None
+    nodes = []
     try:
-        node = LimitNode(args.role, args.rate, args.decimation, args.resend)
+        # The simulator last: it publishes its first tick when it is built.
+        for role in sorted(args.roles, key=lambda r: r == 'sim'):
+            nodes.append(LimitNode(role, args.rate, args.decimation, args.resend))
         problem = set_realtime_priority(args.realtime_priority)
         if problem is not None:
-            node.get_logger().warning(problem)
+            nodes[0].get_logger().warning(problem)
         executor = make_executor()
-        executor.add_node(node)
+        for node in nodes:
+            executor.add_node(node)
         spin(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
+        for node in nodes:
             if node.timing is not None:
                 node.timing.save()
             node.destroy_node()

@@ -6,14 +6,19 @@ Prints one table (Markdown) and writes every number as JSON to
 that they share the machine's state (machines here are shared and noisy; read ratios):
 
 1. library: coefficients and one servo tick, library against a straightforward reference
-   (bench_library), on the PUMA 560 and a 7-dof Panda.
-2. limit: the bare rclpy ping-pong with the graph's hops, messages and QoS (bench_limit),
-   lockstep: the most ticks per second rclpy allows here.
-3. graph, lockstep: the five COSMOS processes, ticks per second and CPU per node, as a
-   fraction of the limit.
-4. graph, real time at each of --realtime-rates (default 1 kHz, the target, and COSMOS's
-   200 Hz; dynamics at half): rates, jitter, missed cycles, sensor-to-torque latency, CPU
-   per node (bench_graph's definitions).
+   (bench_library), on the PUMA 560 and a 7-dof Panda; the PUMA's coefficients state the
+   host's speed (it varies up to 5x between hours here).
+2. compute: each node's own work per lockstep tick, the five in one process with no
+   middleware (bench_compute), and from it the compute limit of each layout.
+3. for each layout (--layouts: split, one process per node; chain, the simulator, force
+   sensor and both servos composed, the dynamics node apart; all, the five composed), in
+   turn, --repeat times: the bare rclpy ping-pong of that layout (bench_limit, the graph's
+   hops, messages and QoS, nothing computed: what rclpy and the middleware allow) and the
+   graph in lockstep, ticks per second, against each other and against the compute limit;
+   the chain composed against split, pair by pair.
+4. the graph in real time at each of --realtime-rates (default 1 kHz, the target, and
+   COSMOS's 200 Hz; dynamics at half), in each layout: rates, jitter, missed cycles,
+   sensor-to-torque latency, CPU per process (bench_graph's definitions).
 5. optional (--profile): the lockstep graph under py-spy, where each node spends its time.
 
 Every graph and limit run starts its processes afresh and stops them all; nothing observes
@@ -37,6 +42,8 @@ from typing import List, Optional
 TARGETS = {
     'lockstep_ticks_per_s': 1000.0,
     'lockstep_fraction_of_limit': 0.7,
+    'chain_over_split': 2.0,
+    'wall_over_compute_limit': 1.3,
     'servo_rate_hz': 1000.0,
     'dynamics_rate_hz': 500.0,
     'jitter_p99_ms': 0.25,
@@ -60,29 +67,129 @@ def _cpu_per_tick(run: dict) -> float:
     return 10.0 * run['cpu_total_pct'] / max(run['sim_ticks_per_s'], 1e-9)
 
 
+#: Short names of the nodes and stand-ins in the table.
+_SHORT = {'puma_sim': 'sim', 'force_sensor': 'sensor', 'dynamics': 'dyn',
+          'position_servo': 'pos', 'orientation_servo': 'ori', 'sim': 'sim', 'sensor': 'sensor'}
+
+
 def _cpu(run: dict) -> str:
-    short = {'puma_sim': 'sim', 'force_sensor': 'sensor', 'dynamics': 'dyn',
-             'position_servo': 'pos', 'orientation_servo': 'ori', 'sim': 'sim',
-             'sensor': 'sensor'}
-    return ', '.join(f'{short.get(n, n)} {s["cpu_pct"]:.0f}' for n, s in run['nodes'].items()
-                     if 'cpu_pct' in s)
+    """CPU of each process, % of a core; a composed one named by its nodes joined by '+'."""
+    return ', '.join(f'{"+".join(_SHORT.get(m, m) for m in n.split("+"))} {s["cpu_pct"]:.0f}'
+                     for n, s in run['nodes'].items() if 'cpu_pct' in s)
 
 
-def paired_fractions(limit_runs: List[dict], lockstep_runs: List[dict]) -> Optional[dict]:
+def paired_ratios(first_runs: List[dict], second_runs: List[dict]) -> Optional[dict]:
     """
-    Return the graph's lockstep rate over the limit's for each pair of neighbouring runs.
+    Return second's lockstep rate over first's for each pair of neighbouring runs.
 
-    Run i of the limit and run i of the graph follow each other and share the machine's
-    state, which changes between pairs by more than the code's effect (the limit made 710 to
-    1667 ticks/s in one hour): a pair's ratio is steadier than best over best. None without
-    a pair.
+    Run i of both follow each other and share the machine's state, which changes between
+    pairs by more than the code's effect (the limit made 710 to 1667 ticks/s in one hour):
+    a pair's ratio is steadier than best over best. None without a pair.
     """
-    each = [g['sim_ticks_per_s'] / lim['sim_ticks_per_s']
-            for lim, g in zip(limit_runs, lockstep_runs) if lim['sim_ticks_per_s'] > 0]
+    each = [b['sim_ticks_per_s'] / a['sim_ticks_per_s']
+            for a, b in zip(first_runs, second_runs) if a['sim_ticks_per_s'] > 0]
     if not each:
         return None
     return {'each': [round(f, 3) for f in each], 'median': round(statistics.median(each), 3),
             'min': round(min(each), 3), 'max': round(max(each), 3)}
+
+
+def paired_fractions(limit_runs: List[dict], lockstep_runs: List[dict]) -> Optional[dict]:
+    """Return the graph's lockstep rate over the bare limit's, pair by pair (paired_ratios)."""
+    return paired_ratios(limit_runs, lockstep_runs)
+
+
+def _lockstep_rows(rows: List[List[str]], where: str, lay: dict,
+                   compute_us: Optional[float], main: bool) -> None:
+    """Rows of one layout's lockstep runs against its bare limit (and its compute limit)."""
+    lock, limit = lay.get('lockstep'), lay.get('limit')
+    if not lock and not limit:
+        return
+    graph_rate = lock['sim_ticks_per_s'] if lock else None
+    limit_rate = limit['sim_ticks_per_s'] if limit else None
+    fraction = graph_rate / limit_rate if lock and limit else None
+    runs = len(lay.get('lockstep_runs', []))
+    best = f', best of {runs}; ratio: median of the pairs' if runs > 1 else ''
+    paired = lay.get('lockstep_fraction_paired')
+    if paired:
+        fraction = paired['median']     # the pairs' median: see paired_ratios
+    rows.append([where, f'ticks per wall second (graph vs bare rclpy{best})',
+                 _fmt(graph_rate, 0), f'{_fmt(limit_rate, 0)} (limit)', _fmt(fraction),
+                 '>= 1000; >= 0.7 of limit' if main else '',
+                 _met(graph_rate >= TARGETS['lockstep_ticks_per_s']
+                      and fraction >= TARGETS['lockstep_fraction_of_limit'])
+                 if fraction and main else ''])
+    if paired and runs > 1:
+        rows.append([where, 'graph / limit in each pair of runs (median; min - max)',
+                     ', '.join(_fmt(f) for f in paired['each']), '',
+                     f'{_fmt(paired["median"])}; {_fmt(paired["min"])} - '
+                     f'{_fmt(paired["max"])}', '', ''])
+    if lock and compute_us:
+        wall_us = 1e6 / max(graph_rate, 1e-9)
+        ratio = wall_us / compute_us
+        chain = where.endswith('chain composed')
+        rows.append([where, 'wall time per tick vs compute limit, us', _fmt(wall_us, 0),
+                     f'{_fmt(compute_us, 0)} (compute limit)', _fmt(ratio),
+                     f'<= {TARGETS["wall_over_compute_limit"]:g}x' if chain else '',
+                     _met(ratio <= TARGETS['wall_over_compute_limit']) if chain else ''])
+    rows.append([where, 'CPU per tick, ms (all processes)',
+                 _fmt(_cpu_per_tick(lock)) if lock else 'n/a',
+                 f'{_fmt(_cpu_per_tick(limit))} (limit)' if limit else '',
+                 _fmt(_cpu_per_tick(lock) / _cpu_per_tick(limit)) if lock and limit
+                 else '', '', ''])
+    if lock and main:
+        lat = lock['sensor_to_torque_both_ms']
+        rows.append([where, 'sensor-to-torque p50 / p99, ms', f'{_fmt(lat["p50"])} / '
+                     f'{_fmt(lat["p99"])}', '', '', '', ''])
+        rows.append([where, 'CPU per process, %', _cpu(lock),
+                     f'{_cpu(limit)} (limit)' if limit else '', '', '', ''])
+        rows.append([where, 'machine busy (of it steal), % of 200',
+                     f'{_fmt(lock["machine_busy_pct"], 0)} '
+                     f'({_fmt(lock.get("steal_pct"), 0)})',
+                     f'{_fmt(limit["machine_busy_pct"], 0)} '
+                     f'({_fmt(limit.get("steal_pct"), 0)}) (limit)' if limit else '',
+                     '', '', ''])
+
+
+def _realtime_rows(rows: List[List[str]], rt: dict, compute_us: Optional[float]) -> None:
+    """Rows of one real-time run: rates, jitter, missed ticks, latency, CPU."""
+    rate = rt['servo_rate_hz']
+    where = f'real time {rate:g} Hz, {LAYOUT_LABEL[rt.get("layout", "split")]}'
+    if compute_us:
+        period_us = 1e6 / rate
+        room = compute_us < period_us
+        rows.append([where, 'compute limit vs the period, us', _fmt(compute_us, 0),
+                     f'{_fmt(period_us, 0)} (period)', _fmt(compute_us / period_us),
+                     '', 'room' if room else 'NO ROOM: the targets cannot be met here'])
+    for node in ('position_servo', 'orientation_servo', 'dynamics', 'force_sensor',
+                 'puma_sim'):
+        s = rt['nodes'].get(node, {})
+        jitter = (s.get('jitter_ms') or {}).get('p99')
+        missed = s.get('missed_pct')
+        nominal = rate / 2 if node == 'dynamics' else rate
+        ok = None
+        if node in ('position_servo', 'orientation_servo', 'dynamics'):
+            ok = (s.get('rate_hz', 0.0) >= 0.995 * nominal and jitter is not None
+                  and jitter <= TARGETS['jitter_p99_ms']
+                  and (missed or 0.0) < TARGETS['missed_pct'])
+        target = (f'{nominal:g} Hz; <= 0.25 ms; < 0.1 %' if ok is not None else '')
+        rows.append([where, f'{node}: rate Hz; jitter p99 ms; missed %',
+                     f'{_fmt(s.get("rate_hz"), 1)}; {_fmt(jitter, 3)}; '
+                     f'{_fmt(missed, 3)}', '', '', target, _met(ok)])
+    lat = rt['sensor_to_torque_both_ms']
+    ok = lat['p99'] is not None and lat['p99'] <= TARGETS['latency_p99_ms']
+    rows.append([where, 'sensor-to-torque p50 / p99 / max, ms',
+                 f'{_fmt(lat["p50"], 3)} / {_fmt(lat["p99"], 3)} / {_fmt(lat["max"], 3)}',
+                 '', '', 'p99 <= 1 ms', _met(ok)])
+    rows.append([where, 'CPU per process, %', _cpu(rt), '', '', '', ''])
+    rows.append([where, 'CPU per tick, ms; machine busy (of it steal), % of 200',
+                 f'{_fmt(10.0 * rt["cpu_total_pct"] / rate)}; '
+                 f'{_fmt(rt["machine_busy_pct"], 0)} ({_fmt(rt.get("steal_pct"), 0)})',
+                 '', '', '', ''])
+
+
+#: How the table names a layout (bench_graph.LAYOUTS).
+LAYOUT_LABEL = {'split': 'split', 'chain': 'chain composed', 'all': 'all composed'}
 
 
 def table(results: dict) -> str:
@@ -101,80 +208,45 @@ def table(results: dict) -> str:
                          '', ''])
         if lib.get('note'):
             rows.append(['library', lib['note'], '', '', '', '', ''])
-    for suffix, label in (('', ''), ('_single', ', SingleThreadedExecutor'),
-                          ('_events', ', EventsExecutor')):
-        lock, limit = results.get('lockstep' + suffix), results.get('limit' + suffix)
-        if not lock and not limit:
-            continue
-        graph_rate = lock['sim_ticks_per_s'] if lock else None
-        limit_rate = limit['sim_ticks_per_s'] if limit else None
-        fraction = graph_rate / limit_rate if lock and limit else None
-        runs = len(results.get('lockstep_runs', [])) if not suffix else 1
-        best = f', best of {runs}; ratio: median of the pairs' if runs > 1 else ''
-        paired = results.get('lockstep_fraction_paired') if not suffix else None
-        if paired:
-            fraction = paired['median']     # the pairs' median: see paired_fractions
-        rows.append([f'lockstep{label}', f'ticks per wall second (graph vs bare rclpy{best})',
-                     _fmt(graph_rate, 0), f'{_fmt(limit_rate, 0)} (limit)',
-                     _fmt(fraction), '>= 1000; >= 0.7 of limit' if not suffix else '',
-                     _met(graph_rate >= 1000 and fraction >= 0.7) if fraction and not suffix
-                     else ''])
-        if paired:
-            rows.append(['lockstep', 'graph / limit in each pair of runs (median; min - max)',
-                         ', '.join(_fmt(f) for f in paired['each']), '',
-                         f'{_fmt(paired["median"])}; {_fmt(paired["min"])} - '
-                         f'{_fmt(paired["max"])}', '', ''])
-        rows.append([f'lockstep{label}', 'CPU per tick, ms (all processes)',
-                     _fmt(_cpu_per_tick(lock)) if lock else 'n/a',
-                     f'{_fmt(_cpu_per_tick(limit))} (limit)' if limit else '',
-                     _fmt(_cpu_per_tick(lock) / _cpu_per_tick(limit)) if lock and limit
-                     else '', '', ''])
-        if lock and not suffix:
-            lat = lock['sensor_to_torque_both_ms']
-            rows.append(['lockstep', 'sensor-to-torque p50 / p99, ms', f'{_fmt(lat["p50"])} / '
-                         f'{_fmt(lat["p99"])}', '', '', '', ''])
-            rows.append(['lockstep', 'CPU per node, %', _cpu(lock),
-                         f'{_cpu(limit)} (limit)' if limit else '', '', '', ''])
-            rows.append(['lockstep', 'machine busy (of it steal), % of 200',
-                         f'{_fmt(lock["machine_busy_pct"], 0)} '
-                         f'({_fmt(lock.get("steal_pct"), 0)})',
-                         f'{_fmt(limit["machine_busy_pct"], 0)} '
-                         f'({_fmt(limit.get("steal_pct"), 0)}) (limit)' if limit else '',
-                         '', '', ''])
-    for rt in results.get('realtime', []):
-        rate = rt['servo_rate_hz']
-        where = f'real time {rate:g} Hz'
-        for node in ('position_servo', 'orientation_servo', 'dynamics', 'force_sensor',
-                     'puma_sim'):
-            s = rt['nodes'].get(node, {})
-            jitter = (s.get('jitter_ms') or {}).get('p99')
-            missed = s.get('missed_pct')
-            nominal = rate / 2 if node == 'dynamics' else rate
-            ok = None
-            if node in ('position_servo', 'orientation_servo', 'dynamics'):
-                ok = (s.get('rate_hz', 0.0) >= 0.995 * nominal and jitter is not None
-                      and jitter <= TARGETS['jitter_p99_ms']
-                      and (missed or 0.0) < TARGETS['missed_pct'])
-            target = (f'{nominal:g} Hz; <= 0.25 ms; < 0.1 %' if ok is not None else '')
-            rows.append([where, f'{node}: rate Hz; jitter p99 ms; missed %',
-                         f'{_fmt(s.get("rate_hz"), 1)}; {_fmt(jitter, 3)}; '
-                         f'{_fmt(missed, 3)}', '', '', target, _met(ok)])
-        lat = rt['sensor_to_torque_both_ms']
-        ok = lat['p99'] is not None and lat['p99'] <= TARGETS['latency_p99_ms']
-        rows.append([where, 'sensor-to-torque p50 / p99 / max, ms',
-                     f'{_fmt(lat["p50"], 3)} / {_fmt(lat["p99"], 3)} / {_fmt(lat["max"], 3)}',
-                     '', '', 'p99 <= 1 ms', _met(ok)])
-        rows.append([where, 'CPU per node, %', _cpu(rt), '', '', '', ''])
-        rows.append([where, 'CPU per tick, ms; machine busy (of it steal), % of 200',
-                     f'{_fmt(10.0 * rt["cpu_total_pct"] / rate)}; '
-                     f'{_fmt(rt["machine_busy_pct"], 0)} ({_fmt(rt.get("steal_pct"), 0)})',
+    compute = results.get('compute')
+    limits = (compute or {}).get('limit_us', {})
+    if compute:
+        work = compute['work_us']
+        rows.append(['compute (one process, no middleware)', 'work per tick, us',
+                     ', '.join(f'{_SHORT.get(n, n)} {v:.0f}' for n, v in work.items()),
                      '', '', '', ''])
+        rows.append(['compute (one process, no middleware)',
+                     "rclpy's message conversion per tick, us", _fmt(compute['transport_us'], 0),
+                     '', '', '', ''])
+        for layout, us in limits.items():
+            rows.append([f'compute limit, {LAYOUT_LABEL[layout]}',
+                         'work on the critical path per tick, us (ticks/s)',
+                         f'{_fmt(us, 0)} ({_fmt(1e6 / us, 0)})', '', '', '', ''])
+    layouts = results.get('layouts', {})
+    for layout, lay in layouts.items():
+        _lockstep_rows(rows, f'lockstep, {LAYOUT_LABEL[layout]}', lay, limits.get(layout),
+                       True)
+    speedup = results.get('chain_over_split')
+    if speedup:
+        ok = speedup['median'] >= TARGETS['chain_over_split']
+        rows.append(['lockstep, chain composed / split', 'ticks per second, each pair of runs',
+                     ', '.join(_fmt(f) for f in speedup['each']), '',
+                     f'{_fmt(speedup["median"])} (median)',
+                     f'>= {TARGETS["chain_over_split"]:g}x', _met(ok)])
+    for executor, lay in results.get('other_executor', {}).items():
+        _lockstep_rows(rows, f'lockstep, split, {executor} executor', lay, None, False)
+    for rt in results.get('realtime', []):
+        _realtime_rows(rows, rt, limits.get(rt.get('layout', 'split')))
     prio = results.get('realtime_priority') or {}
-    if any(k in results for k in ('lockstep', 'limit', 'realtime')):
+    if layouts or results.get('realtime'):
         fifo = prio.get('critical_path') or prio.get('dynamics')
         rows.insert(0, ['graph and limit', 'scheduling (realtime_priority)',
                         f'SCHED_FIFO {prio["critical_path"]}, dynamics {prio["dynamics"]}'
                         if fifo else 'normal (0)', '', '', '', ''])
+    if lib:
+        puma = lib['arms'][0]['coefficients']['library_us']
+        rows.insert(0, ['host', "speed: the library's PUMA coefficients, us (fast host about "
+                        '85, slow up to 470)', _fmt(puma, 1), '', '', '', ''])
     header = ['what', 'quantity', 'measured', 'reference', 'ratio', 'target', 'met']
     lines = ['| ' + ' | '.join(header) + ' |', '|' + '---|' * len(header)]
     lines += ['| ' + ' | '.join(r) + ' |' for r in rows]
@@ -211,8 +283,13 @@ def main(argv=None) -> int:
                         help='also run the lockstep graph under py-spy and print where each '
                         'node spends its time (needs py-spy; not timed)')
     parser.add_argument('--skip', action='append', default=[],
-                        choices=('library', 'limit', 'lockstep', 'realtime'),
+                        choices=('library', 'compute', 'limit', 'lockstep', 'realtime'),
                         help='leave a section out (may be repeated)')
+    parser.add_argument('--layouts', nargs='+', default=['split', 'chain', 'all'],
+                        choices=('split', 'chain', 'all'),
+                        help='process layouts to measure: split (one process per node), chain '
+                        '(simulator, force sensor and servos composed, dynamics apart), all '
+                        '(the five composed); default all three')
     parser.add_argument('--realtime-priority', type=int, default=0,
                         help='SCHED_FIFO priority of the processes of the graph and of the '
                         'limit (their realtime_priority parameter; 0: normal scheduling, the '
@@ -236,7 +313,7 @@ def main(argv=None) -> int:
 
     import rclpy
 
-    from cosmos_benchmark import bench_graph, bench_library
+    from cosmos_benchmark import bench_compute, bench_graph, bench_library
     from cosmos_description import load_robot
     started = time.monotonic()
     stamp = datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
@@ -270,36 +347,59 @@ def main(argv=None) -> int:
     try:
         window = {'warmup': args.warmup, 'seconds': args.seconds, 'log_dir': log_dir,
                   'priority': (args.realtime_priority, args.dynamics_priority)}
-        # Alternating limit and graph runs; the best of each is the least disturbed one.
+        if 'compute' not in args.skip:
+            quiet()
+            say('compute: the five nodes in one process, delivery without middleware')
+            results['compute'] = bench_compute.measure(args.rate, args.rate / decimation,
+                                                       log_dir)
+            results['compute']['limit_us'] = {
+                layout: round(bench_compute.compute_limit_us(
+                    results['compute']['work_us'], bench_graph.layout_groups(layout)), 1)
+                for layout in args.layouts}
+        # Each attempt runs every layout's limit and graph in turn; the best of each is the
+        # least disturbed one, ratios are taken within an attempt.
+        layouts = results['layouts'] = {layout: {} for layout in args.layouts}
         for attempt in range(args.repeat):
+            for layout in args.layouts:
+                lay = layouts[layout]
+                if 'limit' not in args.skip:
+                    quiet()
+                    say(f'limit: bare rclpy ping-pong, {layout}, {args.executor} executor '
+                        f'({attempt + 1}/{args.repeat})')
+                    lay.setdefault('limit_runs', []).append(bench_graph.run_limit(
+                        args.rate, decimation, executor=args.executor, layout=layout,
+                        **window))
+                if 'lockstep' not in args.skip:
+                    quiet()
+                    say(f'graph, lockstep, {layout}, {args.executor} executor '
+                        f'({attempt + 1}/{args.repeat})')
+                    lay.setdefault('lockstep_runs', []).append(bench_graph.run_graph(
+                        args.rate, args.rate / decimation, True, executor=args.executor,
+                        layout=layout, **window))
+        for lay in layouts.values():
+            for key in ('limit', 'lockstep'):
+                if f'{key}_runs' in lay:
+                    lay[key] = max(lay[f'{key}_runs'], key=lambda r: r['sim_ticks_per_s'])
+            paired = paired_fractions(lay.get('limit_runs', []), lay.get('lockstep_runs', []))
+            if paired:
+                lay['lockstep_fraction_paired'] = paired
+        if 'split' in layouts and 'chain' in layouts:
+            speedup = paired_ratios(layouts['split'].get('lockstep_runs', []),
+                                    layouts['chain'].get('lockstep_runs', []))
+            if speedup:
+                results['chain_over_split'] = speedup
+        if args.compare_executors:
+            lay = results.setdefault('other_executor', {}).setdefault(other, {})
             if 'limit' not in args.skip:
                 quiet()
-                say(f'limit: bare rclpy ping-pong, {args.executor} executor '
-                    f'({attempt + 1}/{args.repeat})')
-                results.setdefault('limit_runs', []).append(bench_graph.run_limit(
-                    args.rate, decimation, executor=args.executor, **window))
+                say(f'limit: bare rclpy ping-pong, split, {other} executor')
+                lay['limit'] = bench_graph.run_limit(args.rate, decimation, executor=other,
+                                                     **window)
             if 'lockstep' not in args.skip:
                 quiet()
-                say(f'graph, lockstep, {args.executor} executor ({attempt + 1}/{args.repeat})')
-                results.setdefault('lockstep_runs', []).append(bench_graph.run_graph(
-                    args.rate, args.rate / decimation, True, executor=args.executor, **window))
-        for key in ('limit', 'lockstep'):
-            if f'{key}_runs' in results:
-                results[key] = max(results[f'{key}_runs'], key=lambda r: r['sim_ticks_per_s'])
-        paired = paired_fractions(results.get('limit_runs', []),
-                                  results.get('lockstep_runs', []))
-        if paired:
-            results['lockstep_fraction_paired'] = paired
-        if args.compare_executors and 'limit' not in args.skip:
-            quiet()
-            say(f'limit: bare rclpy ping-pong, {other} executor')
-            results[f'limit_{other}'] = bench_graph.run_limit(
-                args.rate, decimation, executor=other, **window)
-        if args.compare_executors and 'lockstep' not in args.skip:
-            quiet()
-            say(f'graph, lockstep, {other} executor')
-            results[f'lockstep_{other}'] = bench_graph.run_graph(
-                args.rate, args.rate / decimation, True, executor=other, **window)
+                say(f'graph, lockstep, split, {other} executor')
+                lay['lockstep'] = bench_graph.run_graph(
+                    args.rate, args.rate / decimation, True, executor=other, **window)
         if args.profile:
             from cosmos_benchmark import bench_profile
             quiet()
@@ -308,11 +408,13 @@ def main(argv=None) -> int:
                 args.rate, args.rate / decimation, executor=args.executor, **window)
         if 'realtime' not in args.skip:
             results['realtime'] = []
-            for rate in args.realtime_rates:
-                quiet()
-                say(f'graph, real time at {rate:g} Hz, {args.executor} executor')
-                results['realtime'].append(bench_graph.run_graph(
-                    rate, rate / decimation, False, executor=args.executor, **window))
+            for layout in args.layouts:
+                for rate in args.realtime_rates:
+                    quiet()
+                    say(f'graph, real time at {rate:g} Hz, {layout}, {args.executor} executor')
+                    results['realtime'].append(bench_graph.run_graph(
+                        rate, rate / decimation, False, executor=args.executor, layout=layout,
+                        **window))
     finally:
         rclpy.try_shutdown()
     with open('/proc/loadavg') as f:

@@ -183,15 +183,21 @@ class CosmosGraph:
         for member in members:
             for source, target in (self.remaps or {}).get(member, {}).items():
                 cmd += ['-r', f'{member}:{source}:={target}' if nodes else f'{source}:={target}']
-        for path in self.params_files:
-            cmd += ['--params-file', path]
-        if self.overrides:
-            # A YAML file after the others: node-specific entries of a params file win over
-            # `-p name:=value` (seen with these wheels), so overrides go in a file too.
-            cmd += ['--params-file', self._overrides_file()]
+        cmd += self.parameter_arguments()
         for member in members:
             cmd += list(self.extra_arguments.get(member, ()))
         return cmd
+
+    def parameter_arguments(self) -> List[str]:
+        """Return the ROS arguments that give every node its parameters: the params files."""
+        args = []
+        for path in self.params_files:
+            args += ['--params-file', path]
+        if self.overrides:
+            # A YAML file after the others: node-specific entries of a params file win over
+            # `-p name:=value` (seen with these wheels), so overrides go in a file too.
+            args += ['--params-file', self._overrides_file()]
+        return args
 
     def _overrides_file(self) -> str:
         import yaml

@@ -6,6 +6,8 @@ scripts/demo: the paper's experiments on the simulated PUMA through the real fiv
     scripts/demo --quick              the short versions the tests run
     scripts/demo --backend mujoco     on the PUMA with its rotor inertias (MuJoCo plant)
     scripts/demo --compose all        the five nodes in one process (or 'chain', ...)
+    scripts/demo --realtime           step response and sliding at 1 kHz in real time,
+                                      the chain composed (what a real robot would see)
     scripts/demo --list               what there is
 
 Each experiment starts its own graph (fresh processes, lockstep), drives it with task
@@ -47,6 +49,10 @@ def build_parser() -> argparse.ArgumentParser:
                         'or mujoco (the PUMA with its rotor inertias, config/cosmos_mujoco.yaml)')
     parser.add_argument('--compose', action='append', default=[], metavar='GROUP',
                         help=COMPOSE_HELP)
+    parser.add_argument('--realtime', action='store_true',
+                        help='the experiments that have a real-time run (default: '
+                        'step_response and sliding) at 1000 Hz with the graph in real time '
+                        '(lockstep off), composed as --compose says (default: chain)')
     parser.add_argument('--strict', action='store_true',
                         help='exit with status 2 when a target is missed')
     return parser
@@ -64,10 +70,19 @@ def main(argv: Optional[List[str]] = None) -> int:
         for name in NAMES:
             print(f'{name:16s} {load(name).TITLE}')
         return 0
-    names = args.names or list(NAMES)
-    unknown = [n for n in names if n not in NAMES]
+    unknown = [n for n in args.names if n not in NAMES]
     if unknown:
         parser.error(f'unknown experiment(s) {", ".join(unknown)}; known: {", ".join(NAMES)}')
+    realtime = [n for n in NAMES if getattr(load(n), 'REALTIME', False)]
+    if args.realtime:
+        other = [n for n in args.names if n not in realtime]
+        if other:
+            parser.error(f'--realtime: {", ".join(other)} has no real-time run; those that '
+                         f'have: {", ".join(realtime)}')
+        names = args.names or realtime
+        args.compose = args.compose or ['chain']
+    else:
+        names = args.names or list(NAMES)
     from cosmos_bringup.graph import compose_groups
     try:
         compose = compose_groups(args.compose)
@@ -99,7 +114,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         for index, name in enumerate(names, start=1):
             result = run_experiment(load(name), out_dir, quick=args.quick, index=index,
                                     total=len(names), log=log, backend=args.backend,
-                                    compose=compose)
+                                    compose=compose, realtime=args.realtime)
             results.append(result)
             report.write_summary(summary_path, report.summary(
                 results, run, time.monotonic() - started, vars(args)))

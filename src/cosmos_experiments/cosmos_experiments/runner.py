@@ -425,6 +425,22 @@ class Session:
             self.flush()
         return self.recorder.messages(topic)
 
+    def late_ticks_pct(self) -> Optional[float]:
+        """
+        Return the share of real-time ticks stepped with a servo's torque of an earlier tick.
+
+        From the simulator's last count on /diagnostics (once a simulated second,
+        puma_sim_node.realtime_counts), the later of the servos; None in lockstep or
+        before the first count.
+        """
+        for status in reversed(self.obs.diagnostics):
+            values = {kv.key: kv.value for kv in status.values}
+            if status.name == 'puma_sim' and 'realtime_ticks' in values:
+                ticks = int(values['realtime_ticks'])
+                late = [int(v) for k, v in values.items() if k.startswith('late_ticks ')]
+                return 100.0 * max(late) / ticks if ticks and late else None
+        return None
+
     def revision_times(self) -> Dict[int, float]:
         """Revision -> simulated time (s) of the first coefficients carrying it."""
         from cosmos_nodes.lockstep import stamp_to_ns
@@ -471,17 +487,21 @@ class ExperimentContext:
 
     def __init__(self, name: str, title: str, out_dir: str, quick: bool = False,
                  index: int = 1, total: int = 1, log: Callable[[str], None] = print,
-                 params_files: Sequence[str] = (), compose: Sequence = ()):
+                 params_files: Sequence[str] = (), compose: Sequence = (),
+                 realtime: bool = False):
         """
         Set up the context of one experiment.
 
         params_files: given to every session after its own (the plant: BACKEND_FILES).
         compose: the processes of every session's graph (CosmosGraph.compose; default one
-        process per node).
+        process per node). realtime: every session's graph runs in real time (lockstep
+        false: the simulator steps on its period timer whether or not the torques came), and
+        no session is paced (pacing is a lockstep contribution).
         """
         self.name = name
         self.params_files = tuple(params_files)
         self.compose = tuple(compose)
+        self.realtime = bool(realtime)
         self.out_dir = out_dir
         self.quick = quick
         self.index, self.total = index, total
@@ -503,7 +523,19 @@ class ExperimentContext:
 
     def session(self, label: str, overrides: Optional[Dict[str, Dict[str, Any]]] = None,
                 pace: bool = False, params_files: Sequence[str] = ()) -> Session:
+        """Return a Session of this experiment (in real time: lockstep off, not paced)."""
+        if self.realtime:
+            overrides = {k: dict(v) for k, v in (overrides or {}).items()}
+            overrides.setdefault('/**', {})['lockstep'] = False
+            pace = False
         return Session(self, label, overrides, pace=pace, params_files=params_files)
+
+    def add_late_ticks(self, session: Session, prefix: str) -> None:
+        """In real time, add the run's late ticks (Session.late_ticks_pct) as a metric."""
+        if self.realtime:
+            self.result.add(prefix + 'late_ticks_pct', session.late_ticks_pct(),
+                            note='ticks the simulator stepped with a torque of an earlier '
+                            'tick (the later of the servos): the loop lost a period there')
 
     def progress(self, text: str) -> None:
         """Say what is happening now (prefixed with experiment index and elapsed time)."""
@@ -540,18 +572,23 @@ def backend_paths(backend: str) -> Tuple[str, ...]:
 
 def run_experiment(module, out_dir: str, quick: bool = False, index: int = 1,
                    total: int = 1, log: Callable[[str], None] = print,
-                   backend: str = 'pybullet', compose: Sequence = ()) -> Result:
+                   backend: str = 'pybullet', compose: Sequence = (),
+                   realtime: bool = False) -> Result:
     """
     Run one experiment module; return its Result (status 'error' with the traceback if it failed).
 
     ``backend``: the simulator's plant for every session (BACKEND_FILES); ``compose``: its
-    processes (CosmosGraph.compose).
+    processes (CosmosGraph.compose); ``realtime``: its graphs in real time
+    (ExperimentContext; only modules with REALTIME = True have real-time runs).
 
     Ctrl-C (KeyboardInterrupt) stops the experiment: its graph is stopped and its MCAP
     file closed, and the Result comes back with status 'interrupted' (the caller stops).
     """
+    if realtime and not getattr(module, 'REALTIME', False):
+        raise ValueError(f'experiment {module.NAME!r} has no real-time run')
     ctx = ExperimentContext(module.NAME, module.TITLE, out_dir, quick, index, total, log,
-                            params_files=backend_paths(backend), compose=compose)
+                            params_files=backend_paths(backend), compose=compose,
+                            realtime=realtime)
     ctx.progress(f'{module.TITLE}{" (quick)" if quick else ""}')
     try:
         module.run(ctx)

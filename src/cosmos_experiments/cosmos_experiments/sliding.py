@@ -12,7 +12,8 @@ move the reference on with twist_d (x_d(t) = pose_d + twist_d t) and then hold t
 as `scripts/task_spec force ... --velocity 0.05 0 0 --duration 4` does. Two set-ups
 (experiments.design), with the dynamics node's gains (designed from eq. 19-21 at every
 update): the paper's 200 Hz servo (config/cosmos.yaml, 15 ms force loop)
-and the 1000 Hz one (config/cosmos_1khz.yaml, 5 ms force loop).
+and the 1000 Hz one (config/cosmos_1khz.yaml, 5 ms force loop); with `scripts/demo
+--realtime` the 1000 Hz one alone, the graph in real time ('1000hz_realtime').
 
 Metrics over the constant-velocity part (from 0.5 s after the start, when the start
 transient of the velocity step has died out, to the stop): RMS and worst error of the TRUE
@@ -36,7 +37,7 @@ effective mass along x0 (0.13 kg).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from cosmos_commander.metrics import norm_rows, rms, window
 from cosmos_control import coupled_force_error
@@ -61,6 +62,10 @@ class Config:
 
 
 QUICK = Config(distance_m=0.06, hold_s=0.2, runs=(PAPER_SETUP,))
+#: scripts/demo --realtime: the 1000 Hz set-up with the graph in real time (the simulator on
+#: its period timer, no lockstep), the same target as in lockstep.
+REALTIME = True
+REALTIME_RUNS = (replace(FAST_SETUP, label=FAST_SETUP.label + '_realtime'),)
 
 
 def slide(ctx, cfg: Config, run_cfg: Setup, q_start) -> dict:
@@ -84,6 +89,7 @@ def slide(ctx, cfg: Config, run_cfg: Setup, q_start) -> dict:
         tc, w = session.wrench_series('/puma_sim/contact')
         tp, positions, _ = session.tip_series()
         k_f_t, k_f, Lambda0_inv = designed_k_f(session.messages('/dynamics/coefficients'))
+        ctx.add_late_ticks(session, f'{run_cfg.label}_')
     t_start = times[slide_rev]
     t_stop = t_start + duration
     # The coupling of friction into the force loop, predicted sample by sample from the
@@ -123,6 +129,8 @@ def designed_k_f(messages):
 
 def run(ctx) -> None:
     cfg = QUICK if ctx.quick else Config()
+    if ctx.realtime:
+        cfg = replace(cfg, runs=REALTIME_RUNS)
     _, p_home, _ = tasks.home()
     q_start, _, _ = tasks.start_above_table(0.01, xy=(cfg.start_x_m, p_home[1]))
     friction = float(tasks.sim_param('table.friction'))

@@ -11,7 +11,8 @@ at 5 cm/s with impact transition control, then command the square wave low <-> h
 node's: designed from eq. 19-21 at every update (effective mass along -z0, k_zf of the
 finger and the table, 15 ms rise time, zeta 0.7). Runs: the paper's 200 Hz servo
 (config/cosmos.yaml) without and with joint stiction, and the 1000 Hz set-up
-(config/cosmos_1khz.yaml: a 5 ms loop, the sensor's cut-off raised to 200 Hz).
+(config/cosmos_1khz.yaml: a 5 ms loop, the sensor's cut-off raised to 200 Hz). With
+`scripts/demo --realtime` the 1000 Hz run alone, the graph in real time ('1000hz_realtime').
 
 Metrics per run, from the TRUE contact force (/puma_sim/contact; the sensed force is
 plotted next to it): 10-90 % rise time, overshoot and steady-state error of every step
@@ -21,7 +22,7 @@ samples, so the rise time is interpolated linearly between them.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Dict, List, Sequence, Tuple
 
 from cosmos_commander.metrics import step_metrics, StepMetrics, window
@@ -57,6 +58,10 @@ class Config:
 
 
 QUICK = Config(half_period_s=0.25, steps=2, runs=(Run('200hz', PAPER_SETUP, False, True),))
+#: scripts/demo --realtime: the 1000 Hz set-up with the graph in real time (the simulator on
+#: its period timer, no lockstep), the same targets as in lockstep.
+REALTIME = True
+REALTIME_RUNS = (Run('1000hz_realtime', FAST_SETUP, False, True),)
 
 
 def square_wave(session, direction, low: float, high: float, half_period_s: float,
@@ -110,6 +115,8 @@ def summarise(steps: Sequence[StepMetrics]) -> Dict[str, float]:
 
 def run(ctx) -> None:
     cfg = QUICK if ctx.quick else Config()
+    if ctx.realtime:
+        cfg = replace(cfg, runs=REALTIME_RUNS)
     q_start, _, _ = tasks.start_above_table(0.01)
     ctx.result.parameters.update({'low_n': cfg.low_n, 'high_n': cfg.high_n,
                                   'half_period_s': cfg.half_period_s, 'steps': cfg.steps})
@@ -130,6 +137,7 @@ def run(ctx) -> None:
             commanded = square_wave(session, tasks.DOWN, cfg.low_n, cfg.high_n,
                                     cfg.half_period_s, cfg.steps)
             steps, series = analyse_steps(session, tasks.DOWN, commanded, session.sim_time)
+            ctx.add_late_ticks(session, f'{run_cfg.label}_')
         all_series[run_cfg.label] = series
         values = summarise(steps)
         prefix = f'{run_cfg.label}_'

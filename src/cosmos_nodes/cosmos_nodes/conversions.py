@@ -123,7 +123,7 @@ def coefficients_to_msg(coeffs, task: DecodedTask, Omega, Omega_tilde, revision:
     every update, which cost more than the rest of the conversion (scripts/benchmark).
     """
     msg = DynamicCoefficients() if out is None else out
-    msg.header.stamp = stamp
+    msg.header.stamp.sec, msg.header.stamp.nanosec = stamp.sec, stamp.nanosec
     msg.header.frame_id = 'base_link'
     n = int(coeffs.q.shape[0])
     msg.n = n

@@ -57,6 +57,7 @@ from cosmos_nodes.runtime import run_node
 from cosmos_nodes.timing import TickRecorder
 from cosmos_nodes.topics import (CONTROL_QOS, DYNAMICS_JOINT_QOS, STATUS_QOS, TASK_QOS,
                                  TASK_READER_QOS)
+from cosmos_nodes.wire import read_joint_state
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 import numpy as np
 from sensor_msgs.msg import JointState
@@ -174,7 +175,7 @@ class DynamicsNode(CosmosNode):
                                                      STATUS_QOS)
         self.watch_safety()
         self.create_subscription(JointState, '/joint_states', self.guard(self.on_joint_state),
-                                 DYNAMICS_JOINT_QOS)
+                                 DYNAMICS_JOINT_QOS, raw=True)
         self.create_subscription(TaskSpec, '/task_spec', self.guard(self.on_task_spec),
                                  TASK_READER_QOS)
         self.status.report(Status.OK, 'waiting for joint states')
@@ -250,10 +251,15 @@ class DynamicsNode(CosmosNode):
                                mode=task.mode)
             self.task_decision(msg, True, text)
 
-    def on_joint_state(self, msg: JointState) -> None:
+    def on_joint_state(self, msg) -> None:
+        """Take a joint state: serialized bytes (the subscription) or a JointState."""
         topic = '/joint_states'
         if self.flooded(topic):
             return
+        try:
+            msg = read_joint_state(msg)
+        except ValueError as err:
+            return self.drop(self.monitor, f'{topic}: {err}', topic)
         problem = self.joint_state_problem(msg)
         if problem is not None:
             return self.drop(self.monitor, problem, topic)

@@ -30,15 +30,15 @@ Services:   ~/tare (std_srvs/Trigger): average the next tare_samples readings as
 from __future__ import annotations
 
 from cosmos_control import OperationalSpaceModel, SensingChain, SENSOR_SOURCES
-from cosmos_nodes.conversions import array_to_wrench, wrench_to_array
 from cosmos_nodes.diagnostics import Status
-from cosmos_nodes.lockstep import tick_of, TickAnswers
+from cosmos_nodes.lockstep import stamp_to_ns, tick_of, TickAnswers
 from cosmos_nodes.node import CosmosNode
 from cosmos_nodes.parameters import (check_rates, in_range, input_safety_spec, model_specs, one_of,
                                      ParameterError, ParamSpec, positive)
 from cosmos_nodes.runtime import run_node
 from cosmos_nodes.timing import TickRecorder
 from cosmos_nodes.topics import CONTROL_QOS
+from cosmos_nodes.wire import read_joint_state, read_wrench, WrenchWriter
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 from sensor_msgs.msg import JointState
@@ -79,11 +79,9 @@ class ForceSensorNode(CosmosNode):
             self.declare_input(topic)     # a tick's raw reading comes with its joint state
         self.bad_tick = None
         self.ticks = TickAnswers()    # the wrench (and rate) of the tick answered
-        # The two output messages are refilled every tick (publish() serializes at once;
-        # building a nested message costs more than filling it); the answer refers to them.
-        self.out_msgs = (WrenchStamped(), WrenchStamped())
-        for out in self.out_msgs:
-            out.header.frame_id = 'base_link'
+        # The wrench and its rate are written as bytes (cosmos_nodes.wire); the answer kept
+        # for a re-sent tick is those bytes.
+        self.writer = WrenchWriter('base_link')
         self.pub = self.create_publisher(WrenchStamped, '/force_sensor/wrench', CONTROL_QOS)
         self.pub_rate = self.create_publisher(WrenchStamped, '/force_sensor/wrench_rate',
                                               CONTROL_QOS)
@@ -92,7 +90,7 @@ class ForceSensorNode(CosmosNode):
         self.raw_subscription = None
         self._subscribe_source()
         self.create_subscription(JointState, '/joint_states', self.guard(self.on_joint_state),
-                                 CONTROL_QOS)
+                                 CONTROL_QOS, raw=True)
         self.create_service(Trigger, '~/tare', self.on_tare)
         self.watch_safety()
         self.status.report(Status.OK, f'source {self.params["source"]}')
@@ -127,7 +125,8 @@ class ForceSensorNode(CosmosNode):
             self.destroy_subscription(self.raw_subscription)
         source = self.params['source']
         self.raw_subscription = self.create_subscription(
-            WrenchStamped, f'/{source}_sensor/raw', self.raw_callbacks[source], CONTROL_QOS)
+            WrenchStamped, f'/{source}_sensor/raw', self.raw_callbacks[source], CONTROL_QOS,
+            raw=True)
 
     def on_tare(self, request, response):
         self.chain.tare()
@@ -143,11 +142,16 @@ class ForceSensorNode(CosmosNode):
     def on_wrist(self, msg: WrenchStamped) -> None:
         self.on_raw('wrist', msg)
 
-    def on_raw(self, source: str, msg: WrenchStamped) -> None:
+    def on_raw(self, source: str, msg) -> None:
+        """Take a raw reading: serialized bytes (the subscription) or a WrenchStamped."""
         topic = f'/{source}_sensor/raw'
         if self.flooded(topic):
             return
-        reading = wrench_to_array(msg.wrench)
+        try:
+            msg = read_wrench(msg)
+        except ValueError as err:
+            return self.bad_sample(None, f'{topic}: {err}')
+        reading = np.array(msg.values)
         tick = tick_of(msg.header.stamp, self.period_ns)
         if not np.isfinite(reading).all():
             return self.bad_sample(tick, f'{topic} = {reading.tolist()}: not finite')
@@ -171,10 +175,15 @@ class ForceSensorNode(CosmosNode):
         self.bad_tick = tick
         self.drop(self.monitor, problem)
 
-    def on_joint_state(self, msg: JointState) -> None:
+    def on_joint_state(self, msg) -> None:
+        """Take a joint state: serialized bytes (the subscription) or a JointState."""
         topic = '/joint_states'
         if self.flooded(topic):
             return
+        try:
+            msg = read_joint_state(msg)
+        except ValueError as err:
+            return self.bad_sample(None, f'{topic}: {err}')
         problem = self.joint_state_problem(msg)
         if problem is not None:
             return self.bad_sample(None, problem)
@@ -201,12 +210,11 @@ class ForceSensorNode(CosmosNode):
             q, (self.sensor_frames[source], self.kinematics.frame))
         F_s, Fdot = self.chain.update(self.readings[source], R_sensor, p_sensor, p_contact)
         outs = []
-        for pub, out, values in ((self.pub, self.out_msgs[0], F_s),
-                                 (self.pub_rate, self.out_msgs[1], Fdot)):
+        stamp_ns = stamp_to_ns(self.joint_msg.header.stamp)
+        for pub, values in ((self.pub, F_s), (self.pub_rate, Fdot)):
             if pub is self.pub_rate and pub.get_subscription_count() == 0:
                 break   # the rate only while someone uses it (servo rate gains 0: no one)
-            out.header.stamp = self.joint_msg.header.stamp
-            array_to_wrench(values, out.wrench)
+            out = self.writer.write(stamp_ns, values)
             pub.publish(out)
             outs.append(out)
         self.ticks.record(tick, outs)

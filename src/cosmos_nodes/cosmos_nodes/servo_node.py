@@ -59,8 +59,7 @@ from typing import Optional
 from cosmos_control import applied_wrench_bound, control_laws as laws
 from cosmos_control import ImpactTransition, Mode, moving_reference, OperationalSpaceModel
 from cosmos_interfaces.msg import DynamicCoefficients
-from cosmos_nodes.conversions import (coefficients_from_msg, SerializedCoefficients, task_from_msg,
-                                      wrench_to_array)
+from cosmos_nodes.conversions import coefficients_from_msg, SerializedCoefficients, task_from_msg
 from cosmos_nodes.diagnostics import Status
 from cosmos_nodes.lockstep import (choose_inputs, COEFFICIENT_HISTORY, decimation, stamp_to_ns,
                                    tick_of, TickAnswers)
@@ -70,6 +69,7 @@ from cosmos_nodes.parameters import (check_rates, in_range, input_safety_spec, m
 from cosmos_nodes.runtime import run_node
 from cosmos_nodes.timing import TickRecorder
 from cosmos_nodes.topics import CONTROL_QOS
+from cosmos_nodes.wire import JointStateWriter, read_joint_state, read_wrench
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 from sensor_msgs.msg import JointState
@@ -152,23 +152,21 @@ class ServoNode(CosmosNode):
         self.ticks = TickAnswers()    # the torque of the tick answered, for its re-sends
         self.injected = -1            # fault_injection_exception_tick already raised for
         self.wrench_rate = np.zeros(6)
-        # The torque message is refilled every tick (publish() serializes at once; building
-        # a nested message costs three times more); the answer kept refers to it.
-        self.out_msg = JointState()
-        self.out_msg.header.frame_id = name
-        self.out_msg.name = list(self.joint_names)
+        # The torque is written as bytes (cosmos_nodes.wire); the answer kept for a re-sent
+        # tick is those bytes.
+        self.writer = JointStateWriter(self.joint_names, frame_id=name)
         self.task = None              # conversions.ServoTask in force
         self.task_start_ns = 0
 
         self.pub = self.create_publisher(JointState, f'/{name}/torque', CONTROL_QOS)
         self.create_subscription(JointState, '/joint_states', self.guard(self.on_joint_state),
-                                 CONTROL_QOS)
+                                 CONTROL_QOS, raw=True)
         # Raw: read the arrays from the bytes (SerializedCoefficients) instead of letting
         # rclpy build every array of the message each time (docs/performance.md).
         self.create_subscription(DynamicCoefficients, '/dynamics/coefficients',
                                  self.guard(self.on_coefficients), CONTROL_QOS, raw=True)
         self.create_subscription(WrenchStamped, '/force_sensor/wrench',
-                                 self.guard(self.on_wrench), CONTROL_QOS)
+                                 self.guard(self.on_wrench), CONTROL_QOS, raw=True)
         # The force rate only while this servo's rate gain (k_fdot / k_mdot, in the
         # coefficients) is not 0: a message less per tick, and the sensor publishes the
         # rate only while someone subscribes.
@@ -192,7 +190,7 @@ class ServoNode(CosmosNode):
     def _subscribe_rate(self) -> None:
         self.rate_subscription = self.create_subscription(
             WrenchStamped, '/force_sensor/wrench_rate', self.guard(self.on_wrench_rate),
-            CONTROL_QOS)
+            CONTROL_QOS, raw=True)
 
     def _on_params(self, changed) -> None:
         self.decimation = decimation(self.params)
@@ -209,10 +207,15 @@ class ServoNode(CosmosNode):
     def on_shutdown(self) -> None:
         self.holds.request('shutting down')
 
-    def on_joint_state(self, msg: JointState) -> None:
+    def on_joint_state(self, msg) -> None:
+        """Take a joint state: serialized bytes (the subscription) or a JointState."""
         topic = '/joint_states'
         if self.flooded(topic):
             return
+        try:
+            msg = read_joint_state(msg)
+        except ValueError as err:
+            return self.bad_sample(topic, str(err))
         problem = self.joint_state_problem(msg)
         if problem is not None:
             return self.bad_sample(topic, problem)
@@ -252,11 +255,16 @@ class ServoNode(CosmosNode):
             history.popitem(last=False)
         self.try_answer()
 
-    def on_wrench(self, msg: WrenchStamped) -> None:
+    def on_wrench(self, msg) -> None:
+        """Take F_s: serialized bytes (the subscription) or a WrenchStamped."""
         topic = '/force_sensor/wrench'
         if self.flooded(topic):
             return
-        values = wrench_to_array(msg.wrench)
+        try:
+            msg = read_wrench(msg)
+        except ValueError as err:
+            return self.bad_sample(topic, str(err))
+        values = np.array(msg.values)
         problem = (self.wrench_problem('wrench', values)
                    or self.take_stamp(topic, msg.header.stamp))
         if problem is not None:
@@ -264,11 +272,16 @@ class ServoNode(CosmosNode):
         self.wrench_msg, self.wrench_values = msg, values
         self.try_answer()
 
-    def on_wrench_rate(self, msg: WrenchStamped) -> None:
+    def on_wrench_rate(self, msg) -> None:
+        """Take the force rate: serialized bytes (the subscription) or a WrenchStamped."""
         topic = '/force_sensor/wrench_rate'
         if self.flooded(topic):
             return
-        values = wrench_to_array(msg.wrench)
+        try:
+            msg = read_wrench(msg)
+        except ValueError as err:
+            return self.bad_sample(topic, str(err))
+        values = np.array(msg.values)
         if not np.isfinite(values).all():
             return self.bad_sample(topic, f'wrench rate = {values.tolist()}: not finite')
         problem = self.take_stamp(topic, msg.header.stamp)
@@ -342,8 +355,12 @@ class ServoNode(CosmosNode):
             return False
         return True
 
-    def compute(self, tick: int, coeff_msg, c) -> JointState:
-        """Eq. 17 (or 18) for ``tick`` with the coefficients ``c`` of the message coeff_msg."""
+    def compute(self, tick: int, coeff_msg, c) -> bytes:
+        """
+        Eq. 17 (or 18) for ``tick`` with the coefficients ``c`` of the message coeff_msg.
+
+        Returns the contribution, a serialized sensor_msgs/JointState (effort, N m).
+        """
         js = self.joint_msg
         # Names, sizes and finiteness were checked on arrival (joint_state_problem).
         q = np.asarray(js.position, dtype=float)
@@ -375,9 +392,7 @@ class ServoNode(CosmosNode):
         if self.params['add_dynamics_compensation']:
             tau = tau + laws.b_tilde_from_coefficients(c.B_tilde, c.C_tilde, qd) + c.g
         tau = self.saturate(tick, tau)
-        out = self.out_msg
-        out.header.stamp = js.header.stamp
-        out.effort = tau.tolist()
+        out = self.writer.write(stamp_to_ns(js.header.stamp), effort=tau.tolist())
         if self.status.message != mode.label:
             self.status.report(Status.OK, mode.label, tick=tick, task_revision=t.revision)
         return out

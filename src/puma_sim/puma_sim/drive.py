@@ -336,6 +336,10 @@ class Drive:
         self.saturated_run = 0
         self.last_request: Optional[Tuple[int, str]] = None   # (tick, 'who: reason')
         self.counts = {'saturated_ticks': 0, 'rate_limited_ticks': 0}
+        #: real time: ticks stepped since the start, and of them those stepped with a topic's
+        #: contribution of an earlier tick (it came after the step: the loop lost a period)
+        self.realtime_ticks = 0
+        self.late_ticks: Dict[str, int] = dict.fromkeys(self.sources, 0)
 
     # ------------------------------------------------------------------ state
     @property
@@ -501,11 +505,14 @@ class Drive:
         else:
             tau = np.zeros(len(self.joint_names))
             age = self.timeout_ticks
+            self.realtime_ticks += 1
             for topic, v in self.latest.items():
                 if v is None:
                     if self.tick > 0:
                         hold(f'{topic}: no contribution yet at tick {self.tick}')
                     continue
+                if v[0] != self.tick:
+                    self.late_ticks[topic] += 1
                 if v[0] < self.tick - age:
                     hold(f'{topic}: no contribution for {self.tick - v[0]} ticks (limit '
                          f'{age})')

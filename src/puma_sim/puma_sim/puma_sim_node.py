@@ -12,7 +12,8 @@ Modes (shared parameter 'lockstep'):
             stamped t_k has arrived; an unanswered tick is re-sent every resend_period_s and,
             after lockstep_timeout_s of wall time, reported as a fault on /diagnostics and
             in the log (naming the missing contributions) while the simulation stays frozen.
-  real time wall-clock paced at servo_rate_hz; the latest contributions are applied.
+  real time wall-clock paced at servo_rate_hz; the latest contributions are applied. It
+            starts once every contribution has answered tick 0 (re-sent until then).
 
 Safety (the drive side; the rule is puma_sim.drive.Drive, this node its glue): every applied
 torque is finite, within the joint's peak torque and within torque_rate_limit of the last one
@@ -74,7 +75,7 @@ from __future__ import annotations
 import time
 
 from cosmos_control import HoldController, load_model
-from cosmos_nodes.conversions import array_to_wrench, vector3
+from cosmos_nodes.conversions import vector3
 from cosmos_nodes.diagnostics import Status
 from cosmos_nodes.lockstep import ns_to_stamp, stamp_to_ns
 from cosmos_nodes.node import CosmosNode
@@ -86,6 +87,7 @@ from cosmos_nodes.timing import TickRecorder
 from cosmos_nodes.topics import (CONTROL_QOS, HOLD_REQUEST_TOPIC, SAFETY_RECOVER_SERVICE,
                                  SAFETY_RESET_SERVICE, SAFETY_STATE_QOS, SAFETY_STATE_TOPIC,
                                  STATUS_QOS)
+from cosmos_nodes.wire import JointStateWriter, read_joint_state, WrenchWriter
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
@@ -262,11 +264,10 @@ class PumaSimNode(CosmosNode):
             velocity_limits=model.velocityLimit,
             recovery_speed_rps=self.params['recovery_speed_rps'])
         self.hold_timer = None
-        # One message object per published topic, refilled every tick: publish() serializes
-        # at once, and building nested messages costs more than filling them.
-        self.js_msg = JointState()
-        self.js_msg.name = list(self.robot.arm_joints)
-        self.wrench_msgs = {}
+        # The tick's messages are written as bytes (cosmos_nodes.wire: rclpy's conversion of
+        # a message costs more than the middleware's delivery of it).
+        self.js_writer = JointStateWriter(self.robot.arm_joints)
+        self.wrench_writers = {}
 
         self.pub_js = self.create_publisher(JointState, '/joint_states', CONTROL_QOS)
         self.pub_finger = self.create_publisher(WrenchStamped, '/finger_sensor/raw',
@@ -280,7 +281,7 @@ class PumaSimNode(CosmosNode):
             self.create_subscription(
                 JointState, topic,
                 self.guard(lambda msg, t=topic: self.on_contribution(t, msg)),
-                CONTROL_QOS)
+                CONTROL_QOS, raw=True)
         self.create_subscription(WrenchStamped, '/puma_sim/external_force',
                                  self.guard(self.on_external_force), 10)
         self.pub_safety = self.create_publisher(DiagnosticStatus, SAFETY_STATE_TOPIC,
@@ -334,9 +335,6 @@ class PumaSimNode(CosmosNode):
             self.timing.mark(TickRecorder.PUBLISH, self.tick)
         ns = self.stamp_ns()
         q, qd = self.sim.joint_state()
-        js = self.js_msg
-        ns_to_stamp(ns, js.header.stamp)
-        js.position, js.velocity, js.effort = q.tolist(), qd.tolist(), self.applied.tolist()
         # Only the readings someone subscribes to (force_sensor takes its selected sensor,
         # observers the contact force and /clock): a publish costs more than the control
         # computation of a tick (scripts/benchmark). A reader that starts later is served
@@ -348,17 +346,15 @@ class PumaSimNode(CosmosNode):
                 (self.pub_contact, 'base_link', self.sim.contact_wrench_true)):
             if pub.get_subscription_count() == 0:
                 continue
-            msg = self.wrench_msgs.get(frame)
-            if msg is None:
-                msg = self.wrench_msgs[frame] = WrenchStamped()
-                msg.header.frame_id = frame
-            msg.header.stamp = js.header.stamp
-            array_to_wrench(reading(), msg.wrench)
-            pub.publish(msg)
-        self.pub_js.publish(js)
+            writer = self.wrench_writers.get(frame)
+            if writer is None:
+                writer = self.wrench_writers[frame] = WrenchWriter(frame)
+            pub.publish(writer.write(ns, reading()))
+        self.pub_js.publish(self.js_writer.write(ns, q.tolist(), qd.tolist(),
+                                                 self.applied.tolist()))
         if self.pub_clock.get_subscription_count() > 0:
             clock = Clock()
-            clock.clock = js.header.stamp
+            ns_to_stamp(ns, clock.clock)
             self.pub_clock.publish(clock)
         self.last_sent = time.monotonic()
 
@@ -367,13 +363,19 @@ class PumaSimNode(CosmosNode):
         rx, ry, rz = self.sim.load_cell_readings()
         return (rx, ry, rz, 0.0, 0.0, 0.0)
 
-    def on_contribution(self, topic: str, msg: JointState) -> None:
+    def on_contribution(self, topic: str, msg) -> None:
+        """Take a servo's contribution: serialized bytes (the subscription) or a JointState."""
         if self.flooded(topic, clock=float(self.tick)):
             return      # beyond the topic's budget (cosmos_nodes.inputs): dropped, reported
-        effort = np.asarray(msg.effort, dtype=float)
-        tick = int(round(stamp_to_ns(msg.header.stamp) / self.period_ns))
+        try:
+            msg = read_joint_state(msg)
+            names, effort = msg.name, np.asarray(msg.effort, dtype=float)
+            tick = int(round(stamp_to_ns(msg.header.stamp) / self.period_ns))
+        except ValueError as err:
+            # Bytes no JointState publisher writes: a bad sample like a wrong one.
+            names, effort, tick = (f'(unreadable: {err})',), np.zeros(0), self.tick
         was_holding = self.drive.holding
-        decision = self.drive.contribution(topic, tick, msg.name, effort)
+        decision = self.drive.contribution(topic, tick, names, effort)
         if decision.dropped is not None:
             text = (f'{topic}: bad contribution dropped ({decision.dropped_total} so far): '
                     f'{decision.dropped}')
@@ -539,7 +541,24 @@ class PumaSimNode(CosmosNode):
             self.publish_state()
 
     def realtime_tick(self) -> None:
+        """Step one tick of the wall clock; at start-up, wait at tick 0 for the graph."""
+        if self.tick == 0 and self.drive.unheard() and not self.drive.holding:
+            # Real time begins once every contribution has answered tick 0 (the servos may
+            # still be loading); until then tick 0 is re-sent, as lockstep does.
+            self.watchdog()
+            return
         self.advance()
+        if self.tick % max(1, round(self.params['servo_rate_hz'])) == 0:
+            # Once a simulated second: how many ticks lost a period (puma_sim.drive.Drive).
+            self.status.report(self.status.level, self.status.message,
+                               **realtime_counts(self.drive))
+
+
+def realtime_counts(drive: Drive) -> dict:
+    """Return the real-time counts of /diagnostics: ticks, and late ticks per topic."""
+    out = {'realtime_ticks': drive.realtime_ticks}
+    out.update({f'late_ticks {topic}': n for topic, n in drive.late_ticks.items()})
+    return out
 
 
 def main(args=None):
