@@ -199,9 +199,11 @@ class ForceSensorNode(CosmosNode):
             return
         tick = tick_of(self.joint_msg.header.stamp, self.period_ns)
         if not self.ticks.due(tick):
-            if trigger and self.params['lockstep']:
+            if trigger:
+                # A re-sent tick (lockstep; in real time tick 0 while the graph starts): the
+                # same answer again.
                 for pub, out in zip((self.pub, self.pub_rate), self.ticks.answer):
-                    pub.publish(out)    # a re-sent tick: the same answer again
+                    pub.publish(out)
             return
         if self.params['lockstep'] and tick_of(raw.header.stamp, self.period_ns) != tick:
             return

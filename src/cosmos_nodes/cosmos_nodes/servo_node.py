@@ -313,8 +313,10 @@ class ServoNode(CosmosNode):
             return
         tick = tick_of(self.joint_msg.header.stamp, self.period_ns)
         if not self.ticks.due(tick):
-            if trigger and self.params['lockstep']:
-                self.pub.publish(self.ticks.answer)  # a re-sent tick: the same answer
+            if trigger:
+                # A re-sent tick (lockstep; in real time tick 0 while the graph starts): the
+                # same answer again.
+                self.pub.publish(self.ticks.answer)
             return
         wrench_tick = tick_of(self.wrench_msg.header.stamp, self.period_ns)
         resends = self.ticks.resends if self.ticks.seen == tick else 0

@@ -311,6 +311,22 @@ def test_missing_contributions_in_real_time(make_drive):
     assert drive.command(Q, REST).hold == f'{ORI}: no contribution for 5 ticks (limit 4)'
 
 
+def test_real_time_counts_the_ticks_stepped_with_an_older_torque(make_drive):
+    drive = make_drive(lockstep=False, **FROZEN)
+    answer(drive)
+    drive.command(Q, REST)                          # tick 0: both on time
+    drive.stepped(Q, REST)
+    drive.contribution(POS, drive.tick, NAMES, REST)
+    drive.command(Q, REST)                          # tick 1: ORI's is of tick 0
+    drive.stepped(Q, REST)
+    drive.command(Q, REST)                          # tick 2: both of tick 1 or older
+    assert drive.realtime_ticks == 3
+    assert drive.late_ticks == {POS: 1, ORI: 2}
+    lock = make_drive()
+    run(lock, 3)
+    assert lock.realtime_ticks == 0 and lock.late_ticks == {POS: 0, ORI: 0}
+
+
 def test_lockstep_stall_means_hold(make_drive):
     drive = make_drive()
     assert drive.lockstep_stalled(10.0) is None          # tick 0: start-up, not a stall
