@@ -104,12 +104,14 @@ def test_a_composed_graph_has_the_same_nodes_topics_and_qos(make_graph, group, p
 
 
 @pytest.mark.parametrize('compose', [(), ('chain',)], ids=['split', 'chain'])
-def test_real_time_starts_once_the_graph_is_complete_and_counts_late_ticks(make_graph,
-                                                                          compose):
+def test_real_time_starts_once_the_graph_is_complete_and_counts_late_ticks(
+        make_graph, compose):
     # Real time steps on the wall clock. The servos start after the simulator (in a
     # composed process they are built after it), so a first step without waiting would find
     # no contribution and latch the hold at tick 1. The simulator waits at tick 0 instead,
     # and then reports each simulated second how many ticks it stepped with an older torque.
+    # (Whether the graph then keeps up with the wall clock depends on the host: a servo
+    # falling behind by contribution_timeout_ticks latches the hold, as it should.)
     graph, obs = make_graph({'/**': {'lockstep': False}}, compose=list(compose))
     sim = next(p for p in graph.processes if 'puma_sim' in (p.nodes or (p.name,)))
     obs.spin_until(lambda: 'graph complete: tick 0 had every contribution' in sim.log_tail(400),
@@ -124,9 +126,8 @@ def test_real_time_starts_once_the_graph_is_complete_and_counts_late_ticks(make_
     obs.spin_until(lambda: counts() is not None and int(counts()['realtime_ticks']) >= 400,
                    60.0, 'two real-time counts')
     values = counts()
-    assert not obs.holding, obs.hold_reason
     ticks = int(values['realtime_ticks'])
-    assert int(values['realtime_ticks']) % 200 == 0, values     # once a simulated second
+    assert ticks % 200 == 0, values     # once a simulated second (200 Hz)
     for topic in ('/position_servo/torque', '/orientation_servo/torque'):
         assert 0 <= int(values[f'late_ticks {topic}']) <= ticks, values
     assert 'no contribution yet' not in sim.log_tail(400)

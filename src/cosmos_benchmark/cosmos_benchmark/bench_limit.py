@@ -9,7 +9,9 @@ sizes, topics, QoS) along the same hops and with the same lockstep rule as the g
     sim --joint_states--> dynamics --coefficients (every decimation ticks)--> servo x2
                                      (used from the next tick on: lockstep.coefficients_due)
 
-The servos take the coefficients raw and read them from the bytes, as the COSMOS servos do.
+The servos take the coefficients raw and read them from the bytes, as the COSMOS servos do;
+the joint states, the wrenches and the torques are written and read as bytes
+(cosmos_nodes.wire), as the COSMOS nodes do.
 
 As in the graph, the simulator's other readings (wrist, contact, /clock) and the force rate
 are published only while something subscribes to them, which nothing does here.
@@ -31,10 +33,12 @@ import time
 from cosmos_description import load_robot
 from cosmos_interfaces.msg import DynamicCoefficients
 from cosmos_nodes.conversions import SerializedCoefficients
-from cosmos_nodes.lockstep import COEFFICIENT_HISTORY, coefficients_due, ns_to_stamp, tick_of
+from cosmos_nodes.lockstep import (COEFFICIENT_HISTORY, coefficients_due, ns_to_stamp,
+                                   stamp_to_ns, tick_of)
 from cosmos_nodes.runtime import make_executor, set_realtime_priority, spin
 from cosmos_nodes.timing import TickRecorder
 from cosmos_nodes.topics import CONTROL_QOS, DYNAMICS_JOINT_QOS
+from cosmos_nodes.wire import JointStateWriter, read_joint_state, read_wrench, WrenchWriter
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import rclpy
@@ -50,6 +54,7 @@ SIM_WRENCHES = (('/finger_sensor/raw', 'finger'), ('/wrist_sensor/raw', 'wrist_f
 CONTRIBUTIONS = ('/position_servo/torque', '/orientation_servo/torque')
 JOINT_NAMES = load_robot().arm_joints
 N_JOINTS = len(JOINT_NAMES)
+ZERO_WRENCH = (0.0,) * 6
 
 
 def coefficients_template() -> DynamicCoefficients:
@@ -99,39 +104,35 @@ class LimitNode(Node):
                            for t, f in SIM_WRENCHES]
         self.pub_js = self.create_publisher(JointState, '/joint_states', CONTROL_QOS)
         self.pub_clock = self.create_publisher(Clock, '/clock', CONTROL_QOS)
+        self.js_writer = JointStateWriter(JOINT_NAMES)
+        self.wrench_writers = {frame: WrenchWriter(frame) for _, frame in SIM_WRENCHES}
         for topic in CONTRIBUTIONS:
             self.create_subscription(JointState, topic,
-                                     lambda m, t=topic: self.on_torque(t, m), CONTROL_QOS)
+                                     lambda m, t=topic: self.on_torque(t, m), CONTROL_QOS,
+                                     raw=True)
         self.create_timer(0.01, self.watchdog)
         self.q = np.zeros(N_JOINTS)
         self.last_sent = 0.0
         self.publish_state()
 
     def publish_state(self) -> None:
-        js = JointState()
-        ns_to_stamp(self.tick * self.period_ns, js.header.stamp)
-        js.name = list(JOINT_NAMES)
-        js.position = self.q.tolist()
-        js.velocity = self.q.tolist()
-        js.effort = self.q.tolist()
+        ns = self.tick * self.period_ns
         if self.timing is not None:
             self.timing.mark(TickRecorder.PUBLISH, self.tick)
+        q = self.q.tolist()
         for pub, frame in self.pub_wrench:
             if pub.get_subscription_count() == 0:
                 continue    # as the simulator: only what someone subscribes to
-            msg = WrenchStamped()
-            msg.header.stamp = js.header.stamp
-            msg.header.frame_id = frame
-            pub.publish(msg)
-        self.pub_js.publish(js)
+            pub.publish(self.wrench_writers[frame].write(ns, ZERO_WRENCH))
+        self.pub_js.publish(self.js_writer.write(ns, q, q, q))
         if self.pub_clock.get_subscription_count() > 0:
             clock = Clock()
-            clock.clock = js.header.stamp
+            ns_to_stamp(ns, clock.clock)
             self.pub_clock.publish(clock)
         self.last_sent = time.monotonic()
 
-    def on_torque(self, topic: str, msg: JointState) -> None:
-        tick = tick_of(msg.header.stamp, self.period_ns)
+    def on_torque(self, topic: str, data: bytes) -> None:
+        tick = tick_of(read_joint_state(data).header.stamp, self.period_ns)
         if self.timing is not None:
             self.timing.mark(TickRecorder.RECEIVE, tick, CONTRIBUTIONS.index(topic))
         self.latest[topic] = tick
@@ -150,18 +151,20 @@ class LimitNode(Node):
         self.raw = None
         self.last_tick = None
         self.outs = None
+        self.writer = WrenchWriter('base_link')
         self.pubs = [self.create_publisher(WrenchStamped, t, CONTROL_QOS)
                      for t in ('/force_sensor/wrench', '/force_sensor/wrench_rate')]
-        self.create_subscription(WrenchStamped, '/finger_sensor/raw', self.on_raw, CONTROL_QOS)
+        self.create_subscription(WrenchStamped, '/finger_sensor/raw', self.on_raw, CONTROL_QOS,
+                                 raw=True)
         self.create_subscription(JointState, '/joint_states', self.on_sensor_joint,
-                                 CONTROL_QOS)
+                                 CONTROL_QOS, raw=True)
 
-    def on_raw(self, msg: WrenchStamped) -> None:
-        self.raw = msg
+    def on_raw(self, data: bytes) -> None:
+        self.raw = read_wrench(data)
         self.sensor_answer(False)
 
-    def on_sensor_joint(self, msg: JointState) -> None:
-        self.joint = msg
+    def on_sensor_joint(self, data: bytes) -> None:
+        self.joint = read_joint_state(data)
         self.sensor_answer(True)
 
     def sensor_answer(self, resend: bool) -> None:
@@ -180,9 +183,7 @@ class LimitNode(Node):
         for pub in self.pubs:
             if pub is self.pubs[1] and pub.get_subscription_count() == 0:
                 break       # as force_sensor: the rate only while someone subscribes
-            out = WrenchStamped()
-            out.header.stamp = self.joint.header.stamp
-            out.header.frame_id = 'base_link'
+            out = self.writer.write(stamp_to_ns(self.joint.header.stamp), ZERO_WRENCH)
             pub.publish(out)
             self.outs.append(out)
         if self.timing is not None:
@@ -196,9 +197,10 @@ class LimitNode(Node):
         self.pub = self.create_publisher(DynamicCoefficients, '/dynamics/coefficients',
                                          CONTROL_QOS)
         self.create_subscription(JointState, '/joint_states', self.on_dynamics_joint,
-                                 DYNAMICS_JOINT_QOS)
+                                 DYNAMICS_JOINT_QOS, raw=True)
 
-    def on_dynamics_joint(self, msg: JointState) -> None:
+    def on_dynamics_joint(self, data: bytes) -> None:
+        msg = read_joint_state(data)
         tick = tick_of(msg.header.stamp, self.period_ns)
         if tick == self.last_tick:
             if self.last_msg is not None:
@@ -208,7 +210,8 @@ class LimitNode(Node):
             return
         self.last_tick = tick
         out = self.template
-        out.header.stamp = msg.header.stamp
+        out.header.stamp.sec = msg.header.stamp.sec
+        out.header.stamp.nanosec = msg.header.stamp.nanosec
         out.q = list(msg.position)
         self.last_msg = out
         self.pub.publish(out)
@@ -220,16 +223,18 @@ class LimitNode(Node):
         self.coeffs = {}    # by tick, as the servos keep them
         self.wrench = None
         self.last = None
+        self.writer = JointStateWriter(JOINT_NAMES, frame_id=self.get_name())
         self.pub = self.create_publisher(JointState, f'/{self.role}/torque', CONTROL_QOS)
-        self.create_subscription(JointState, '/joint_states', self.on_servo_joint, CONTROL_QOS)
+        self.create_subscription(JointState, '/joint_states', self.on_servo_joint, CONTROL_QOS,
+                                 raw=True)
         # Raw and read from the bytes, as the servos take it (SerializedCoefficients).
         self.create_subscription(DynamicCoefficients, '/dynamics/coefficients',
                                  self.on_coefficients, CONTROL_QOS, raw=True)
         self.create_subscription(WrenchStamped, '/force_sensor/wrench', self.on_wrench,
-                                 CONTROL_QOS)
+                                 CONTROL_QOS, raw=True)
 
-    def on_servo_joint(self, msg: JointState) -> None:
-        self.joint = msg
+    def on_servo_joint(self, data: bytes) -> None:
+        self.joint = read_joint_state(data)
         self.servo_answer(True)
 
     def on_coefficients(self, data: bytes) -> None:
@@ -239,8 +244,8 @@ class LimitNode(Node):
             self.coeffs.pop(next(iter(self.coeffs)))
         self.servo_answer(False)
 
-    def on_wrench(self, msg: WrenchStamped) -> None:
-        self.wrench = msg
+    def on_wrench(self, data: bytes) -> None:
+        self.wrench = read_wrench(data)
         self.servo_answer(False)
 
     def servo_answer(self, resend: bool) -> None:
@@ -254,11 +259,8 @@ class LimitNode(Node):
         if (coefficients_due(tick, self.decimation) not in self.coeffs
                 or tick_of(self.wrench.header.stamp, self.period_ns) != tick):
             return
-        out = JointState()
-        out.header.stamp = self.joint.header.stamp
-        out.header.frame_id = self.get_name()
-        out.name = list(JOINT_NAMES)
-        out.effort = list(self.joint.position)
+        out = self.writer.write(stamp_to_ns(self.joint.header.stamp),
+                                effort=self.joint.position)
         self.last = (tick, out)
         self.pub.publish(out)
         if self.timing is not None:
