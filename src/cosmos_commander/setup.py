@@ -18,5 +18,8 @@ setup(
                 'the task_spec command.',
     license='Apache-2.0',
     tests_require=['pytest'],
-    entry_points={'console_scripts': ['task_spec = cosmos_commander.task_cli:main']},
+    entry_points={'console_scripts': [
+        'task_spec = cosmos_commander.task_cli:main',
+        'watch = cosmos_commander.watch:main',
+    ]},
 )

@@ -9,7 +9,7 @@ spun by one executor in one thread (cosmos_nodes.runtime.run_nodes); they talk o
 same topics with the same QoS and take the same parameters as when each runs in a process
 of its own. The ROS arguments apply to every node of the process: a params file's '/**'
 and per-node sections as usual; `-p name:=value` sets that parameter on every node that
-declares it (`-p position_servo:kp_position:=400` only on one).
+declares it (`-p position_servo:transition_duration_s:=0.1` only on one).
 """
 
 from __future__ import annotations

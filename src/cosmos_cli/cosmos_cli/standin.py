@@ -1,15 +1,18 @@
 """
-Minimal stand-in for ros2cli that provides only `ros2 run`.
+A stand-in for ros2cli: `ros2 run` and the verbs an operator types first.
 
 The ROS 2 Jazzy wheels on PyPI do not include ros2cli, so there is no `ros2` command in a
-workspace built on them. This module implements the one verb the project needs,
-`ros2 run <package> <executable> [argv ...]`, like ros2cli's run verb (ros2run): the
-package prefix comes from the ament index, the executable is a file with that name under
-`<prefix>/lib/<package>/`, `--prefix` puts a command in front of it, and every argument
-after the executable name (including `--ros-args ...`) is passed through unchanged.
+workspace built on them. This module implements `ros2 run <package> <executable> [argv
+...]` like ros2cli's run verb (ros2run): the package prefix comes from the ament index, the
+executable is a file with that name under `<prefix>/lib/<package>/`, `--prefix` puts a
+command in front of it, and every argument after the executable name (including
+`--ros-args ...`) is passed through unchanged. Unlike ros2run, which waits for a child
+process, the stand-in replaces itself with the executable (``os.execv``), so signals sent
+to `ros2 run` reach the node directly.
 
-Unlike ros2run, which waits for a child process, the stand-in replaces itself with the
-executable (``os.execv``), so signals sent to `ros2 run` reach the node directly.
+The graph verbs, `ros2 topic list|echo|hz|info|pub`, `ros2 node list|info`,
+`ros2 param list|get|set` and `ros2 service list|call`, are in cosmos_cli.verbs, with
+ros2cli's spelling and output format.
 """
 
 import argparse
@@ -21,13 +24,13 @@ from ament_index_python.packages import get_package_prefix
 from ament_index_python.packages import PackageNotFoundError
 
 STANDIN_NOTE = (
-    'This `ros2` is a minimal stand-in provided by the cosmos_cli package: it offers only '
-    'the `run` verb, because ros2cli (the real `ros2` command) is not available from the '
-    'ROS 2 PyPI wheels this workspace is built on. On a machine with a full ROS 2 '
-    'installation, where ros2cli is importable, the real ros2cli runs instead.'
+    'This `ros2` is a stand-in provided by the cosmos_cli package: it offers the verbs run, '
+    'topic, node, param and service, because ros2cli (the real `ros2` command) is not '
+    'available from the ROS 2 PyPI wheels this workspace is built on. On a machine with a '
+    'full ROS 2 installation, where ros2cli is importable, the real ros2cli runs instead.'
 )
 
-SUPPORTED_VERBS = ('run',)
+SUPPORTED_VERBS = ('run', 'topic', 'node', 'param', 'service')
 
 
 class MultipleExecutables(Exception):
@@ -115,6 +118,8 @@ def build_parser():
     run.add_argument(
         'argv', nargs=argparse.REMAINDER,
         help='Pass arbitrary arguments to the executable')
+    from cosmos_cli.verbs import add_verbs
+    add_verbs(verbs, _Formatter)
     return parser
 
 
@@ -150,14 +155,17 @@ def main(argv=None):
     verb = next((a for a in argv if not a.startswith('-')), None)
     if verb is not None and verb not in SUPPORTED_VERBS:
         return (
-            f"ros2: the verb '{verb}' is not available. This `ros2` is a minimal stand-in "
-            'that provides only `ros2 run`, because ros2cli is not available from the '
-            'ROS 2 PyPI wheels. See `ros2 --help`.'
+            f"ros2: the verb '{verb}' is not available. This `ros2` is a stand-in that "
+            f'provides {", ".join(SUPPORTED_VERBS)}, because ros2cli is not available from '
+            'the ROS 2 PyPI wheels. See `ros2 --help`.'
         )
     args = parser.parse_args(argv)
     if args.verb is None:
         parser.print_help()
         return 0
+    if args.verb != 'run':
+        from cosmos_cli.verbs import run_verb
+        return run_verb(args)
     return run(args)
 
 

@@ -117,22 +117,36 @@ def test_prefix_option(fake_prefix):
     assert 'arg=x' in result.stdout.splitlines()
 
 
-def test_help_says_minimal_standin():
+def test_help_says_standin_and_its_verbs():
     for argv in (['--help'], ['run', '--help']):
         result = run(standin_cmd() + argv)
         assert result.returncode == 0, result.stderr
         text = ' '.join(result.stdout.split())
-        assert 'minimal stand-in' in text
-        assert 'only the `run` verb' in text
+        assert 'a stand-in provided by the cosmos_cli package' in text
+        assert 'the verbs run, topic, node, param and service' in text
         assert 'ros2cli (the real `ros2` command) is not available from the ROS 2 PyPI ' \
             'wheels' in text
+    result = run(standin_cmd() + ['--help'])
+    for verb in ('run', 'topic', 'node', 'param', 'service'):
+        assert f'    {verb} ' in result.stdout, result.stdout
 
 
 def test_other_verb_is_a_clear_error():
-    result = run(standin_cmd() + ['topic', 'list'])
+    result = run(standin_cmd() + ['bag', 'info', 'x.mcap'])
     assert result.returncode != 0
-    assert "the verb 'topic' is not available" in result.stderr
-    assert 'only `ros2 run`' in result.stderr
+    assert "the verb 'bag' is not available" in result.stderr
+    assert 'provides run, topic, node, param, service' in result.stderr
+
+
+@pytest.mark.parametrize('argv, message', [
+    (['topic', 'echo', '/x', '--timeout', '0'], '--timeout = 0.0: must be > 0'),
+    (['topic', 'frobnicate'], "invalid choice: 'frobnicate'"),
+    (['param', 'get', '/node'], 'the following arguments are required: name'),
+])
+def test_a_bad_verb_argument_is_refused_with_its_reason(argv, message):
+    result = run(standin_cmd() + argv)
+    assert result.returncode == 2, result
+    assert message in result.stderr, result.stderr
 
 
 def test_no_arguments_prints_help():
@@ -177,4 +191,4 @@ def test_ros2_console_script_on_path():
     assert result.returncode == 0, result.stderr
     assert 'Convert .msg files to .idl' in result.stdout
     result = run([ros2, '--help'])
-    assert 'minimal stand-in' in result.stdout
+    assert 'a stand-in provided by the cosmos_cli package' in ' '.join(result.stdout.split())

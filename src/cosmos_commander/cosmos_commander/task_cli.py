@@ -6,6 +6,7 @@ task_spec: publish a task specification (cosmos_interfaces/TaskSpec) from the co
                     [--velocity VX VY VZ [--duration S]] [--approach-speed 0.05]
     task_spec mode impact_transition|contact|free_motion [--approach-speed 0.05]
     task_spec show
+    task_spec reset | tare | status
 
 Frames: R0 (base_link), metres, radians, newtons, seconds. Every field of the specification
 is set on purpose: what an option does not give is zero (velocity, acceleration, wrench) or
@@ -17,9 +18,16 @@ for this task. The specification is checked with the validation the dynamics nod
 before anything is published; a bad one is refused with the field, the value and the
 limit, and nothing is sent. 'show' prints the specification and the gains in force.
 
+The operator's commands: 'reset' calls /safety/reset (leave the safe hold: the simulator
+refuses while the arm moves or an input is stale, and says why), 'tare' calls
+/force_sensor/tare (the next readings become the sensor's bias), 'status' listens for a
+second and prints the safety state and its reason, the task in force, the sensed against the
+desired force along each force direction, the tip's position error and each stream's rate
+and the age of its last message (cosmos_commander.graph_status).
+
 Exit status: 0 accepted by the dynamics node (its decision on /dynamics/task_status is
-printed); 2 refused here or rejected by the node (the reason is printed); 1 no graph or no
-decision within --timeout.
+printed), or the service's success; 2 refused here, rejected by the node or refused by the
+service (the reason is printed); 1 no graph or no decision within --timeout.
 """
 
 from __future__ import annotations
@@ -147,7 +155,13 @@ def build_parser() -> argparse.ArgumentParser:
                        help='design the force gains for a surface of this stiffness k_e, N/m '
                        "(default: the dynamics node's environment_stiffness)")
     show = sub.add_parser('show', help='print the specification and the gains in force')
-    for p in (move, force, mode, show):
+    reset = sub.add_parser('reset', help='leave the safe hold (/safety/reset)')
+    tare = sub.add_parser('tare', help='zero the force sensor (/force_sensor/tare)')
+    status = sub.add_parser('status', help='safety, task, forces and each stream, listened '
+                            'to for --listen seconds')
+    status.add_argument('--listen', type=float, default=1.0,
+                        help='seconds to listen to the graph (default 1)')
+    for p in (move, force, mode, show, reset, tare, status):
         p.add_argument('--timeout', type=float, default=10.0,
                        help='seconds to wait for the graph (default 10)')
     return parser
@@ -156,11 +170,13 @@ def build_parser() -> argparse.ArgumentParser:
 def check_options(args) -> None:
     """Raise OptionError for a value outside its limits (before the graph is asked)."""
     _positive('--timeout', args.timeout)
+    if args.command == 'status':
+        _positive('--listen', args.listen, 60.0)
     for option in ('position', 'rpy', 'velocity', 'angular_velocity', 'acceleration'):
         values = getattr(args, option, None)
         if values is not None:
             _finite(f'--{option.replace("_", "-")}', values)
-    if args.command == 'show':
+    if args.command in ('show', 'reset', 'tare', 'status'):
         return
     gains = parse_gains(args.gains)
     design = [o for o in ('rise_time', 'environment_stiffness')
@@ -370,6 +386,31 @@ def describe(coeffs, spec) -> str:
     return '\n'.join(lines)
 
 
+#: The operator's service commands: command -> service (std_srvs/Trigger).
+SERVICES = {'reset': '/safety/reset', 'tare': '/force_sensor/tare'}
+
+
+def call_trigger(node, service: str, timeout: float) -> int:
+    """Call a std_srvs/Trigger service; print its answer; exit status 0, 2 refused, 1 none."""
+    import rclpy
+    from std_srvs.srv import Trigger
+    client = node.create_client(Trigger, service)
+    if not client.wait_for_service(timeout_sec=timeout):
+        print(f'task_spec: no {service} within {timeout} s: is the graph up?', file=sys.stderr)
+        return 1
+    future = client.call_async(Trigger.Request())
+    rclpy.spin_until_future_complete(node, future, timeout_sec=timeout)
+    if not future.done() or future.result() is None:
+        print(f'task_spec: {service} did not answer within {timeout} s', file=sys.stderr)
+        return 1
+    answer = future.result()
+    if not answer.success:
+        print(f'task_spec: {service} refused: {answer.message}', file=sys.stderr)
+        return 2
+    print(f'task_spec: {service}: {answer.message}')
+    return 0
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -384,6 +425,17 @@ def main(argv: Optional[List[str]] = None) -> int:
     rclpy.init()
     node = rclpy.create_node('task_spec_cli')
     try:
+        if args.command in SERVICES:
+            return call_trigger(node, SERVICES[args.command], args.timeout)
+        if args.command == 'status':
+            from cosmos_commander.graph_status import collect, describe as describe_status
+
+            def spin(seconds: float) -> None:
+                end = time.monotonic() + seconds
+                while time.monotonic() < end:
+                    rclpy.spin_once(node, timeout_sec=0.05)
+            print('\n'.join(describe_status(collect(node, args.listen, spin))))
+            return 0
         coeffs, spec_in_force = in_force(node, args.timeout)
         if args.command == 'show':
             print(describe(coeffs, spec_in_force))
