@@ -23,13 +23,23 @@ from typing import Callable, List, Optional
 SPIN_TIME_S = 3.0
 
 
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt(f'signal {signum}')
+
+
 class _Session:
     """rclpy, one node and an executor for one verb; closed on exit."""
 
     def __init__(self) -> None:
+        import signal
+
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.signals import SignalHandlerOptions
+        # Ctrl-C (SIGINT) and SIGTERM end the verb through KeyboardInterrupt, even when the
+        # shell started it with SIGINT ignored (a background job): exit 0, node destroyed.
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, _interrupt)
         rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node(f'_ros2cli_standin_{os.getpid()}',
                                       start_parameter_services=False)

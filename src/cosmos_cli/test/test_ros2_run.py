@@ -1,10 +1,12 @@
-"""Tests of the `ros2` command of cosmos_cli: the stand-in for ros2cli's `run` verb."""
+"""Tests of the `ros2` command of cosmos_cli: the stand-in's `run` verb and command line."""
 
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import textwrap
+import time
 import types
 
 from cosmos_cli import main as cosmos_main
@@ -136,6 +138,23 @@ def test_other_verb_is_a_clear_error():
     assert result.returncode != 0
     assert "the verb 'bag' is not available" in result.stderr
     assert 'provides run, topic, node, param, service' in result.stderr
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_a_waiting_verb_ends_cleanly_on_ctrl_c(sig):
+    # echo waits for a publisher of a topic nobody publishes (up to 60 s); the signal ends
+    # it at once with status 0, also when SIGINT was ignored by the shell that started it.
+    proc = subprocess.Popen(standin_cmd() + ['topic', 'echo', '/cosmos_cli_test_nothing',
+                                             '--timeout', '60'],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    time.sleep(3.0)
+    start = time.monotonic()
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=20)
+    assert proc.returncode == 0, (out, err)
+    assert time.monotonic() - start < 5.0
+    assert 'Traceback' not in err, err
 
 
 @pytest.mark.parametrize('argv, message', [
