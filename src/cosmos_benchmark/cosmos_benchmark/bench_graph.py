@@ -252,17 +252,6 @@ def layout_groups(layout: str) -> Tuple[Tuple[str, ...], ...]:
     return () if layout == 'split' else compose_groups([layout])
 
 
-def processes_of(names, groups) -> List[Tuple[str, ...]]:
-    """Return the processes of a layout: each a tuple of ``names``, in the order given."""
-    group_of = {n: tuple(g) for g in groups for n in g}
-    out: List[Tuple[str, ...]] = []
-    for name in names:
-        members = group_of.get(name, (name,))
-        if members not in out:
-            out.append(members)
-    return out
-
-
 def priority_of(role: str, priority: Tuple[int, int]) -> int:
     """realtime_priority of a node or role: priority = (critical path, dynamics)."""
     return priority[1] if role == 'dynamics' else priority[0]
@@ -325,6 +314,7 @@ def run_limit(rate_hz: float, decimation: int, warmup: float, seconds: float,
     procs: List[subprocess.Popen] = []
     names = []
     try:
+        from cosmos_bringup.graph import processes_of
         for members in processes_of(list(ROLE_OF), layout_groups(layout)):
             roles = [ROLE_OF[m] for m in members]
             role = '+'.join(roles)

@@ -8,8 +8,9 @@ expected fractions follow from them by hand.
 from __future__ import annotations
 
 from cosmos_benchmark.bench_compute import compute_limit_us
-from cosmos_benchmark.bench_graph import layout_groups, processes_of
+from cosmos_benchmark.bench_graph import layout_groups
 from cosmos_benchmark.benchmark import paired_fractions, paired_ratios, table
+from cosmos_bringup.graph import processes_of
 import pytest
 
 

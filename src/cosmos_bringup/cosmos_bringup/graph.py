@@ -57,6 +57,17 @@ def compose_groups(groups) -> Tuple[Tuple[str, ...], ...]:
     return tuple(out)
 
 
+def processes_of(names, groups) -> List[Tuple[str, ...]]:
+    """Return the processes of a layout: each a tuple of ``names``, in the order given."""
+    group_of = {n: tuple(g) for g in groups for n in g}
+    out: List[Tuple[str, ...]] = []
+    for name in names:
+        members = group_of.get(name, (name,))
+        if members not in out:
+            out.append(members)
+    return out
+
+
 def share_dir() -> str:
     from ament_index_python.packages import get_package_share_directory
     return get_package_share_directory('cosmos_bringup')
@@ -211,16 +222,13 @@ class CosmosGraph:
     def start(self) -> 'CosmosGraph':
         order = list(self.order) if self.order else [n[1] for n in NODES]
         by_exe = {n[1]: n for n in NODES}
-        group_of = {exe: tuple(g) for g in self.compose for exe in g}
-        started = set()
-        for exe in order:
-            group = group_of.get(exe)
-            if group is None:
-                self.processes.append(self._spawn(by_exe[exe][0], exe))
-            elif group not in started:
-                started.add(group)
-                self.processes.append(self._spawn('cosmos_bringup', '+'.join(group),
-                                                  nodes=group))
+        composed = {tuple(g) for g in self.compose}
+        for members in processes_of(order, self.compose):
+            if members in composed:
+                self.processes.append(self._spawn('cosmos_bringup', '+'.join(members),
+                                                  nodes=members))
+            else:
+                self.processes.append(self._spawn(by_exe[members[0]][0], members[0]))
         return self
 
     def _spawn(self, package: str, executable: str, banner: Optional[str] = None,

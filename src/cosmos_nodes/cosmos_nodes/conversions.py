@@ -165,22 +165,6 @@ SCALAR_GAINS = ('kp_position', 'kv_position', 'kp_orientation', 'kv_orientation'
 MATRIX_GAINS = {'k_f': 'K_f', 'k_vf': 'K_vf', 'k_m': 'K_m', 'k_vm': 'K_vm'}
 
 
-class _Stamp:
-    """builtin_interfaces/Time's two fields, for stamp_to_ns and tick_of."""
-
-    __slots__ = ('sec', 'nanosec')
-
-    def __init__(self, sec: int, nanosec: int) -> None:
-        self.sec, self.nanosec = sec, nanosec
-
-
-class _Header:
-    __slots__ = ('stamp',)
-
-    def __init__(self, stamp: _Stamp) -> None:
-        self.stamp = stamp
-
-
 class SerializedCoefficients:
     """
     A DynamicCoefficients received raw, read from its bytes (cosmos_nodes.cdr).
@@ -204,8 +188,9 @@ class SerializedCoefficients:
                 + self.SCALARS + self.ARRAYS)
         fields = self._layout.read(data)
         self.data = data
-        self.header = _Header(_Stamp(fields['header.stamp.sec'],
-                                     fields['header.stamp.nanosec']))
+        from cosmos_nodes.wire import Header, Stamp
+        self.header = Header(Stamp(fields['header.stamp.sec'],
+                                   fields['header.stamp.nanosec']))
         for name in self.SCALARS + self.ARRAYS:
             setattr(self, name, fields[name])
 
