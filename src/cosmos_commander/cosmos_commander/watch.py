@@ -81,14 +81,21 @@ def main(argv: Optional[List[str]] = None) -> int:
     listener = Listener(node, window_s=1.0)
     history: Deque[Tuple[float, float, float]] = deque()
 
+    # Ctrl-C / SIGTERM set a flag that the loop reads: an exception raised by the signal
+    # inside rclpy's take of a message comes out as a RuntimeError, not KeyboardInterrupt.
+    import signal
+    stop = []
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.append(True))
+
     def spin(seconds: float) -> None:
         end = time.monotonic() + seconds
-        while time.monotonic() < end:
+        while time.monotonic() < end and not stop:
             rclpy.spin_once(node, timeout_sec=0.02)
     try:
         listener.wait_matched(spin, 5.0)
         with Live(refresh_per_second=max(1.0, 1.0 / args.period), transient=False) as live:
-            while True:
+            while not stop:
                 spin(args.period)
                 status = listener.status()
                 forces = status.force_along_directions()
@@ -98,7 +105,6 @@ def main(argv: Optional[List[str]] = None) -> int:
                 while history and now - history[0][0] > args.history:
                     history.popleft()
                 live.update(render(status, history))
-    except KeyboardInterrupt:
         return 0
     finally:
         listener.destroy()
