@@ -8,17 +8,19 @@ The five nodes are started as the README says (`ros2 run <pkg> <exe> --ros-args
 (an Observer, like any subscriber a user would run). The targets are the README's, on the
 TRUE contact force (/puma_sim/contact), in the README's column of each plant:
 
-- a force step 10 -> 20 N: rise <= 18 ms (the paper's); its steady-state error is the
-  table friction left on the tip, coupled into the force direction through Lambda0^-1
-  (cosmos_control.coupled_force_error with the dynamics node's Lambda0 and k_f), and on
-  the bare linkage (PyBullet) at most 0.05 N with an overshoot <= 10 %;
+- a force step 10 -> 20 N: rise <= 18 ms (the paper's); the table friction holding the
+  tip, coupled into the force direction through Lambda0^-1 (cosmos_control.
+  coupled_force_error with the dynamics node's Lambda0 and k_f: what eq. 22 alone would
+  leave), is made up by the force integral (cosmos_control.integral) to a tenth, and on the
+  bare linkage (PyBullet) the error is at most 0.05 N with an overshoot <= 10 %;
 - impacts with eq. 18 at 0.1, 0.3, 0.5 m/s (with rotors: 0.1 m/s, the paper's limit): no
   loss of contact after the first touch (the force never falls back to 0.01 N, a
   thousandth of the command), no safe hold;
 - `move` after an impact rises to its target (it must not keep the approach's velocity);
-- sliding at 5 cm/s pressing 10 N: the normal-force error is the table friction coupled
-  through Lambda0^-1 (cosmos_control.coupled_force_error on the recorded states), as
-  the demo's sliding experiment reports.
+- sliding at 5 cm/s pressing 10 N: the README's sliding row (normal-force RMS error
+  <= 0.3 N, in-plane RMS error <= 1 mm); the integrals make up the friction coupled through
+  Lambda0^-1 (coupled_force_error on the recorded states) to a tenth, as the demo's
+  sliding experiment reports.
 
 Readiness: every node logs `ready: ...`, the simulator `ready: graph complete`.
 test_parameters.py checks the README's `-p` after config/cosmos.yaml.
@@ -112,10 +114,10 @@ def user_graph(ros, tmp_path_factory, request):
     graph.stop()
 
 
-def assert_coupled(measured, predicted) -> None:
-    """Assert the mean normal-force error is the coupled friction's (coupled_force_error)."""
+def assert_made_up(measured, predicted) -> None:
+    """Assert the integral made up the coupled friction (coupled_force_error) to a tenth."""
     mean, model = float(np.mean(measured)), float(np.mean(predicted))
-    assert abs(mean - model) < 0.25 * abs(model) + 0.05, (mean, model)
+    assert abs(mean) < 0.1 * abs(model) + 0.05, (mean, model)
 
 
 def lambda0_inv(obs, ns: int) -> np.ndarray:
@@ -168,7 +170,7 @@ def test_force_step_and_impacts_as_a_user_drives_them(user_graph):
         assert step.overshoot_pct <= column.overshoot_pct, step
     if column.steady_state_n is not None:
         assert step.steady_state_error <= column.steady_state_n, step
-    # what is left is the friction holding the tip, through Lambda0^-1 (eq. 17 / 22)
+    # the friction holding the tip, through Lambda0^-1 (eq. 17 / 22), made up by the integral
     k_f = gains_in_force(obs.coefficients[-1], DOWN)['k_f']
     measured, predicted = [], []
     for m in obs.contact:
@@ -178,7 +180,7 @@ def test_force_step_and_impacts_as_a_user_drives_them(user_graph):
             measured.append(float(w @ DOWN) - 20.0)
             predicted.append(coupled_force_error(lambda0_inv(obs, ns), DOWN,
                                                  w - (w @ DOWN) * DOWN, k_f))
-    assert_coupled(measured, predicted)
+    assert_made_up(measured, predicted)
 
     # --- impacts with eq. 18, each from a height that lets the approach reach its speed
     p_tip, _ = obs.tip_pose()
@@ -213,7 +215,7 @@ def test_force_step_and_impacts_as_a_user_drives_them(user_graph):
 
 
 def test_sliding_as_a_user_drives_it(user_graph):
-    """0.2 m at 5 cm/s pressing 10 N: the error is the friction coupled by Lambda0^-1."""
+    """0.2 m at 5 cm/s pressing 10 N: the README's sliding row; the coupling made up."""
     graph, obs, _ = user_graph
     start = np.array([0.45, obs.tip_pose()[0][1], TABLE_TOP + 0.01])
     task_spec(graph, obs, 'move', '--position', *(f'{v:.5f}' for v in start))
@@ -235,7 +237,9 @@ def test_sliding_as_a_user_drives_it(user_graph):
     k_f = {stamp_to_ns(c.header.stamp): gains_in_force(c, DOWN)['k_f']
            for c in obs.coefficients}
     k_f_t = np.array(sorted(k_f))
-    measured, predicted = [], []
+    slide = next(c for c in obs.coefficients if c.task_revision == obs.revision())
+    p_d0 = np.array(slide.position_d)
+    measured, predicted, in_plane = [], [], []
     for m in obs.contact:
         ns = stamp_to_ns(m.header.stamp)
         if not (t0 + 0.5 <= ns * 1e-9 < t1) or ns not in states:
@@ -245,11 +249,15 @@ def test_sliding_as_a_user_drives_it(user_graph):
         f_t = w - (w @ DOWN) * DOWN
         measured.append(float(w @ DOWN) - 10.0)
         predicted.append(coupled_force_error(lambda0_inv(obs, ns), DOWN, f_t, gain))
+        desired = p_d0 + np.array([0.05, 0.0, 0.0]) * (ns * 1e-9 - t0)
+        in_plane.append(np.linalg.norm((obs.tip_pose(states[ns])[0] - desired)[:2]))
     assert len(measured) > 400            # 3.5 s at 200 Hz, a few samples missed at most
-    assert_coupled(measured, predicted)
-    # the reference stopped 0.2 m on, and so did the tip (friction keeps it a little short,
-    # as it lags while sliding: the in-plane error of the README's sliding row)
+    assert float(np.sqrt(np.mean(np.square(measured)))) <= 0.3      # the README's targets
+    assert float(np.sqrt(np.mean(np.square(in_plane)))) <= 1e-3
+    assert_made_up(measured, predicted)
+    # the reference stopped 0.2 m on, and so did the tip: the motion integral made up the
+    # friction's lag, to the README's 1 mm
     ends = [obs.tip_pose(m)[0][0] for m in obs.joint_states
             if t1 + 0.2 <= stamp_to_ns(m.header.stamp) * 1e-9]
     assert max(ends) - min(ends) < 1e-3, (min(ends), max(ends))
-    assert 0.15 < ends[-1] - start[0] <= 0.2, ends[-1] - start[0]
+    assert abs(ends[-1] - p_d0[0] - 0.2) < 1e-3, ends[-1] - p_d0[0]

@@ -38,12 +38,12 @@ import sys
 import time
 from typing import Dict, List, Optional, Sequence
 
+from cosmos_control.task_validation import GAIN_FIELDS, POSITIVE_GAINS
 import numpy as np
 
 MODE_NAMES = {'free_motion': 0, 'impact_transition': 1, 'contact': 2}
 #: Gains.msg fields a task may set (--gains NAME=VALUE).
-TASK_GAINS = ('kp_position', 'kv_position', 'kp_orientation', 'kv_orientation', 'k_f', 'k_vf',
-              'k_m', 'k_vm')
+TASK_GAINS = GAIN_FIELDS
 APPROACH_SPEED_LIMIT = 0.5      # m/s: the fastest impact the experiments show bounce free
 
 
@@ -78,7 +78,7 @@ def parse_gains(items: Optional[List[str]]) -> Dict[str, float]:
             value = float(text)
         except ValueError:
             raise OptionError(f'--gains {item!r}: {text!r} is not a number') from None
-        low = '> 0' if name.startswith(('kp_', 'kv_')) else '>= 0'
+        low = '> 0' if name in POSITIVE_GAINS else '>= 0'
         if not math.isfinite(value) or value < 0.0 or (low == '> 0' and value == 0.0):
             raise OptionError(f'--gains {name}={value}: must be a finite number {low}')
         gains[name] = value

@@ -9,10 +9,14 @@ Pure numpy + Pinocchio (no ROS). Modules follow the paper:
   the torques of eq. 14, 17, 18 and the split into the COSMOS position and orientation
   servos (block_torque, servo_contribution).
 - ``gain_design``: m_zf, k_zf and the force-loop gains (eq. 19-21), designed per task.
-- ``gains``: the default gains, and the gains in force for one update (resolve_gains).
+- ``gains``: the default gains, the gains in force for one update (resolve_gains), and
+  their ramp on a change (GainRamp).
 - ``sensing``: force-sensor filtering, force rate, tare, wrench frame changes, and the
   whole sensing chain with the finger's sign convention (SensingChain).
-- ``transition``: the phases of impact transition control (eq. 18), ImpactTransition.
+- ``transition``: the phases of impact transition control (eq. 18) and of contact loss,
+  ImpactTransition, lost_contact_reference.
+- ``integral``: integral action on the motion and force errors in contact (IntegralAction).
+- ``oscillation``: the sustained-oscillation monitor of the force error (OscillationMonitor).
 - ``trajectory``: the desired pose moving with a specification's constant twist.
 - ``kinematics``: inverse kinematics of the operational frame within the joint limits.
 - ``servo_analysis``: the eq. 9 servo's peak speed on a step and its stability when sampled.
@@ -64,9 +68,12 @@ from .gains import (
     DEFAULT_GAINS,
     fixed_gains,
     FORCE_GAIN_MODES,
+    GainRamp,
     GainsInForce,
+    INTEGRAL_GAINS,
     resolve_gains,
 )
+from .integral import IntegralAction
 from .kinematics import (
     IK_ORIENTATION_TOLERANCE,
     IK_POSITION_TOLERANCE,
@@ -88,6 +95,7 @@ from .operational_space import (
     orientation_error,
     qd_products,
 )
+from .oscillation import OscillationMonitor
 from .safety import hold_torque, HoldController, HoldLatch, SampleMonitor, TorqueGuard
 from .sensing import (
     applied_wrench_bound,
@@ -99,7 +107,13 @@ from .sensing import (
     SENSOR_SOURCES,
     wrench_to_base,
 )
-from .servo_analysis import check_sampled_gains, peak_speed, SAMPLED_PAIRS, sampled_servo_radius
+from .servo_analysis import (
+    check_sampled_gains,
+    force_loop_radius,
+    peak_speed,
+    SAMPLED_PAIRS,
+    sampled_servo_radius,
+)
 from .task_specification import (
     force_frame_from_normal,
     rotation_from_quaternion,
@@ -117,7 +131,7 @@ from .task_validation import (
     validate_task,
 )
 from .trajectory import moving_reference
-from .transition import ImpactTransition
+from .transition import ImpactTransition, lost_contact_reference
 
 __all__ = [
     'active_force_command', 'applied_wrench_bound', 'b_tilde', 'b_tilde_from_coefficients',
@@ -127,7 +141,9 @@ __all__ = [
     'DecodedTask', 'default_block_gains', 'DEFAULT_FORCE_DESIGN', 'DEFAULT_GAINS',
     'DEFAULT_SIGMA_MIN', 'design_force_gains', 'design_omega_n', 'E_xr_quaternion',
     'effective_mass', 'EndEffectorState', 'FIELD_PATHS', 'fixed_gains',
-    'force_frame_from_normal', 'FORCE_GAIN_MODES', 'force_loop_gains', 'force_step_response',
+    'force_frame_from_normal', 'FORCE_GAIN_MODES', 'force_loop_gains', 'force_loop_radius',
+    'force_step_response', 'GainRamp', 'IntegralAction', 'INTEGRAL_GAINS',
+    'lost_contact_reference', 'OscillationMonitor',
     'ForceDesign', 'ForceRateEstimator', 'free_motion_torque', 'GAIN_FIELDS', 'GainsInForce',
     'hold_torque', 'HoldController', 'HoldLatch', 'IK_ORIENTATION_TOLERANCE',
     'IK_POSITION_TOLERANCE', 'IKResult', 'impact_transition_torque', 'ImpactTransition',

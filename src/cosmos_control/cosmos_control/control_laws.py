@@ -14,7 +14,8 @@ Conventions
   diagonal in the task frame R_f is R_f diag(k) R_f^T in R0 (the force gains K_f, K_vf
   arrive so, 3 x 3); scalar gains are frame-independent.
 - Modes follow cosmos_interfaces/TaskSpec: FREE_MOTION (eq. 14, Omega = I), IMPACT_TRANSITION
-  (eq. 18), CONTACT (eq. 17 with eq. 22), plus APPROACH (see ``Mode``).
+  (eq. 18), CONTACT (eq. 17 with eq. 22), plus the phases APPROACH and CONTACT_LOST (see
+  ``Mode``).
 - ``coeffs`` arguments need only the attributes ``J0`` (6, n) and ``Lambda0`` (6, 6),
   numpy arrays: ``operational_space.Coefficients`` or any message-decoded equivalent.
 
@@ -60,6 +61,11 @@ class Mode(enum.IntEnum):
     (eq. 14), but along the force directions only the velocity error acts, so the finger
     moves towards the surface at the commanded speed instead of stopping at a position.
 
+    CONTACT_LOST (4, not in the paper) is the phase of a CONTACT task whose surface is gone
+    (``transition.ImpactTransition``): motion control in every direction (eq. 14), along the
+    force directions towards the lost surface at a set speed for a set distance at most
+    (``transition.lost_contact_reference``), until contact is sensed again.
+
     ``str(mode)`` and f-string formatting give the ``label`` ('free_motion',
     'impact_transition', 'contact', 'approach'), so logs and error messages read as words;
     an integer format (f'{mode:d}') and ``int(mode)`` give the TaskSpec code.
@@ -69,6 +75,7 @@ class Mode(enum.IntEnum):
     IMPACT_TRANSITION = 1
     CONTACT = 2
     APPROACH = 3
+    CONTACT_LOST = 4
 
     @property
     def label(self) -> str:
@@ -114,7 +121,7 @@ class Mode(enum.IntEnum):
 #: The modes a task specification may have (TaskSpec MODE_*); APPROACH is a phase of one.
 TASK_MODES = (Mode.FREE_MOTION, Mode.IMPACT_TRANSITION, Mode.CONTACT)
 #: Modes without force control: eq. 14 with F_m* alone.
-_MOTION_ONLY = (Mode.FREE_MOTION, Mode.APPROACH)
+_MOTION_ONLY = (Mode.FREE_MOTION, Mode.APPROACH, Mode.CONTACT_LOST)
 
 
 class TaskReference(NamedTuple):
@@ -166,9 +173,12 @@ class BlockGains(NamedTuple):
     - ``K_f`` (dimensionless): force feedback gain of eq. 22 (k_m for the rotation block).
     - ``K_vf`` (1/s): velocity damping of eq. 16, 18, 22 (k_vm for the rotation block).
     - ``K_fdot`` (s): force-rate feedback (after eq. 18).
+    - ``k_i``, ``K_if`` (1/s): the integral rates of the motion and force errors, in contact
+      (not in the paper; ``integral.IntegralAction``); 0: none.
 
-    No defaults here: ``gains.DEFAULT_GAINS`` holds them (``gains.default_block_gains``),
-    ``gains.GainsInForce.block`` gives the gains of one update.
+    No defaults for the paper's gains here: ``gains.DEFAULT_GAINS`` holds them
+    (``gains.default_block_gains``), ``gains.GainsInForce.block`` gives the gains of one
+    update.
     """
 
     k_p: Gain
@@ -176,6 +186,8 @@ class BlockGains(NamedTuple):
     K_f: Gain
     K_vf: Gain
     K_fdot: Gain
+    k_i: Gain = 0.0
+    K_if: Gain = 0.0
 
 
 def _apply_gain(K: Gain, x: np.ndarray, field: str) -> np.ndarray:
@@ -222,6 +234,24 @@ def block_gains(k_translation: float, k_rotation: float) -> np.ndarray:
     return np.array([k_translation] * 3 + [k_rotation] * 3, dtype=float)
 
 
+def pose_error(reference: TaskReference, state: EndEffectorState,
+               block: Optional[str] = None) -> np.ndarray:
+    """
+    Return e of eq. 9, the block's rows: x - x_d (m) and/or delta_phi = log3(R R_d^T) (rad).
+
+    In R0: (3,) for a block, (6,) [translation; rotation] for block None.
+    """
+    if block == 'translation':
+        return (_vec(state.position, 3, 'state.position')
+                - _vec(reference.position_d, 3, 'reference.position_d'))
+    if block == 'rotation':
+        return orientation_error(state.rotation, reference.rotation_d)
+    _rows(block)
+    return np.concatenate((_vec(state.position, 3, 'state.position')
+                           - _vec(reference.position_d, 3, 'reference.position_d'),
+                           orientation_error(state.rotation, reference.rotation_d)))
+
+
 def motion_command(reference: TaskReference, state: EndEffectorState, gains: BlockGains,
                    block: Optional[str] = None) -> np.ndarray:
     """
@@ -241,15 +271,7 @@ def motion_command(reference: TaskReference, state: EndEffectorState, gains: Blo
     :returns: [a] or [alpha] (3,) for a block, [a; alpha] (6,) for all rows (m/s^2, rad/s^2).
     """
     rows = _rows(block)
-    if block == 'translation':
-        error = (_vec(state.position, 3, 'state.position')
-                 - _vec(reference.position_d, 3, 'reference.position_d'))
-    elif block == 'rotation':
-        error = orientation_error(state.rotation, reference.rotation_d)
-    else:
-        error = np.concatenate((_vec(state.position, 3, 'state.position')
-                                - _vec(reference.position_d, 3, 'reference.position_d'),
-                                orientation_error(state.rotation, reference.rotation_d)))
+    error = pose_error(reference, state, block)
     if Mode.parse(reference.mode) is Mode.APPROACH:
         error = np.asarray(reference.Omega, dtype=float)[rows, rows] @ error
     e_twist = (_vec(state.twist, 6, 'state.twist')[rows]
@@ -339,8 +361,9 @@ def commanded_torque(mode: Union[Mode, int, str], coeffs: Coefficients, Omega: n
     """
     Return Gamma (n,, N m) for the mode: eq. 14 (Omega = I), eq. 18 or eq. 17.
 
-    FREE_MOTION and APPROACH ignore the specification matrices and F_a*, F_s* (APPROACH
-    differs from FREE_MOTION only in F_m*, see ``motion_command``); IMPACT_TRANSITION
+    FREE_MOTION, APPROACH and CONTACT_LOST ignore the specification matrices and F_a*,
+    F_s* (APPROACH and CONTACT_LOST differ from FREE_MOTION only in F_m*, see
+    ``motion_command`` and ``transition.lost_contact_reference``); IMPACT_TRANSITION
     ignores F_a*.
     """
     mode = Mode.parse(mode)
@@ -402,8 +425,9 @@ def block_torque(block: str, coeffs: Coefficients, Omega: np.ndarray,
     - 'translation': J0^T [Lambda0[:, :3] y_t + (Omega_tilde F_a*)_t], uses entries 0:3,
     - 'rotation':    J0^T [Lambda0[:, 3:] y_r + (Omega_tilde F_a*)_r], uses entries 3:6,
 
-    with y = Omega F_m* + Omega_tilde F_s* (or y = F_m* in FREE_MOTION and APPROACH; no
-    F_a* term except in CONTACT). Only the block's three entries of each 6-vector are read.
+    with y = Omega F_m* + Omega_tilde F_s* (or y = F_m* in FREE_MOTION, APPROACH and
+    CONTACT_LOST; no F_a* term except in CONTACT). Only the block's three entries of each
+    6-vector are read.
     translation + rotation + b_tilde + g equals ``commanded_torque`` for the same mode (up
     to floating-point rounding).
 
@@ -421,7 +445,8 @@ def block_torque(block: str, coeffs: Coefficients, Omega: np.ndarray,
 
 
 def servo_contribution(block: str, coeffs: Coefficients, reference: TaskReference,
-                       state: EndEffectorState, gains: BlockGains) -> np.ndarray:
+                       state: EndEffectorState, gains: BlockGains,
+                       integral: Optional[tuple] = None) -> np.ndarray:
     """
     Return one COSMOS servo's joint torques (n,, N m): its rows of eq. 17/18/14.
 
@@ -429,10 +454,14 @@ def servo_contribution(block: str, coeffs: Coefficients, reference: TaskReferenc
     tick, using only its own three rows and gains:
 
     - F_m* of eq. 9 (``motion_command``; in APPROACH the position error only along Omega),
-    - F_s* = -K_vf xdot of eq. 16 (``damping_command``; not in FREE_MOTION, APPROACH),
+    - F_s* = -K_vf xdot of eq. 16 (``damping_command``; not in the motion-only modes),
     - F_a* of eq. 22 with the force-rate feedback (``active_force_command``; CONTACT only),
     - split as ``block_torque`` does. b_tilde + g are NOT included: exactly one servo (or
       the caller) adds them, so the two servos plus b_tilde + g give ``commanded_torque``.
+
+    ``integral`` (CONTACT only; not in the paper): (a_I, f_I), the block's (3,) integral
+    contributions of ``integral.IntegralAction.update``: F_m* - a_I (m/s^2, rad/s^2) and
+    F_a* + Omega_tilde f_I (N, N m). None: the paper's laws.
 
     :param block: 'translation' (rows 0:3) or 'rotation' (rows 3:6).
     :param coeffs: ``J0`` (6, n) and ``Lambda0`` (6, 6) arrays (module docstring).
@@ -458,6 +487,10 @@ def servo_contribution(block: str, coeffs: Coefficients, reference: TaskReferenc
     F_s_star = damping_command(state, gains, block)
     F_a_star = (active_force_command(reference, state, gains, block)
                 if mode is Mode.CONTACT else None)
+    if integral is not None and mode is Mode.CONTACT:
+        a_I, f_I = integral
+        F_m_star = F_m_star - a_I
+        F_a_star = F_a_star + np.asarray(reference.Omega_tilde, dtype=float)[rows, rows] @ f_I
     return _split_torque(rows, coeffs, mode, reference.Omega, reference.Omega_tilde,
                          F_m_star, F_a_star, F_s_star)
 

@@ -35,6 +35,7 @@ import numpy as np
 
 from .control_laws import BlockGains, Mode
 from .gain_design import design_force_gains, ForceDesign
+from .servo_analysis import force_loop_radius
 
 #: The servo gains, with the defaults of the paper's 200 Hz set-up: eq. 9 critically damped
 #: at 20 rad/s; the fixed force gains (used with force_gains 'fixed') are the design of
@@ -45,7 +46,22 @@ DEFAULT_GAINS = {
     'k_f': 3.0, 'k_vf': 200.0,
     'k_m': 1.0, 'k_vm': 40.0,
     'k_fdot': 0.0, 'k_mdot': 0.0,
+    'ki_position': 10.0, 'ki_orientation': 0.0,
+    'k_if': 10.0, 'k_im': 0.0,
 }
+#: The integral gains (not in the paper; cosmos_control.integral), in DEFAULT_GAINS and
+#: Gains.msg, all in 1/s and in contact only: ki_position / ki_orientation on the motion
+#: error along Omega (eq. 9 becomes a PID, F_m* -= k_p ki int e dt), k_if / k_im on the force
+#: / moment error along Omega_tilde (eq. 22 becomes a PI, F_a* += (I + K_f) k_if int
+#: (F_d - F_s) dt). Written as rates, they place the poles the integral adds independently
+#: of the configuration and the designed K_f: eq. 9's loop becomes s^3 + k_v s^2 + k_p s +
+#: k_p ki, eq. 21's s^3 + k_vf s^2 + omega_n^2 s + omega_n^2 k_if; continuous-time stability
+#: asks ki < k_v and k_if < k_vf (Routh). Defaults: ki_position 10 puts eq. 9's poles (k_p
+#: 400, k_v 40) at -31.3 and -4.3 +- 10.4j rad/s (ki 4 would decay faster, 6.2 1/s, but
+#: follows the friction's change along a slide less well: 1.9 mm RMS in-plane error at
+#: 200 Hz against 0.5 mm, docs/beyond_paper.md); k_if 10 adds a real pole near -11 rad/s
+#: to the designed force loop (omega_n 142 rad/s, zeta 0.7 at 200 Hz: pair at -94 +- 96j).
+INTEGRAL_GAINS = ('ki_position', 'ki_orientation', 'k_if', 'k_im')
 #: The force-loop design (section 6): the finger load cells' stiffness k_s (the paper gives
 #: none; 0.2 mm at 10 N), the environment's k_e (the simulated table), the wanted 10-90 %
 #: rise time (margin under the paper's 18 ms), damping ratio (4.6 % overshoot in the model),
@@ -61,8 +77,10 @@ DEFAULT_FORCE_DESIGN = {
 FORCE_GAIN_MODES = ('designed', 'fixed')
 
 _BLOCK_NAMES = {
-    'translation': ('kp_position', 'kv_position', 'K_f', 'K_vf', 'k_fdot'),
-    'rotation': ('kp_orientation', 'kv_orientation', 'K_m', 'K_vm', 'k_mdot'),
+    'translation': ('kp_position', 'kv_position', 'K_f', 'K_vf', 'k_fdot', 'ki_position',
+                    'k_if'),
+    'rotation': ('kp_orientation', 'kv_orientation', 'K_m', 'K_vm', 'k_mdot', 'ki_orientation',
+                 'k_im'),
 }
 
 
@@ -80,14 +98,18 @@ class GainsInForce:
     K_vm: np.ndarray
     k_fdot: float
     k_mdot: float
+    ki_position: float = 0.0    # 1/s, integral rate of the motion error (translation)
+    ki_orientation: float = 0.0
+    k_if: float = 0.0           # 1/s, integral rate of the force error (translation)
+    k_im: float = 0.0           # 1/s, integral rate of the moment error
     design: Optional[ForceDesign] = None     # how K_f, K_vf were designed (None: fixed)
 
     def block(self, block: str) -> BlockGains:
         """
-        Return one servo's gains: BlockGains(k_p, k_v, K_f, K_vf, K_fdot) of its block.
+        Return one servo's gains: BlockGains(k_p, k_v, K_f, K_vf, K_fdot, k_i, K_if).
 
-        'translation': kp_position, kv_position, K_f, K_vf, k_fdot; 'rotation':
-        kp_orientation, kv_orientation, K_m, K_vm, k_mdot.
+        'translation': kp_position, kv_position, K_f, K_vf, k_fdot, ki_position, k_if;
+        'rotation': kp_orientation, kv_orientation, K_m, K_vm, k_mdot, ki_orientation, k_im.
         """
         names = _BLOCK_NAMES.get(block) if isinstance(block, str) else None
         if names is None:
@@ -97,14 +119,20 @@ class GainsInForce:
 
 def fixed_gains(gains: Mapping[str, float], design: Optional[ForceDesign] = None
                 ) -> GainsInForce:
-    """Gains in force from the ten scalar gains (``DEFAULT_GAINS`` names); see module doc."""
+    """
+    Gains in force from the scalar gains (``DEFAULT_GAINS`` names); see module doc.
+
+    An integral gain (``INTEGRAL_GAINS``) missing from ``gains`` is 0: no integral action.
+    """
     eye = np.eye(3)
     K_f = eye * float(gains['k_f']) if design is None else design.K_f
     K_vf = eye * float(gains['k_vf']) if design is None else design.K_vf
     return GainsInForce(float(gains['kp_position']), float(gains['kv_position']),
                         float(gains['kp_orientation']), float(gains['kv_orientation']),
                         K_f, K_vf, eye * float(gains['k_m']), eye * float(gains['k_vm']),
-                        float(gains['k_fdot']), float(gains['k_mdot']), design)
+                        float(gains['k_fdot']), float(gains['k_mdot']),
+                        *(float(gains.get(name, 0.0)) for name in INTEGRAL_GAINS),
+                        design=design)
 
 
 def default_block_gains(block: str) -> BlockGains:
@@ -151,4 +179,137 @@ def resolve_gains(parameters: Mapping, task, Lambda0_inv: np.ndarray, servo_peri
         Lambda0_inv, spec.R_f, spec.sigma_f, parameters['finger_stiffness'], k_e, rise,
         parameters['force_damping_ratio'], servo_period_s, force_step_n=step,
         accel_limit_mps2=parameters['force_accel_limit_mps2'], max_mass=max_mass)
+    k_if = float(parameters.get('k_if', 0.0))
+    if k_if > 0.0:
+        check_force_integral(design, k_if, servo_period_s)
     return fixed_gains(parameters, design)
+
+
+def check_force_integral(design: ForceDesign, k_if: float, servo_period_s: float) -> None:
+    """
+    Refuse an integral rate k_if (1/s) the designed force loops cannot hold when sampled.
+
+    Along each designed axis, the loop of eq. 21 with the integral
+    (``servo_analysis.force_loop_radius`` with that axis's omega_n and k_vf) at the servo
+    period; ValueError names k_if, its value and the axis's radius.
+    """
+    for axis in np.flatnonzero(design.omega_n > 0.0):
+        radius = force_loop_radius(design.omega_n[axis], design.k_vf[axis], k_if,
+                                   servo_period_s)
+        if radius >= 1.0:
+            raise ValueError(
+                f'k_if = {k_if:g}: the designed force loop along axis {"xyz"[axis]}_f '
+                f'(omega_n {design.omega_n[axis]:.4g} rad/s, k_vf {design.k_vf[axis]:.4g} '
+                f'1/s) with this integral rate is unstable sampled every {servo_period_s:g} '
+                f's (spectral radius {radius:.3g}, limit < 1)')
+
+
+#: GainsInForce fields a ramp moves (all but the design), in order.
+_RAMPED = ('kp_position', 'kv_position', 'kp_orientation', 'kv_orientation', 'K_f', 'K_vf',
+           'K_m', 'K_vm', 'k_fdot', 'k_mdot') + INTEGRAL_GAINS
+
+
+class GainRamp:
+    """
+    Gain changes without a bump (not in the paper; ros2_controllers #1169, #1178).
+
+    The servo passes the gains each update gives (``GainsInForce``) through ``update`` once
+    a tick. The gains it returns are continuous: a change of the target (a new
+    specification's gains, a changed parameter) is taken up linearly, every entry at a rate
+    that completes that change in ``ramp_s`` seconds; a change during a ramp adds to what is
+    left and never slows it. The gains in force are then always between the old and the
+    new ones, where both give a stable sampled loop (eq. 9 is second order: its stability
+    region in (k_p, k_v) is convex).
+
+    Designed force gains (K_f, K_vf from eq. 19-21, ``GainsInForce.design``) are not
+    ramped: the design answers the force step its specification asks for within the
+    acceleration limit, and a ramp would apply, during that step, the gains designed for
+    another one (measured: the 1 kHz step from 5 to 15 N right after the touch bounced off
+    the table with the touch's gains ramped out over 0.1 s, docs/design.md). They take
+    effect at once, as the oscillation monitor's lowered ones do.
+    ``ramp_s`` = 0 takes every change at once (the paper's servos).
+    """
+
+    def __init__(self, ramp_s: float) -> None:
+        """ramp_s: s, finite and >= 0."""
+        self.ramp_s = ramp_s
+        self.reset()
+
+    @property
+    def ramp_s(self) -> float:
+        return self._ramp_s
+
+    @ramp_s.setter
+    def ramp_s(self, value: float) -> None:
+        value = float(value)
+        if not (np.isfinite(value) and value >= 0.0):
+            raise ValueError(f'ramp_s = {value!r}: must be a finite number >= 0 s')
+        self._ramp_s = value
+
+    def reset(self) -> None:
+        """Forget the gains: the next target is taken at once (a servo starting)."""
+        self._target = None       # the last target, flattened
+        self._offset = None       # gains in force - target
+        self._rate = None         # per entry, 1/s of each entry's unit
+        self._last = None         # the last target object (gains arrive once an update)
+        self._designed = False    # the last target's force gains were designed
+
+    @property
+    def ramping(self) -> bool:
+        """Tell whether the gains in force are not yet the target (a ramp is running)."""
+        return self._offset is not None and bool(self._offset.any())
+
+    @staticmethod
+    def _force_entries(gains: GainsInForce) -> slice:
+        """Return the entries of K_f and K_vf in the flattened gains."""
+        start = 4                                   # after the four scalar motion gains
+        return slice(start, start + gains.K_f.size + gains.K_vf.size)
+
+    @staticmethod
+    def _flatten(gains: GainsInForce) -> np.ndarray:
+        return np.concatenate([np.ravel(getattr(gains, name)) for name in _RAMPED])
+
+    @staticmethod
+    def _unflatten(values: np.ndarray, like: GainsInForce) -> GainsInForce:
+        fields, i = {}, 0
+        for name in _RAMPED:
+            template = getattr(like, name)
+            if isinstance(template, np.ndarray):
+                fields[name] = values[i:i + template.size].reshape(template.shape)
+                i += template.size
+            else:
+                fields[name] = float(values[i])
+                i += 1
+        return GainsInForce(**fields, design=like.design)
+
+    def update(self, target: GainsInForce, dt: float,
+               designed: Optional[bool] = None) -> GainsInForce:
+        """
+        Return the gains in force this tick (dt s after the last) for ``target``.
+
+        ``designed``: whether target's K_f, K_vf come from the design of eq. 19-21 (None:
+        ``target.design`` says; a servo that has them from a message passes its flag).
+        """
+        designed = target.design is not None if designed is None else bool(designed)
+        if target is self._last and not self.ramping:
+            return target       # the same update's gains as last tick: nothing to do
+        self._last = target
+        flat = self._flatten(target)
+        if self._target is None or self._ramp_s == 0.0:
+            self._target, self._offset, self._rate = flat, np.zeros_like(flat), np.zeros_like(flat)
+            self._designed = designed
+            return target
+        changed = flat != self._target
+        if changed.any():
+            self._offset = self._offset + (self._target - flat)
+            if designed or self._designed:
+                self._offset[self._force_entries(target)] = 0.0     # at once (docstring)
+            self._rate = np.maximum(self._rate, np.abs(self._offset) / self._ramp_s)
+            self._target = flat
+        self._designed = designed
+        if not self._offset.any():
+            return target
+        size = np.maximum(np.abs(self._offset) - self._rate * dt, 0.0)
+        self._offset = np.copysign(size, self._offset)
+        self._rate[size == 0.0] = 0.0
+        return self._unflatten(flat + self._offset, target)

@@ -107,6 +107,49 @@ def load_model(urdf_path: Union[str, Path], locked_joints: Sequence[str] = (),
     return model
 
 
+def attach_payload(model: pin.Model, frame: str, mass: float, cog: Sequence[float],
+                   inertia: Optional[np.ndarray] = None) -> pin.Model:
+    """
+    Return a copy of ``model`` carrying a rigid payload (a tool) fixed to ``frame``.
+
+    Not in the paper: the end-effector load of the controller's model (what franka_ros2
+    users set as the load's mass and centre of mass). The payload becomes part of the body
+    of the joint that carries ``frame`` (Pinocchio ``appendBodyToJoint``: that joint's
+    inertia is the sum of both), so g(q), M(q), Lambda0 (eq. 7, 10), b and the coefficient
+    bounds (CoefficientBounds.of) all include it. Kinematics and the frames are unchanged.
+
+    :param frame: the frame the payload is fixed to (the contact frame ``finger_contact``).
+    :param mass: kg (0 <= mass <= cosmos_control.payload.TOOL_MASS_MAX_KG); 0 returns
+        ``model`` itself, unchanged (``frame`` is then not looked up).
+    :param cog: (3,) m, the payload's centre of gravity in ``frame`` (within
+        cosmos_control.payload.TOOL_COG_MAX_M of its origin).
+    :param inertia: (3, 3) kg m^2 about the centre of gravity, ``frame`` axes; None: a
+        point mass (zero).
+    :raises ValueError: naming the field, the value and the limit; a frame not in the
+        model, or one fixed to the world (nothing would carry the payload).
+    """
+    from .payload import tool_problem
+    problem = tool_problem(mass, cog)
+    if problem is not None:
+        raise ValueError(problem)
+    I_c = np.zeros((3, 3)) if inertia is None else np.asarray(inertia, dtype=float)
+    if (I_c.shape != (3, 3) or not np.isfinite(I_c).all() or not np.allclose(I_c, I_c.T)
+            or np.linalg.eigvalsh(I_c).min() < -1e-12):
+        raise ValueError(f'inertia = {np.asarray(inertia).tolist()}: must be a symmetric '
+                         'positive semi-definite (3, 3) matrix (kg m^2)')
+    if float(mass) == 0.0:
+        return model
+    if not model.existFrame(frame):
+        raise ValueError(f'frame = {frame!r}: not a frame of the model')
+    placed = model.frames[model.getFrameId(frame)]
+    if placed.parentJoint == 0:
+        raise ValueError(f'frame = {frame!r}: fixed to the world, no joint carries it')
+    out = pin.Model(model)
+    body = pin.Inertia(float(mass), np.asarray(cog, dtype=float), I_c)
+    out.appendBodyToJoint(placed.parentJoint, body, placed.placement)
+    return out
+
+
 @functools.lru_cache(maxsize=None)
 def _pair_indices(n: int) -> Tuple[np.ndarray, np.ndarray]:
     """Return index arrays (i, j), i < j, in the order of eq. 11's [qd qd]."""

@@ -17,6 +17,8 @@ from typing import Optional, Tuple, Union
 
 import numpy as np
 
+from .payload import GRAVITY, Payload
+
 Signal = Union[float, np.ndarray]
 #: The finger's load cells measure forces only: the moment part of its applied wrench.
 _NO_MOMENT = np.zeros(3)
@@ -282,33 +284,66 @@ class SensingChain:
       k_s times the load cells' deflections, i.e. the force the ENVIRONMENT exerts on the
       tip; so the applied wrench in the sensor frame is [-r; 0]. The load cells measure no
       moment: the reading's moment entries are not used.
-    - ``source='wrist'``: the six-axis wrist's reading [f; m] (sensor frame) is already the
-      applied wrench and is used as it is.
+    - ``source='wrist'``: the six-axis wrist's reading [f; m] (sensor frame, moment about
+      its origin) is the wrench the tool exerts ON the wrist, quasi-statically the
+      environment's wrench on the tip plus the tool's weight (puma_sim.simulation), the
+      load cells' sense: the applied wrench is [-f; -m]. (Until issue 18 the reading was
+      taken as the applied wrench itself: pressing down read as pulling up.)
+
+    Both raw readings hold the weight of what the sensor carries (the finger: its sprung
+    masses; the wrist: the finger assembly, and a tool on either), in the sense of the
+    reading: what the payload exerts on the sensor. ``payload`` (cosmos_control.payload,
+    sensor frame; default none) is that weight's model, subtracted at the current
+    orientation: not in the paper, the standard static gravity compensation.
 
     ``update`` chains, per reading:
 
-    1. tare: reading - bias, on the raw reading (``BiasEstimator`` averaging
-       ``tare_samples`` readings; it starts at construction and again on ``tare()``, the
-       reading passes unchanged until the first average is complete);
-    2. the sign above: the applied wrench in the sensor frame;
+    1. payload and tare: reading - W(R_sensor) - bias, on the raw reading, W = the payload's
+       weight at this sample's orientation (cosmos_control.payload.Payload.weight; skipped
+       altogether for an empty payload: then this is reading - bias exactly). The tare
+       (``BiasEstimator`` averaging ``tare_samples`` samples of reading - W(R_sensor); it
+       starts at construction and again on ``tare()``, the reading passes unchanged until
+       the first average is complete) is thus the sensor's own offset, the same at every
+       pose when the payload is right;
+    2. the sign above (both: minus the reading): the applied wrench in the sensor frame;
     3. ``wrench_to_base``: forces in R0, the moment about the contact point p_contact;
     4. ``LowPassFilter`` (second order, ``cutoff_hz``): F_s;
     5. ``ForceRateEstimator`` (``rate_cutoff_hz``) of the filtered F_s: Fdot_s (N/s, N m/s).
     """
 
     def __init__(self, source: str, cutoff_hz: float, rate_cutoff_hz: float, dt: float,
-                 tare_samples: int) -> None:
+                 tare_samples: int, payload: Optional[Payload] = None,
+                 gravity=GRAVITY) -> None:
         """
         Build the chain for ``source`` ('finger' or 'wrist'), sampled every ``dt`` s.
 
         ``cutoff_hz``, ``rate_cutoff_hz``: Hz, below the Nyquist frequency 1 / (2 dt);
-        ``tare_samples``: readings averaged for the bias (>= 1).
+        ``tare_samples``: readings averaged for the bias (>= 1); ``payload``: the weight
+        model of what the sensor carries, sensor frame (None: none); ``gravity``: (3,)
+        m/s^2 in R0.
         """
         if source not in SENSOR_SOURCES:
             raise ValueError(f'source: expected one of {list(SENSOR_SOURCES)}, got {source!r}')
         self.source = source
         self.bias = BiasEstimator(tare_samples)
+        self.gravity = np.array(gravity, dtype=float)
+        if self.gravity.shape != (3,) or not np.isfinite(self.gravity).all():
+            raise ValueError(f'gravity = {gravity!r}: must be 3 finite numbers (m/s^2, R0)')
+        self.payload: Optional[Payload] = None
+        self.set_payload(payload)
         self.set_filters(cutoff_hz, rate_cutoff_hz, dt)
+
+    def set_payload(self, payload: Optional[Payload]) -> None:
+        """
+        Compensate ``payload`` (sensor frame) from the next reading on; None: none.
+
+        The bias is kept: it is the sensor's offset when it was taken with the right
+        payload. A tare taken without the payload now given holds that payload's weight at
+        the tare pose: tare again.
+        """
+        if payload is not None and not isinstance(payload, Payload):
+            raise ValueError(f'payload = {payload!r}: must be a cosmos_control.Payload or None')
+        self.payload = None if payload is None or payload.empty else payload
 
     def set_filters(self, cutoff_hz: float, rate_cutoff_hz: float, dt: float) -> None:
         """Design the low-pass filter and the rate estimator anew (state restarts; bias kept)."""
@@ -332,10 +367,13 @@ class SensingChain:
         :returns: F_s (N, N m), applied to the environment, low-pass filtered, and its rate
             Fdot_s (N/s, N m/s).
         """
-        tared = self.bias.update(_sample(reading, 6))
+        reading = _sample(reading, 6)
+        if self.payload is not None:
+            reading = reading - self.payload.weight(R_sensor, self.gravity)
+        tared = self.bias.update(reading)
         if self.source == 'finger':
             applied = np.concatenate((-tared[:3], _NO_MOMENT))
         else:
-            applied = tared
+            applied = -tared
         F_s = self.filter.update(wrench_to_base(R_sensor, p_sensor, p_contact, applied))
         return F_s, self.rate.update(F_s)

@@ -59,7 +59,7 @@ import pinocchio as pin
 
 from .control_laws import Mode, TASK_MODES
 from .gain_design import design_omega_n
-from .gains import DEFAULT_FORCE_DESIGN, DEFAULT_GAINS
+from .gains import DEFAULT_FORCE_DESIGN, DEFAULT_GAINS, INTEGRAL_GAINS
 from .kinematics import (
     IK_EXTRA_RANDOM_SEEDS,
     IK_ORIENTATION_TOLERANCE,
@@ -76,8 +76,9 @@ from .task_specification import (
 
 #: Stiffness and damping of eq. 9: must be > 0.
 POSITIVE_GAINS = ('kp_position', 'kv_position', 'kp_orientation', 'kv_orientation')
-#: Gains.msg, in message order; the force gains of eq. 22 (the last four) may be 0.
-GAIN_FIELDS = POSITIVE_GAINS + ('k_f', 'k_vf', 'k_m', 'k_vm')
+#: Gains.msg, in message order; the force gains of eq. 22 and the integral rates
+#: (gains.INTEGRAL_GAINS, not in the paper) may be 0.
+GAIN_FIELDS = POSITIVE_GAINS + ('k_f', 'k_vf', 'k_m', 'k_vm') + INTEGRAL_GAINS
 
 #: fields key -> (message path named in errors, expected length or None).
 FIELD_PATHS = {
@@ -368,7 +369,7 @@ def validate_task(fields: Mapping, limits: Optional[TaskLimits] = None,
         'sigma_f' and 'sigma_r' (3 flags each, eq. 1), 'position_d' (3, m),
         'orientation_d' (quaternion x, y, z, w), 'twist_d' ([v; omega], m/s, rad/s),
         'accel_d' (m/s^2, rad/s^2), 'wrench_d' ([f; m], N, N m), 'use_gains' (bool) and,
-        when use_gains is true, 'gains' (mapping of the 8 ``GAIN_FIELDS``); optionally
+        when use_gains is true, 'gains' (mapping of the 12 ``GAIN_FIELDS``); optionally
         'environment_stiffness' (N/m) and 'force_rise_time_s' (s) of the force design
         (0 or absent: the dynamics node's).
     :param limits: if given, the magnitude limits of wrench_d and twist_d are enforced

@@ -295,7 +295,7 @@ def test_mode_parsing_and_servo_refusals(coeffs):
 def test_mode_reads_as_its_label():
     """str() and f-strings give the label (logs, errors); int() and ':d' the TaskSpec code."""
     assert [mode.label for mode in Mode] == ['free_motion', 'impact_transition', 'contact',
-                                             'approach']
+                                             'approach', 'contact_lost']
     assert [str(mode) for mode in Mode] == [mode.label for mode in Mode]
     assert f'task specification 3 accepted: {Mode.CONTACT}' == \
         'task specification 3 accepted: contact'
@@ -397,7 +397,10 @@ def test_default_block_gains_are_the_default_gains():
         DEFAULT_GAINS['k_mdot'])
     np.testing.assert_array_equal(rotation.K_f, DEFAULT_GAINS['k_m'] * np.eye(3))
     np.testing.assert_array_equal(rotation.K_vf, DEFAULT_GAINS['k_vm'] * np.eye(3))
-    kp, kv, K_f, K_vf, K_fdot = fixed_gains(DEFAULT_GAINS).block('translation')  # unpacks
+    assert (translation.k_i, translation.K_if, rotation.k_i, rotation.K_if) == (
+        DEFAULT_GAINS['ki_position'], DEFAULT_GAINS['k_if'], DEFAULT_GAINS['ki_orientation'],
+        DEFAULT_GAINS['k_im'])
+    kp, kv, K_f, K_vf, K_fdot, k_i, K_if = fixed_gains(DEFAULT_GAINS).block('translation')
     assert (kp, kv, K_fdot) == (translation.k_p, translation.k_v, translation.K_fdot)
     with pytest.raises(ValueError, match="block:.*'wrist'"):
         default_block_gains('wrist')

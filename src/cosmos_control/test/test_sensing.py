@@ -170,14 +170,14 @@ def test_finger_pressing_down_reads_minus_z():
     F_s, Fdot_s = chain.update([0.0, 0.0, -10.0, 0.0, 0.0, 0.0], FINGER_DOWN, p, p)
     np.testing.assert_allclose(F_s, [0.0, 0.0, -10.0, 0.0, 0.0, 0.0], atol=1e-12)
     np.testing.assert_array_equal(Fdot_s, np.zeros(6))
-    # the wrist's reading is the applied wrench already: no sign change
+    # the wrist reads what the tool exerts on it (the environment's push): minus it too
     wrist = SensingChain('wrist', 60.0, 30.0, DT, tare_samples=100)
-    F_s, _ = wrist.update([0.0, 0.0, 10.0, 0.0, 0.0, 0.0], FINGER_DOWN, p, p)
+    F_s, _ = wrist.update([0.0, 0.0, -10.0, 0.0, 0.0, 0.0], FINGER_DOWN, p, p)
     np.testing.assert_allclose(F_s, [0.0, 0.0, -10.0, 0.0, 0.0, 0.0], atol=1e-12)
 
 
 def test_frame_change_is_wrench_to_base_of_the_applied_wrench(rng):
-    """Finger [-r; 0] (its moment entries unused) and wrist [f; m], moved to R0 at p_contact."""
+    """Finger [-r; 0] (its moment entries unused) and wrist [-f; -m], to R0 at p_contact."""
     for _ in range(10):
         R, p_sensor, p_contact = pin.exp3(rng.normal(size=3)), rng.normal(size=3), \
             rng.normal(size=3)
@@ -189,7 +189,7 @@ def test_frame_change_is_wrench_to_base_of_the_applied_wrench(rng):
             rtol=1e-12, atol=1e-12)
         wrist = SensingChain('wrist', 60.0, 30.0, DT, tare_samples=100)
         np.testing.assert_allclose(wrist.update(reading, R, p_sensor, p_contact)[0],
-                                   wrench_to_base(R, p_sensor, p_contact, reading),
+                                   wrench_to_base(R, p_sensor, p_contact, -reading),
                                    rtol=1e-12, atol=1e-12)
 
 
@@ -199,8 +199,9 @@ def test_chain_equals_the_pieces_with_a_tare(rng, source):
     Tare, sign, frame change, low-pass and rate: the pieces one by one, tick by tick.
 
     As the force sensor node ran them: BiasEstimator on the raw reading, [-r; 0] for the
-    finger, wrench_to_base, LowPassFilter (6,), ForceRateEstimator of its output; a tare
-    in the middle and a moving sensor. The same operations: equal to 1e-12.
+    finger and minus the reading for the wrist, wrench_to_base, LowPassFilter (6,),
+    ForceRateEstimator of its output; a tare in the middle and a moving sensor. The same
+    operations: equal to 1e-12.
     """
     chain = SensingChain(source, 40.0, 20.0, DT, tare_samples=20)
     bias, low_pass, rate = (BiasEstimator(20), LowPassFilter(40.0, DT, size=6),
@@ -215,7 +216,7 @@ def test_chain_equals_the_pieces_with_a_tare(rng, source):
         load = np.r_[0.0, 0.0, -10.0 * min(1.0, k / 100.0), 0.0, 0.0, 0.0]
         reading = offset + load + 0.05 * rng.normal(size=6)
         tared = bias.update(reading)
-        applied = np.r_[-tared[:3], 0.0, 0.0, 0.0] if source == 'finger' else tared
+        applied = np.r_[-tared[:3], 0.0, 0.0, 0.0] if source == 'finger' else -tared
         F_s = low_pass.update(wrench_to_base(R, p_sensor, p_contact, applied))
         Fdot_s = rate.update(F_s)
         got = chain.update(reading, R, p_sensor, p_contact)

@@ -394,6 +394,30 @@ class Session:
         """Publish a TaskSpec without waiting (time-varying specifications)."""
         self.obs.task_pub.publish(spec)
 
+    def set_parameters(self, node: str, values: Dict[str, float]) -> float:
+        """
+        Set double parameters of a running node (its set_parameters service).
+
+        Returns the sim time (s) of the answer; ValueError with the node's reason when one
+        is refused.
+        """
+        from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+        from rcl_interfaces.srv import SetParameters
+        client = self.obs.node.create_client(SetParameters, f'/{node}/set_parameters')
+        try:
+            self.run_until(client.service_is_ready, f'{node} parameter service')
+            future = client.call_async(SetParameters.Request(parameters=[
+                Parameter(name=name, value=ParameterValue(
+                    type=ParameterType.PARAMETER_DOUBLE, double_value=float(value)))
+                for name, value in values.items()]))
+            self.run_until(future.done, f'{node} parameters answered')
+        finally:
+            self.obs.node.destroy_client(client)
+        refused = [r.reason for r in future.result().results if not r.successful]
+        if refused:
+            raise ValueError(f'{self.label}: {node}: {"; ".join(refused)}')
+        return self.sim_time
+
     def push(self, force_R0: Sequence[float]) -> None:
         """Publish /puma_sim/external_force: push the finger tip (N, R0) until replaced."""
         from cosmos_nodes.lockstep import ns_to_stamp

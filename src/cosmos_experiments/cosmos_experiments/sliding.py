@@ -33,6 +33,10 @@ damping bounds omega_n (142 rad/s at zeta 0.7), so the 0.3 N target needs the fa
 configuration, friction force and designed k_f, is reported next to the measurement. The
 in-plane lag is the friction over the position loop's stiffness k_p m_x with the light
 effective mass along x0 (0.13 kg).
+
+Beyond the paper (cosmos_control.integral): the force and motion integrals make up both in
+contact; the predictions above are what eq. 22 and eq. 9 alone would leave, reported next
+to what is measured.
 """
 
 from __future__ import annotations
@@ -89,6 +93,7 @@ def slide(ctx, cfg: Config, run_cfg: Setup, q_start) -> dict:
         tc, w = session.wrench_series('/puma_sim/contact')
         tp, positions, _ = session.tip_series()
         k_f_t, k_f, Lambda0_inv = designed_k_f(session.messages('/dynamics/coefficients'))
+        kp = float(session.messages('/dynamics/coefficients')[-1].kp_position)
         ctx.add_late_ticks(session, f'{run_cfg.label}_')
     t_start = times[slide_rev]
     t_stop = t_start + duration
@@ -99,9 +104,12 @@ def slide(ctx, cfg: Config, run_cfg: Setup, q_start) -> dict:
     predicted = np.full(tc.shape, np.nan)
     last = np.clip(np.searchsorted(k_f_t, tc, side='right') - 1, 0, None)
     k_f_at = k_f[last]
+    lag = np.full(tc.shape, np.nan)
     for i in np.flatnonzero(steady):
         f_t = w[i, :3] - (w[i, :3] @ tasks.DOWN) * tasks.DOWN
         predicted[i] = coupled_force_error(Lambda0_inv[last[i]], tasks.DOWN, f_t, k_f_at[i])
+        # eq. 9 alone: the friction's acceleration of the decoupled end effector over k_p
+        lag[i] = np.linalg.norm((Lambda0_inv[last[i]][:3, :3] @ f_t)[:2]) / kp
     travelled = np.clip(tp, t_start, t_stop) - t_start
     desired = p0 + np.outer(travelled, twist[:3])
     desired[tp >= t_stop] = end
@@ -109,7 +117,8 @@ def slide(ctx, cfg: Config, run_cfg: Setup, q_start) -> dict:
             'tangential': norm_rows(w[:, :2]), 'tp': tp,
             'in_plane_error': norm_rows((positions - desired)[:, :2]),
             't_start': t_start, 't_stop': t_stop, 'travelled_m': positions[-1, 0] - p0[0],
-            'predicted_error': predicted, 'k_f': float(np.mean(k_f_at[steady]))}
+            'predicted_error': predicted, 'p_only_lag': lag,
+            'k_f': float(np.mean(k_f_at[steady]))}
 
 
 def designed_k_f(messages):
@@ -157,9 +166,12 @@ def run(ctx) -> None:
               'the '
               'cause of the error')
         r.add(prefix + 'in_plane_tracking_rms_error_m', rms(s['in_plane_error'][steady_p]),
-              note='|p_xy - p_d,xy(t)|')
+              target=('<=', 1e-3), note='|p_xy - p_d,xy(t)|')
         r.add(prefix + 'in_plane_tracking_max_error_m',
               float(s['in_plane_error'][steady_p].max()))
+        r.add(prefix + 'p_only_in_plane_lag_m', float(np.nanmean(s['p_only_lag'][steady_c])),
+              note='what eq. 9 alone would leave: |(Lambda0^-1 f_t)_xy| / k_p, the friction '
+              'on the decoupled end effector over the position stiffness')
         r.add(prefix + 'friction_ratio',
               float(np.mean(s['tangential'][steady_c] / s['normal'][steady_c])),
               note=f'mean tangential / normal force; table friction coefficient {friction:g}')

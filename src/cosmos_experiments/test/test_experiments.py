@@ -14,8 +14,16 @@ earlier run:
 - a zero-force direction moves with the push at the controller's admittance
   (1 + k_f) / (m k_vf); joint stiction (breakaway torques of 1 to 6 N m) holds it until the
   push is an order of magnitude larger;
-- sliding friction is Coulomb's mu N, and the normal-force error is the friction coupled
-  through Lambda0^-1 (cosmos_control.coupled_force_error, evaluated on the recorded states);
+- sliding friction is Coulomb's mu N; the friction coupled through Lambda0^-1 into the
+  force direction (cosmos_control.coupled_force_error, evaluated on the recorded states: what
+  eq. 22's proportional loop alone would leave) is made up by the force integral, and the
+  in-plane lag by the motion integral (cosmos_control.integral);
+- contact loss at the table's edge: the tip drops less than the issue's 2 cm, no safe hold,
+  and touches again; without the detection eq. 22 pushes it on;
+- a 4x k_p change during a hold: the torque step is spread over the ramp's ticks and the
+  tip moves by three quarters of its error either way;
+- gains designed for a softer surface oscillate into the safe hold; the monitor lowers them
+  and the contact settles;
 - stale coefficients (section 3) change the path by less than the motion's own error;
 - the MCAP file holds every topic with its schema, decodes, and has one message per tick.
 """
@@ -136,8 +144,46 @@ def test_sliding_friction_and_the_coupled_force_error(run_quick):
     assert abs(r.metrics[f'{label}_friction_ratio'] - friction) < 0.03
     measured = r.metrics[f'{label}_normal_force_mean_error_n']
     predicted = r.metrics[f'{label}_predicted_mean_error_n']
-    assert abs(measured - predicted) < 0.25 * abs(predicted) + 0.05
+    # the proportional loop would leave several newtons; the integral makes them up
+    assert abs(predicted) > 1.0
+    assert abs(measured) < 0.1 * abs(predicted)
+    lag = r.metrics[f'{label}_p_only_in_plane_lag_m']
+    assert lag > 5e-3 and r.metrics[f'{label}_in_plane_tracking_rms_error_m'] < 0.25 * lag
     assert r.metrics[f'{label}_distance_travelled_m'] > QUICK.distance_m - 0.04
+
+
+def test_contact_loss_at_the_edge_is_caught_and_the_table_touched_again(run_quick):
+    from cosmos_experiments.contact_loss import DROP_LIMIT_M, FORCE_N
+    r = run_quick('contact_loss')
+    assert r.metrics['hold'] == 'none'
+    assert 0.0 < r.metrics['drop_m'] < DROP_LIMIT_M
+    # seen within contact_loss_time_s (0.03 s) of the force falling, plus the roll over
+    # the edge
+    assert 0.0 < r.metrics['loss_detected_after_edge_s'] < 0.2
+    assert abs(r.metrics['force_after_touching_again_n'] - FORCE_N) < 0.5
+    assert r.metrics['no_detection_end_drop_m'] > 3.0 * r.metrics['drop_m']
+
+
+def test_gain_change_is_ramped_and_moves_the_tip_as_much(run_quick):
+    from cosmos_experiments.gain_change import FACTOR, ramp_ticks
+    r = run_quick('gain_change')
+    ticks = ramp_ticks()
+    ratio = r.metrics['torque_step_ratio']
+    assert 0.5 / ticks < ratio < 2.0 / ticks
+    assert r.metrics['ramp_peak_tip_speed_mps'] < r.metrics['at_once_peak_tip_speed_mps']
+    for run in ('ramp', 'at_once'):
+        error = r.series[run]['error_before_m']
+        assert r.metrics[f'{run}_moved_m'] == pytest.approx(error * (1 - 1 / FACTOR), rel=0.1)
+
+
+def test_oscillation_monitor_catches_it_and_the_contact_settles(run_quick):
+    r = run_quick('oscillation')
+    off = r.series['off']
+    assert off['held'] is not None or r.metrics['without_monitor_end_rms_error_n'] > 3.0
+    assert r.metrics['with_monitor_hold'] == 'none'
+    assert r.metrics['monitor_actions'] >= 1
+    assert 0.0 < r.metrics['monitor_detection_after_contact_s'] < 0.5
+    assert r.metrics['with_monitor_end_rms_error_n'] < 1.0
 
 
 def test_task_frames_keep_contact_along_their_normals(run_quick):

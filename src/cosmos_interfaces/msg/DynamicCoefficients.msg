@@ -38,6 +38,10 @@ float64[] k_m                 # K_f of eq. 22, rotation block (moments, dimensio
 float64[] k_vm                # K_vf of eq. 16, 18, 22, rotation block (1/s)
 float64 k_fdot                # s, force-rate feedback (after eq. 18), translation
 float64 k_mdot                # s, moment-rate feedback, rotation
+float64 ki_position           # 1/s, integral rate of the motion error in contact, translation
+float64 ki_orientation        # 1/s, the same for rotation (not in the paper; integral.py)
+float64 k_if                  # 1/s, integral rate of the force error in contact
+float64 k_im                  # 1/s, integral rate of the moment error in contact
 
 # How K_f and K_vf were obtained, and the design of eq. 19-21 behind them (designed only).
 uint8 FORCE_GAINS_FIXED=0     # the task's gains or the node's k_f, k_vf

@@ -161,7 +161,7 @@ def coefficients_to_msg(coeffs, task: DecodedTask, Omega, Omega_tilde, revision:
 
 #: GainsInForce scalars, and DynamicCoefficients' 3 x 3 gain fields -> GainsInForce names.
 SCALAR_GAINS = ('kp_position', 'kv_position', 'kp_orientation', 'kv_orientation', 'k_fdot',
-                'k_mdot')
+                'k_mdot', 'ki_position', 'ki_orientation', 'k_if', 'k_im')
 MATRIX_GAINS = {'k_f': 'K_f', 'k_vf': 'K_vf', 'k_m': 'K_m', 'k_vm': 'K_vm'}
 
 
@@ -177,7 +177,7 @@ class SerializedCoefficients:
     ARRAYS = ('q', 'j0', 'lambda0', 'b_tilde', 'c_tilde', 'g', 'omega', 'omega_tilde',
               'position_d', 'rotation_d', 'twist_d', 'accel_d', 'wrench_d',
               'k_f', 'k_vf', 'k_m', 'k_vm')
-    SCALARS = ('n', 'task_revision', 'mode', 'twist_duration_s') + SCALAR_GAINS
+    SCALARS = ('n', 'task_revision', 'mode', 'twist_duration_s', 'force_gains') + SCALAR_GAINS
     _layout = None
 
     def __init__(self, data: bytes) -> None:

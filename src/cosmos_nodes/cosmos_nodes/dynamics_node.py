@@ -17,6 +17,12 @@ for the speed limits) against the latest joint state before any part takes effec
 decision is published on /dynamics/task_status (accepted or rejected, with the reason naming
 field, value and limit) and a rejected one leaves the previous specification in force.
 
+The gains travel with the coefficients (cosmos_control.resolve_gains), the integral rates of
+contact (ki_position, ki_orientation, k_if, k_im; not in the paper, docs/beyond_paper.md)
+among them; a rate the sampled loops cannot hold is refused as a parameter or in a task. The
+model carries the tool of tool_mass_kg / tool_cog_m (read-only), so g(q) and Lambda0
+include it.
+
 Safety (docs/safety.md): while the simulator holds (/safety/state) the task in force is a
 free-motion hold of the current pose, renewed every update, and user specifications are
 refused; after /safety/reset that hold stays in force until a new specification arrives, so
@@ -75,6 +81,15 @@ GAIN_DESCRIPTIONS = {
     'k_vm': ('Angular velocity damping along the moment directions, 1/s.', non_negative),
     'k_fdot': ('Force-rate feedback gain (after eq. 18), s.', non_negative),
     'k_mdot': ('Moment-rate feedback gain, s.', non_negative),
+    'ki_position': ('Integral rate of the motion error along Omega in contact (eq. 9 as a '
+                    'PID; not in the paper), translation, 1/s; below kv_position.',
+                    non_negative),
+    'ki_orientation': ('Integral rate of the orientation error along Omega in contact, '
+                       '1/s; below kv_orientation.', non_negative),
+    'k_if': ('Integral rate of the force error along Omega_tilde in contact (eq. 22 as a '
+             'PI; not in the paper), 1/s; below the force damping k_vf.', non_negative),
+    'k_im': ('Integral rate of the moment error along Omega_tilde in contact, 1/s; below '
+             'k_vm.', non_negative),
 }
 DESIGN_DESCRIPTIONS = {
     'finger_stiffness': 'k_s of the finger load cells that the force design assumes (eq. 20), '

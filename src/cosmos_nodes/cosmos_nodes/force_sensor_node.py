@@ -11,7 +11,9 @@ Sources (parameter 'source'):
           deflection, the force the environment exerts on the tip. Applied force = -r;
           the finger sensor measures no moments.
   wrist:  /wrist_sensor/raw, the six-axis force wrist in the `wrist_ft_sensor` frame, as the
-          simulator documents it; the moment is shifted to the contact point.
+          simulator documents it: the wrench the tool exerts on the wrist (the load cells'
+          sense). Applied wrench = minus the reading; the moment is shifted to the contact
+          point.
 
 Subscribes: /finger_sensor/raw or /wrist_sensor/raw (geometry_msgs/WrenchStamped; only the
             selected source), /joint_states (sensor_msgs/JointState).
@@ -25,11 +27,34 @@ arrival and counted (a re-sent tick once); a flood is cut to its budget. max_bad
 row or an exception in a callback request the safe hold (/safety/hold_request). The inputs
 are re-armed when the safe hold starts and ends.
 Services:   ~/tare (std_srvs/Trigger): average the next tare_samples readings as the bias.
+
+Payload compensation (not in the paper; the standard static gravity compensation,
+cosmos_control.payload): both raw readings hold the weight of what the sensor carries, so a
+tare removes it at the tare pose only and a turned wrist shows its change. With a tool
+(tool_mass_kg > 0 at tool_cog_m) and/or compensate_finger_weight, the chain subtracts that
+weight at the current pose (sensor orientation from the joint state) before the tare, and
+the tare averages the readings with it removed: a bias that holds at every pose.
+  tool_cog_m is given in the contact frame (finger_contact: the finger axes, origin at the
+  tip): the tool is one object whatever sensor is selected; the node moves it into the
+  selected sensor's frame with the model's fixed sensor-to-contact transform. The finger
+  source reads forces only, so there the COG does not matter.
+  compensate_finger_weight adds what the selected sensor carries of the robot itself, from
+  the URDF's inertials (cosmos_control.payload.carried_payload): the wrist the sensor plate,
+  finger, load cells and tip (0.424 kg); the finger its sprung masses (24/22/20 g, x/y/z).
+  Both at their defaults (no tool, false): no compensation, the chain as before. All three
+  can change at run time; the bias is kept (tare again when the tare was taken without the
+  payload now set).
+  tool_mass_kg / tool_cog_m are the parameters every controller node declares
+  (parameters.tool_specs; read-only in the dynamics and servo nodes, whose models carry the
+  tool): a '/**' section of a params file sets them for the simulator (which mounts the
+  tool), the controller's models and this compensation at once; a per-node override here
+  changes only the compensation.
 """
 
 from __future__ import annotations
 
 from cosmos_control import OperationalSpaceModel, SensingChain, SENSOR_SOURCES
+from cosmos_control.payload import carried_payload, Payload
 from cosmos_nodes.diagnostics import Status
 from cosmos_nodes.lockstep import stamp_to_ns, tick_of, TickAnswers
 from cosmos_nodes.node import CosmosNode
@@ -44,12 +69,17 @@ import numpy as np
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+#: The parameters of the payload compensation (module docstring): changing them keeps the
+#: filters' state and the bias.
+PAYLOAD_PARAMS = frozenset(('tool_mass_kg', 'tool_cog_m', 'compensate_finger_weight'))
+
 
 class ForceSensorNode(CosmosNode):
     """Raw sensor readings to the applied wrench in R0."""
 
     def __init__(self):
-        specs = model_specs() + [
+        # tool_mass_kg, tool_cog_m: the controller's, here changeable at run time
+        specs = model_specs(tool_at_run_time=True) + [
             ParamSpec('source', 'finger', "Which sensor feeds the controller: 'finger' (three "
                       "load cells, forces only) or 'wrist' (six-axis force wrist).",
                       one_of(*SENSOR_SOURCES)),
@@ -59,6 +89,11 @@ class ForceSensorNode(CosmosNode):
                       positive),
             ParamSpec('tare_samples', 20, 'Readings averaged by the ~/tare service.',
                       in_range(1, 100000)),
+            ParamSpec('compensate_finger_weight', False, 'true: also subtract the weight of '
+                      "what the selected sensor carries of the robot itself (the URDF's "
+                      'inertials: wrist 0.424 kg, finger cells 24/22/20 g) at the current '
+                      'pose; false: the tare removes it at the tare pose only.',
+                      one_of(True, False)),
             input_safety_spec(),
         ]
         super().__init__('force_sensor', specs, on_change=self._on_params,
@@ -68,6 +103,7 @@ class ForceSensorNode(CosmosNode):
         self.kinematics = OperationalSpaceModel(model, frame=self.params['contact_frame'])
         # every sensor frame is in the model (frame_poses names one that is not)
         self.kinematics.frame_poses(np.zeros(model.nq), self.sensor_frames.values())
+        self._payload_frames = self._payload_geometry(model)
         self.chain = None             # cosmos_control.SensingChain: tare, sign, frame, filters
         self._on_params({})
 
@@ -109,10 +145,44 @@ class ForceSensorNode(CosmosNode):
             # a new sensor, or a new tare: the bias is taken afresh
             self.chain = SensingChain(p['source'], p['cutoff_hz'], p['rate_cutoff_hz'], dt,
                                       p['tare_samples'])
-        else:
+        elif set(changed) - PAYLOAD_PARAMS:
             self.chain.set_filters(p['cutoff_hz'], p['rate_cutoff_hz'], dt)
+        self.chain.set_payload(self._payload(p))
         if 'source' in changed:
             self._subscribe_source()
+        told = not changed or set(changed) & (PAYLOAD_PARAMS | {'source'})
+        if self.chain.payload is not None and told:
+            w = self.chain.payload.axis_mass
+            self.get_logger().info(
+                f'payload compensation ({p["source"]}): {w.round(4).tolist()} kg per axis'
+                f', tool {p["tool_mass_kg"]:g} kg at {list(p["tool_cog_m"])} m (contact frame)')
+
+    def _payload_geometry(self, model) -> dict:
+        """
+        Per source: (what the sensor carries of the robot, contact frame in sensor frame).
+
+        The carried part comes from the URDF's inertials; the contact frame's pose in each
+        sensor frame from the model (rigid beyond link6: the load cells are locked).
+        """
+        urdf = self.params['urdf_path']
+        contact = self.kinematics.frame
+        out = {}
+        for source, frame in self.sensor_frames.items():
+            cells = self.robot.load_cell_joints if source == 'finger' else None
+            own = carried_payload(urdf, frame, cells)
+            (p_s, R_s), (p_c, R_c) = self.kinematics.frame_poses(np.zeros(model.nq),
+                                                                 (frame, contact))
+            out[source] = (own, R_s.T @ R_c, R_s.T @ (np.asarray(p_c) - p_s))
+        return out
+
+    def _payload(self, p) -> Payload:
+        """Return the payload to compensate for the selected sensor (module docstring)."""
+        own, R_sc, p_sc = self._payload_frames[p['source']]
+        payload = own if p['compensate_finger_weight'] else Payload.none()
+        if p['tool_mass_kg'] > 0.0:
+            tool = Payload.rigid(p['tool_mass_kg'], [float(c) for c in p['tool_cog_m']])
+            payload = payload + tool.moved(R_sc, p_sc)
+        return payload
 
     def _subscribe_source(self) -> None:
         """

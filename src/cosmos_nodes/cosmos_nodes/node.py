@@ -16,6 +16,7 @@ import time
 from typing import Any, Callable, Dict, Iterable, Optional, Sequence
 
 from cosmos_control import load_model, SampleMonitor
+from cosmos_control.operational_space import attach_payload
 from cosmos_description import load_robot
 from cosmos_nodes.diagnostics import guarded, HoldRequester, ReadyLine, Status
 from cosmos_nodes.inputs import FloodGuard, ReceiverClock, StampRule
@@ -91,12 +92,20 @@ class CosmosNode(Node):
 
         Sets ``joint_names``: the joints every JointState of the graph names, in order.
         With the parameter rotor_inertia (parameters.rotor_spec) the joints carry the robot
-        description's reflected rotor inertias as armature.
+        description's reflected rotor inertias as armature; with tool_mass_kg > 0
+        (parameters.tool_specs) the body that carries contact_frame carries the tool too,
+        a point mass at tool_cog_m in that frame (operational_space.attach_payload). Both
+        are read at this call: a later change of either does not reach the model.
         """
         rotors = self.params.get('rotor_inertia', False)
-        self.model = load_model(urdf_path or self.robot.urdf_path,
-                                locked_joints=self.robot.load_cell_joints,
-                                armature=self.robot.rotor_inertia if rotors else None)
+        model = load_model(urdf_path or self.robot.urdf_path,
+                           locked_joints=self.robot.load_cell_joints,
+                           armature=self.robot.rotor_inertia if rotors else None)
+        # the tool (parameters.tool_specs), as it is at start-up; none: the model unchanged
+        self.model = attach_payload(
+            model, self.params.get('contact_frame', self.robot.contact_frame),
+            self.params.get('tool_mass_kg', 0.0),
+            [float(c) for c in self.params.get('tool_cog_m', (0.0, 0.0, 0.0))])
         self.joint_names: Sequence[str] = tuple(self.model.names[1:])
         self.joint_check = JointStateCheck.of(self.model)
         return self.model

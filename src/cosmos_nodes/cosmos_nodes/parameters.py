@@ -15,6 +15,8 @@ from dataclasses import dataclass
 import math
 from typing import Any, Callable, Dict, Iterable, Optional
 
+from cosmos_control.payload import (tool_cog_check, TOOL_COG_MAX_M, tool_mass_check,
+                                    TOOL_MASS_MAX_KG)
 from cosmos_description import load_robot
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
@@ -175,8 +177,15 @@ def rotor_spec() -> ParamSpec:
                      one_of(True, False), read_only=True)
 
 
-def model_specs() -> list:
-    """Return the parameters naming the robot model and the operational point."""
+def model_specs(tool_at_run_time: bool = False) -> list:
+    """
+    Return the parameters naming the robot model, the operational point and the tool.
+
+    tool_mass_kg / tool_cog_m (tool_specs) are the tool mounted between the sensors and
+    the tip, part of every controller model (CosmosNode.load_model): read-only, unless
+    ``tool_at_run_time`` (the force_sensor node, whose weight compensation is all that uses
+    them, can follow a change).
+    """
     robot = load_robot()
     return [
         ParamSpec('urdf_path', robot.urdf_path,
@@ -186,6 +195,34 @@ def model_specs() -> list:
                   'Operational point: URDF frame at the finger-tip contact point.',
                   _non_empty, read_only=True),
         rotor_spec(),
+    ] + tool_specs(tool_at_run_time)
+
+
+def tool_specs(at_run_time: bool = False) -> list:
+    """
+    Return tool_mass_kg and tool_cog_m: the tool between the sensors and the tip.
+
+    One fact for every node (config '/**', as rotor_inertia): the simulator mounts that
+    tool (puma_sim's own parameters of the same names), the dynamics and servo nodes add it
+    to their model at start-up (read-only: a model change at run time is not supported),
+    the force_sensor node subtracts its weight (``at_run_time``: changeable).
+    """
+    if at_run_time:
+        use = ('its weight at the current pose is subtracted from the sensor reading '
+               '(can be changed at run time; tare again after a change)')
+        point = ''
+    else:
+        use = ("part of this node's robot model, on the body that carries contact_frame: "
+               'g(q), Lambda0 and the coefficient bounds include it (read-only)')
+        point = ' A point mass in the model: no rotational inertia of its own.'
+    return [
+        ParamSpec('tool_mass_kg', 0.0, 'Mass of the tool mounted between the sensors and the '
+                  f'tip, kg; {use}. 0: no tool; at most {TOOL_MASS_MAX_KG} kg (twice the '
+                  'PUMA 560 rated payload).', tool_mass_check, read_only=not at_run_time),
+        ParamSpec('tool_cog_m', [0.0, 0.0, 0.0], "The tool's centre of gravity in the "
+                  'contact frame (finger_contact: finger axes, origin at the tip), m; within '
+                  f'{TOOL_COG_MAX_M} m of the tip.{point}', tool_cog_check,
+                  read_only=not at_run_time),
     ]
 
 

@@ -22,6 +22,20 @@ transition_duration_s > 0 the servo changes to eq. 17 / eq. 22 itself once conta
 sensed for that long (both servos see the same wrench stream, so they change on the same tick).
 With impact_transition_control false the first sensed contact goes straight to eq. 17.
 
+Beyond the paper (docs/beyond_paper.md; each rule a pure module of cosmos_control):
+- integral action in contact (cosmos_control.integral): the motion error along Omega and the
+  force error along Omega_tilde are integrated at the rates the coefficients carry
+  (ki_position / ki_orientation, k_if / k_im), from integral_delay_s after contact or a new
+  specification, clamped (integral_limit_*), reset outside contact;
+- contact loss (cosmos_control.transition): in contact with a force target, the force below
+  contact_threshold_n for contact_loss_time_s is contact lost: motion control towards the
+  lost surface at contact_loss_speed_mps for contact_loss_travel_m at most, re-contact
+  through eq. 18;
+- gain changes ramped over gain_ramp_s (cosmos_control.GainRamp; designed force gains at
+  once);
+- the oscillation monitor (cosmos_control.OscillationMonitor): on a sustained oscillation of
+  the force error, lower the force gains or request the hold (oscillation_action).
+
 The desired pose moves with the specification's twist_d from the tick it took effect (the
 stamp of the first coefficients that carry it): x_d(t) = pose_d + twist_d t
 (cosmos_control.moving_reference), for twist_duration_s when it is given, so one
@@ -54,10 +68,12 @@ Publishes:  /<node>/torque (sensor_msgs/JointState, effort = joint torque contri
 from __future__ import annotations
 
 import collections
+import dataclasses
 from typing import Optional
 
 from cosmos_control import applied_wrench_bound, control_laws as laws
-from cosmos_control import ImpactTransition, Mode, moving_reference, OperationalSpaceModel
+from cosmos_control import (GainRamp, ImpactTransition, IntegralAction, lost_contact_reference,
+                            Mode, moving_reference, OperationalSpaceModel, OscillationMonitor)
 from cosmos_interfaces.msg import DynamicCoefficients
 from cosmos_nodes.conversions import coefficients_from_msg, SerializedCoefficients, task_from_msg
 from cosmos_nodes.diagnostics import Status
@@ -77,6 +93,56 @@ from sensor_msgs.msg import JointState
 #: block -> node name. The gains come with the coefficients (the dynamics node's parameters,
 #: the task's own, or designed from eq. 19-21: cosmos_control.resolve_gains).
 BLOCKS = {'translation': 'position_servo', 'rotation': 'orientation_servo'}
+
+
+#: block -> the units of its integral clamps (cosmos_control.integral): motion, force.
+INTEGRAL_UNITS = {'translation': ('m', 'n'), 'rotation': ('rad', 'nm')}
+OSCILLATION_ACTIONS = ('lower_gains', 'hold', 'off')
+
+
+def beyond_paper_specs(block: str) -> list:
+    """Return the parameters of what the servo does beyond the paper (issue 18)."""
+    motion_unit, force_unit = INTEGRAL_UNITS[block]
+    motion_limit, force_limit = (0.05, 10.0) if block == 'translation' else (0.1, 1.0)
+    return [
+        ParamSpec(f'integral_limit_{motion_unit}', motion_limit,
+                  f'Anti-windup: largest target shift the motion integral may make, '
+                  f'{motion_unit} (cosmos_control.integral).', positive),
+        ParamSpec(f'integral_limit_{force_unit}', force_limit,
+                  f'Anti-windup: largest force error the force integral may make up, '
+                  f'{"N" if force_unit == "n" else "N m"}.', positive),
+        ParamSpec('integral_delay_s', 0.05,
+                  'The integrals start this long after contact (or a new specification) '
+                  'begins, when the proportional loop has answered its step, s.',
+                  in_range(0.0, 10.0)),
+        ParamSpec('contact_loss_time_s', 0.03,
+                  'In contact with a force target, a sensed force below contact_threshold_n '
+                  'this long is contact lost: motion control towards the lost surface at '
+                  'contact_loss_speed_mps for contact_loss_travel_m, re-contact through '
+                  'eq. 18 (0: no detection), s.', non_negative),
+        ParamSpec('contact_loss_speed_mps', 0.02,
+                  'Speed towards the lost surface while contact is lost, m/s.', non_negative),
+        ParamSpec('contact_loss_travel_m', 0.01,
+                  'Farthest the reference moves towards the lost surface, m.', non_negative),
+        ParamSpec('gain_ramp_s', 0.1,
+                  'Gain changes (a parameter, a new specification, a lowered force gain) are '
+                  'ramped over this time, s (0: at once).', in_range(0.0, 10.0)),
+        ParamSpec('oscillation_action', 'lower_gains',
+                  'On a sustained oscillation of the force error in contact: lower_gains '
+                  '(multiply K_f by oscillation_gain_factor), hold (request the '
+                  'safe hold) or off.', one_of(*OSCILLATION_ACTIONS)),
+        ParamSpec('oscillation_window_s', 0.2,
+                  'The oscillation monitor counts the swings of the force error over this '
+                  'window, s.', positive),
+        ParamSpec('oscillation_cycles', 3,
+                  'Full swings about the force target within the window that are an '
+                  'oscillation.', in_range(1, 1000)),
+        ParamSpec('oscillation_band_n', 1.0,
+                  'A swing counts once the force error is beyond +-this, N.', positive),
+        ParamSpec('oscillation_gain_factor', 0.5,
+                  'lower_gains multiplies K_f (K_m) by this, each time; at the fourth time '
+                  'the safe hold is requested.', in_range(0.05, 0.95)),
+    ]
 
 
 def input_safety_specs() -> list:
@@ -122,7 +188,7 @@ class ServoNode(CosmosNode):
             ParamSpec('add_dynamics_compensation', block == 'translation',
                       'Add b_tilde + g (eq. 11, 14) to this contribution (exactly one servo).',
                       None, True),
-        ] + input_safety_specs()
+        ] + beyond_paper_specs(block) + input_safety_specs()
         super().__init__(name, specs, on_change=self._on_params, cross_check=check_rates)
         model = self.load_model(self.params['urdf_path'])
         self.kinematics = OperationalSpaceModel(model, frame=self.params['contact_frame'])
@@ -133,7 +199,20 @@ class ServoNode(CosmosNode):
         self.transition = ImpactTransition(self.params['transition_duration_s'],
                                            self.params['contact_threshold_n'],
                                            self.params['impact_transition_control'],
-                                           self.params['transition_end_speed_mps'])
+                                           self.params['transition_end_speed_mps'],
+                                           self.params['contact_loss_time_s'])
+        motion_unit, force_unit = INTEGRAL_UNITS[block]
+        self.integral = IntegralAction(self.params[f'integral_limit_{motion_unit}'],
+                                       self.params[f'integral_limit_{force_unit}'],
+                                       self.params['integral_delay_s'])
+        self.ramp = GainRamp(self.params['gain_ramp_s'])
+        self.oscillation = OscillationMonitor(self.params['oscillation_window_s'],
+                                              self.params['oscillation_cycles'],
+                                              self.params['oscillation_band_n'])
+        self.force_scale = 1.0        # lowered by the oscillation monitor (lower_gains)
+        self.scaled = None            # (gains, scale, the scaled gains) of the last update
+        self.phase = None             # the phase of the last tick
+        self.p_lost = None            # m, R0: the contact point where contact was lost
         self._on_params({})
 
         self.joint_msg = None
@@ -198,6 +277,16 @@ class ServoNode(CosmosNode):
         self.transition.threshold = self.params['contact_threshold_n']
         self.transition.enabled = self.params['impact_transition_control']
         self.transition.end_speed = self.params['transition_end_speed_mps']
+        self.transition.loss_time = self.params['contact_loss_time_s']
+        if hasattr(self, 'integral'):
+            motion_unit, force_unit = INTEGRAL_UNITS[self.block]
+            self.integral.motion_limit = self.params[f'integral_limit_{motion_unit}']
+            self.integral.force_limit = self.params[f'integral_limit_{force_unit}']
+            self.integral.delay = self.params['integral_delay_s']
+            self.ramp.ramp_s = self.params['gain_ramp_s']
+            self.oscillation.window = self.params['oscillation_window_s']
+            self.oscillation.cycles = self.params['oscillation_cycles']
+            self.oscillation.band = self.params['oscillation_band_n']
 
     # ------------------------------------------------------------------ inputs
     def bad_sample(self, topic: str, problem: str) -> None:
@@ -367,10 +456,15 @@ class ServoNode(CosmosNode):
         # Names, sizes and finiteness were checked on arrival (joint_state_problem).
         q = np.asarray(js.position, dtype=float)
         qd = np.asarray(js.velocity, dtype=float)
+        dt = self.period_ns * 1e-9
         if self.task is None or coeff_msg.task_revision != self.task.revision:
             # Decoded first: a task that fails to decode changes nothing.
             self.task = task_from_msg(coeff_msg)
-            self.transition.reset()
+            self.transition.reset(Mode.CONTACT if self.task.mode is Mode.CONTACT
+                                  else Mode.APPROACH)
+            self.integral.reset()
+            self.oscillation.reset()
+            self.force_scale = 1.0
             # the tick the specification took effect: x_d moves on with twist_d from there
             self.task_start_ns = stamp_to_ns(coeff_msg.header.stamp)
         t = self.task
@@ -378,19 +472,37 @@ class ServoNode(CosmosNode):
         position_d, rotation_d, twist_d = moving_reference(t.position_d, t.rotation_d,
                                                            t.twist_d, elapsed,
                                                            t.twist_duration_s)
-        gains = c.gains.block(self.block)
+        designed = coeff_msg.force_gains == DynamicCoefficients.FORCE_GAINS_DESIGNED
+        gains_in_force = self.ramp.update(self.scaled_gains(c.gains), dt, designed)
+        gains = gains_in_force.block(self.block)
         if gains.K_fdot != 0.0 and self.rate_subscription is None:
             self._subscribe_rate()      # the rate gain was changed from 0
         position, rotation = self.kinematics.contact_pose(q)
         twist = c.J0 @ qd
         F_s = self.wrench_values      # checked on arrival (on_wrench)
         mode = t.mode
-        if mode is Mode.IMPACT_TRANSITION:
-            mode = self.transition.update(F_s, c.Omega_tilde, self.period_ns * 1e-9, twist)
+        if mode is not Mode.FREE_MOTION:
+            losses = self.transition.losses
+            mode = self.transition.update(F_s, c.Omega_tilde, dt, twist, t.wrench_d)
+            if self.transition.losses != losses:
+                self.p_lost = position
+            if mode is Mode.CONTACT_LOST:
+                position_d, twist_d = lost_contact_reference(
+                    position_d, twist_d, c.Omega_tilde, t.wrench_d, self.p_lost,
+                    self.params['contact_loss_speed_mps'], self.params['contact_loss_travel_m'],
+                    self.transition.elapsed)
         reference = laws.TaskReference(mode, c.Omega, c.Omega_tilde, position_d, rotation_d,
                                        twist_d, t.accel_d, t.wrench_d)
         state = laws.EndEffectorState(position, rotation, twist, F_s, self.wrench_rate)
-        tau = laws.servo_contribution(self.block, c, reference, state, gains)
+        integral = None
+        if mode is Mode.CONTACT:
+            integral = self.contact_integral(reference, state, gains, dt)
+            self.watch_oscillation(tick, F_s, t.wrench_d, c.Omega_tilde, dt)
+        elif self.phase is Mode.CONTACT:
+            self.integral.reset()       # contact lost or left: start again at re-contact
+            self.oscillation.reset()
+        self.phase = mode
+        tau = laws.servo_contribution(self.block, c, reference, state, gains, integral)
         if self.params['add_dynamics_compensation']:
             tau = tau + laws.b_tilde_from_coefficients(c.B_tilde, c.C_tilde, qd) + c.g
         tau = self.saturate(tick, tau)
@@ -398,6 +510,45 @@ class ServoNode(CosmosNode):
         if self.status.message != mode.label:
             self.status.report(Status.OK, mode.label, tick=tick, task_revision=t.revision)
         return out
+
+    def scaled_gains(self, gains):
+        """Return the update's gains with the force gains lowered by force_scale."""
+        if self.force_scale == 1.0:
+            return gains
+        cached = self.scaled
+        if cached is None or cached[0] is not gains or cached[1] != self.force_scale:
+            k = self.force_scale
+            # the integral rates stay: their pole does not depend on K_f (integral.py)
+            lowered = dataclasses.replace(gains, K_f=gains.K_f * k, K_m=gains.K_m * k)
+            self.scaled = (gains, k, lowered)
+        return self.scaled[2]
+
+    def contact_integral(self, reference, state, gains, dt: float):
+        """Integrate this tick's motion and force errors of the block (in CONTACT)."""
+        rows = laws.BLOCK_ROWS[self.block]
+        Omega = reference.Omega[rows, rows]
+        Omega_tilde = reference.Omega_tilde[rows, rows]
+        motion_error = Omega @ laws.pose_error(reference, state, self.block)
+        force_error = Omega_tilde @ (reference.F_d[rows] - state.F_s[rows])
+        return self.integral.update(motion_error, force_error, gains, dt)
+
+    def watch_oscillation(self, tick: int, F_s, F_d, Omega_tilde, dt: float) -> None:
+        """Run the oscillation monitor; on an oscillation, act (oscillation_action)."""
+        action = self.params['oscillation_action']
+        if action == 'off' or not self.oscillation.update(F_s, F_d, Omega_tilde, dt):
+            return
+        swings = self.oscillation.count
+        self.oscillation.reset()
+        what = (f'force error oscillates ({swings} sign changes beyond '
+                f'{self.oscillation.band:g} N in {self.oscillation.window:g} s)')
+        factor = self.params['oscillation_gain_factor']
+        if action == 'hold' or self.force_scale < factor ** 2 * (1.0 + 1e-9):
+            self.holds.request(what)
+            return
+        self.force_scale *= factor
+        self.integral.reset()
+        self.status.report(Status.WARN, f'{what}: force gains x{self.force_scale:g}',
+                           tick=tick, force_gain_scale=self.force_scale)
 
     def saturate(self, tick: int, tau: np.ndarray) -> np.ndarray:
         """Clip the contribution at the peak torques; say so at the first tick of a run."""

@@ -3,12 +3,16 @@ Parameter plumbing (cosmos_nodes.parameters) on real rclpy nodes in this process
 
 A bad value at start-up must stop the node with a ParameterError naming the parameter, the
 value and the limit; a bad later change must be refused with that reason while the running
-value stays; a good one is taken and reported to ``on_change``.
+value stays; a good one is taken and reported to ``on_change``. The tool (tool_specs):
+part of CosmosNode.load_model's model and read-only there, changeable in the force_sensor
+node's variant.
 """
 
 from cosmos_nodes.lockstep import decimation, period_ns
 from cosmos_nodes.parameters import (check_rates, declare_parameters, in_range, one_of,
                                      ParameterError, ParamSpec, positive, shared_rate_specs)
+import numpy as np
+import pinocchio as pin
 import pytest
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -137,3 +141,64 @@ def test_realtime_priority_out_of_range_is_refused_naming_value_and_limit(make_n
                            shared_rate_specs(), cross_check=check_rates)
     text = str(err.value)
     assert "'realtime_priority'" in text and repr(value) in text and '[0, 98]' in text, text
+
+
+# ------------------------------------------------------------ the tool (parameters.tool_specs)
+TOOL = {'tool_mass_kg': 0.8, 'tool_cog_m': [0.01, -0.02, -0.03]}
+
+
+def make_cosmos_node(ros, name, overrides, tool_at_run_time=False):
+    """Return a CosmosNode declaring parameters.model_specs, with parameter overrides."""
+    from cosmos_nodes.node import CosmosNode
+    from cosmos_nodes.parameters import model_specs
+    return CosmosNode(name, model_specs(tool_at_run_time), parameter_overrides=[
+        Parameter(k, value=v) for k, v in overrides.items()])
+
+
+def test_the_tool_is_part_of_the_model_and_read_only(ros):
+    """tool_mass_kg / tool_cog_m reach CosmosNode.load_model; later changes are refused."""
+    node = make_cosmos_node(ros, 'tool_model', TOOL)
+    bare = make_cosmos_node(ros, 'no_tool_model', {})
+    try:
+        tooled_mass = sum(i.mass for i in node.load_model().inertias)
+        bare_mass = sum(i.mass for i in bare.load_model().inertias)
+        assert tooled_mass - bare_mass == pytest.approx(0.8, abs=1e-12)
+        q = np.zeros(6)
+        g_tool = pin.computeGeneralizedGravity(node.model, node.model.createData(), q)
+        g_bare = pin.computeGeneralizedGravity(bare.model, bare.model.createData(), q)
+        assert np.abs(g_tool - g_bare).max() > 0.1       # N m: 0.8 kg at ~0.5 m and more
+        for name, value in (('tool_mass_kg', 0.0), ('tool_cog_m', [0.0, 0.0, 0.0])):
+            result, = node.set_parameters([Parameter(name, value=value)])
+            assert not result.successful and 'read-only' in result.reason, result.reason
+    finally:
+        node.destroy_node()
+        bare.destroy_node()
+
+
+def test_the_tool_changes_at_run_time_where_asked(ros):
+    """The force_sensor node's variant (tool_at_run_time): a change is checked and taken."""
+    node = make_cosmos_node(ros, 'tool_run_time', TOOL, tool_at_run_time=True)
+    try:
+        result, = node.set_parameters([Parameter('tool_mass_kg', value=0.0)])
+        assert result.successful, result.reason
+        assert node.params['tool_mass_kg'] == 0.0
+        result, = node.set_parameters([Parameter('tool_mass_kg', value=800.0)])
+        assert not result.successful
+        assert "'tool_mass_kg' = 800.0" in result.reason and '[0, 5.0] kg' in result.reason
+        result, = node.set_parameters([Parameter('tool_cog_m', value=[0.0, 0.0, 3.0])])
+        assert not result.successful
+        assert "'tool_cog_m'" in result.reason and 'within 0.5 m' in result.reason
+    finally:
+        node.destroy_node()
+
+
+@pytest.mark.parametrize('name, value, limit', [
+    ('tool_mass_kg', -0.5, '[0, 5.0] kg'), ('tool_mass_kg', 7.0, '[0, 5.0] kg'),
+    ('tool_cog_m', [0.0, 0.6, 0.0], 'within 0.5 m'),
+    ('tool_cog_m', [0.0, 0.1], '3 finite numbers'),
+])
+def test_bad_tool_at_start_up_is_refused_naming_parameter_value_limit(ros, name, value, limit):
+    with pytest.raises(ParameterError) as err:
+        make_cosmos_node(ros, 'bad_tool', {**TOOL, name: value})
+    text = str(err.value)
+    assert f"'{name}'" in text and repr(value) in text and limit in text, text

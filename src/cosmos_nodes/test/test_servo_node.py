@@ -13,17 +13,19 @@ import math
 
 from conftest import controller_model
 from cosmos_control import control_laws as laws
-from cosmos_control import DEFAULT_FORCE_DESIGN, DEFAULT_GAINS, Mode, resolve_gains
+from cosmos_control import (DEFAULT_FORCE_DESIGN, DEFAULT_GAINS, INTEGRAL_GAINS,
+                            IntegralAction, Mode, resolve_gains)
 from cosmos_description import load_robot
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 from cosmos_nodes.conversions import (array_to_wrench, coefficients_to_msg, decode_task,
                                       rotation_to_quaternion_msg)
 from cosmos_nodes.lockstep import ns_to_stamp, stamp_to_ns
-from cosmos_nodes.servo_node import ServoNode
+from cosmos_nodes.servo_node import INTEGRAL_UNITS, ServoNode
 from cosmos_nodes.topics import CONTROL_QOS
 from geometry_msgs.msg import Quaternion, WrenchStamped
 import numpy as np
 import pytest
+from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
 JOINT_NAMES = load_robot().arm_joints
@@ -59,9 +61,9 @@ def contact_task(position, rotation) -> TaskSpec:
     return msg
 
 
-def gains_at(coeffs, task):
+def gains_at(coeffs, task, **overrides):
     """Return the gains the dynamics node sends with these coefficients (designed K_f)."""
-    return resolve_gains(PARAMETERS, task, coeffs.Lambda0_inv, TICK_NS * 1e-9)
+    return resolve_gains({**PARAMETERS, **overrides}, task, coeffs.Lambda0_inv, TICK_NS * 1e-9)
 
 
 def stamped(t_ns: int, msg):
@@ -95,7 +97,8 @@ def test_torque_is_the_control_law(harness, urdf_path, block):
     coeff_msg = coefficients_to_msg(coeffs, task, Omega, Omega_tilde, 1,
                                     joint_state(0).header.stamp, gains)
 
-    harness.add(ServoNode(block))
+    servo = ServoNode(block)
+    harness.add(servo)
     torques = harness.record(JointState, TOPICS[block], CONTROL_QOS)
     pubs = {
         'joints': harness.node.create_publisher(JointState, '/joint_states', CONTROL_QOS),
@@ -125,7 +128,16 @@ def test_torque_is_the_control_law(harness, urdf_path, block):
     reference = laws.TaskReference(Mode.CONTACT, Omega, Omega_tilde, task.position_d,
                                    task.rotation_d, task.twist_d, task.accel_d, task.wrench_d)
     state = laws.EndEffectorState(position, rotation, coeffs.J0 @ QD, F_S, np.zeros(6))
-    expected = laws.servo_contribution(block, coeffs, reference, state, gains.block(block))
+    # in contact the integrals (cosmos_control.integral) have the errors of this one tick
+    rows = laws.BLOCK_ROWS[block]
+    motion_unit, force_unit = INTEGRAL_UNITS[block]
+    integral = IntegralAction(servo.params[f'integral_limit_{motion_unit}'],
+                              servo.params[f'integral_limit_{force_unit}'])
+    terms = integral.update(Omega[rows, rows] @ laws.pose_error(reference, state, block),
+                            Omega_tilde[rows, rows] @ (task.wrench_d - F_S)[rows],
+                            gains.block(block), servo.period_ns * 1e-9)
+    expected = laws.servo_contribution(block, coeffs, reference, state, gains.block(block),
+                                       terms)
     compensation = laws.b_tilde_from_coefficients(coeffs.B_tilde, coeffs.C_tilde, QD) + coeffs.g
     if block == 'translation':
         expected = expected + compensation
@@ -146,6 +158,9 @@ def test_lockstep_tick_uses_the_coefficients_of_the_update_before_it(harness, ur
     task = decode_task(task_msg)
     Omega, Omega_tilde = task.spec.Omega, task.spec.Omega_tilde
     servo = harness.add(ServoNode('translation'))
+    # what is told apart here is the coefficients: no ramp between their gains, no integral
+    servo.set_parameters([Parameter('gain_ramp_s', value=0.0)])
+    no_integral = dict.fromkeys(INTEGRAL_GAINS, 0.0)
     torques = harness.record(JointState, TOPICS['translation'], CONTROL_QOS)
     joints = harness.node.create_publisher(JointState, '/joint_states', CONTROL_QOS)
     coefficient_pub = harness.node.create_publisher(DynamicCoefficients,
@@ -153,7 +168,8 @@ def test_lockstep_tick_uses_the_coefficients_of_the_update_before_it(harness, ur
     wrenches = harness.node.create_publisher(WrenchStamped, '/force_sensor/wrench', CONTROL_QOS)
     for tick, c in ((0, c0), (2, c2)):
         msg = coefficients_to_msg(c, task, Omega, Omega_tilde, 1,
-                                  joint_state(tick * TICK_NS).header.stamp, gains_at(c, task))
+                                  joint_state(tick * TICK_NS).header.stamp,
+                                  gains_at(c, task, **no_integral))
         harness.spin_until(lambda t=tick: t in servo.coeff_history,
                            action=lambda m=msg: coefficient_pub.publish(m),
                            what=f'the coefficients of tick {tick} taken')
@@ -166,7 +182,7 @@ def test_lockstep_tick_uses_the_coefficients_of_the_update_before_it(harness, ur
                                        task.wrench_d)
         state = laws.EndEffectorState(position, rotation, c.J0 @ QD, F_S, np.zeros(6))
         tau = laws.servo_contribution('translation', c, reference, state,
-                                      gains_at(c, task).block('translation'))
+                                      gains_at(c, task, **no_integral).block('translation'))
         return tau + laws.b_tilde_from_coefficients(c.B_tilde, c.C_tilde, QD) + c.g
 
     for tick, c, other in ((2, c0, c2), (3, c2, c0)):

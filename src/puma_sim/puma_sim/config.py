@@ -20,6 +20,7 @@ import math
 import os
 from typing import Optional, Union
 
+from cosmos_control.payload import TOOL_COG_MAX_M, TOOL_MASS_MAX_KG
 from cosmos_description import load_robot, Robot
 import numpy as np
 import pybullet as p
@@ -206,6 +207,10 @@ class SimulationConfig:
     environment: name -> ObjectSpec (or a plain dict for ObjectSpec.from_dict). The dict
     names exactly the bodies created: {} gives free space. The robot's defaults (urdf_path
     '', q_home, k_s) are the robot description's (default_robot()).
+
+    tool_mass (kg) and tool_cog (m, in the contact frame finger_contact: finger axes,
+    origin at the tip): a tool mounted between the sensors and the tip, i.e. carried by
+    the load cells and beyond the force wrist (puma_sim.simulation: 'Tool'); mass 0: none.
     """
 
     urdf_path: str = ''                  # '' -> default_robot().urdf_path
@@ -233,6 +238,8 @@ class SimulationConfig:
     # joints creep (about 3e-4 rad in 0.5 s); 1e-14 costs under 10 % more time.
     solver_residual_threshold: float = 1.0e-14
     environment: dict = field(default_factory=default_environment)
+    tool_mass: float = 0.0               # kg, 0: no tool
+    tool_cog: Vector = (0.0, 0.0, 0.0)   # m, the tool's centre of gravity, finger_contact frame
 
     def __post_init__(self):
         if isinstance(self.environment, dict):
@@ -298,6 +305,11 @@ class SimulationConfig:
             _fail('solver_iterations', self.solver_iterations, 'must be an integer in [1, 1000]')
         _check_scalar('solver_residual_threshold', self.solver_residual_threshold, 0.0, 1e-3,
                       strict_lower=True)
+        _check_scalar('tool_mass', self.tool_mass, 0.0, TOOL_MASS_MAX_KG)
+        cog = _check_vector('tool_cog', self.tool_cog, 3)
+        if np.linalg.norm(cog) > TOOL_COG_MAX_M:
+            _fail('tool_cog', self.tool_cog, f'must lie within {TOOL_COG_MAX_M} m of the tip '
+                  '(finger_contact frame)')
         if not isinstance(self.environment, dict):
             _fail('environment', self.environment, 'must be a dict name -> ObjectSpec')
         for name, spec in self.environment.items():

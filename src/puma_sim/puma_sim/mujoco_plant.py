@@ -170,6 +170,9 @@ class MujocoSimulation(PlantState):
         cfg.validate()
         if cfg.gui:
             _fail('gui', cfg.gui, 'MujocoSimulation has no GUI; use gui=False')
+        if cfg.tool_mass != 0.0:
+            _fail('tool_mass', cfg.tool_mass, 'MujocoSimulation cannot mount a tool; use 0 '
+                  'here, or the PyBullet plant (puma_sim.simulation.PumaSimulation)')
         self.config = cfg
         self.robot = default_robot()
         self.urdf_path = cfg.urdf_path or self.robot.urdf_path

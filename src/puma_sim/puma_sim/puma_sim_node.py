@@ -44,6 +44,7 @@ Publishes (stamp = simulated time t_k = k / servo_rate_hz):
   /joint_states        sensor_msgs/JointState (rad, rad/s, applied N m)
   /finger_sensor/raw   geometry_msgs/WrenchStamped, frame 'finger': load-cell forces
                        r = k_s * deflection (N), the force the environment exerts on the tip
+                       (and the weight of the sprung mass, a tool's included: tool_mass_kg)
   /wrist_sensor/raw    geometry_msgs/WrenchStamped, frame 'wrist_ft_sensor'
   /puma_sim/contact    geometry_msgs/WrenchStamped, frame base_link: true contact force the
                        tip applies to the environment (ground truth for metrics, never fed
@@ -75,6 +76,8 @@ from __future__ import annotations
 import time
 
 from cosmos_control import HoldController, load_model
+from cosmos_control.operational_space import attach_payload
+from cosmos_control.payload import tool_cog_check, tool_mass_check, TOOL_MASS_MAX_KG
 from cosmos_nodes.conversions import vector3
 from cosmos_nodes.diagnostics import Status
 from cosmos_nodes.lockstep import ns_to_stamp, stamp_to_ns
@@ -215,6 +218,15 @@ def node_specs() -> list:
                   'friction (urdf/puma560.yaml).', one_of(True, False), True),
         ParamSpec('finger_stiffness', robot.finger_stiffness,
                   'k_s of each finger load cell, N/m.', positive, True),
+        ParamSpec('tool_mass_kg', 0.0, 'Mass of a tool mounted between the sensors and the '
+                  'tip (carried by the load cells, beyond the force wrist; the hold model of '
+                  'the drive carries it too), kg; 0: none (at most '
+                  f'{TOOL_MASS_MAX_KG} kg; backend pybullet only). The parameters of the same '
+                  'name of the controller nodes are their model of it: a params file section '
+                  "'/**' sets both.", tool_mass_check, True),
+        ParamSpec('tool_cog_m', [0.0, 0.0, 0.0], "The tool's centre of gravity in the "
+                  'contact frame (finger_contact: finger axes, origin at the tip), m.',
+                  tool_cog_check, True),
     ] + safety_specs() + environment_specs()
 
 
@@ -247,6 +259,10 @@ class PumaSimNode(CosmosNode):
                 f'must be at least two control periods ({2.0 * period} s)')
         model = load_model(self.params['urdf_path'], locked_joints=self.robot.load_cell_joints,
                            armature=self.sim.config.rotor_inertia)
+        # The drive's own model carries the tool the plant mounts (the robot's controller
+        # configured with its load): the safe hold's g(q) holds it where it is.
+        model = attach_payload(model, self.robot.contact_frame, self.sim.config.tool_mass,
+                               self.sim.config.tool_cog)
         holder = HoldController(model, self.params['hold_time_constant_s'])
         problem = recovery_speed_problem(self.params['recovery_speed_rps'], model.velocityLimit)
         if problem is not None:
@@ -317,13 +333,17 @@ class PumaSimNode(CosmosNode):
                 prefix = f'{obj}.'
                 env[obj] = {k[len(prefix):]: v for k, v in p.items()
                             if k.startswith(prefix) and k != f'{obj}.enabled'}
+        if p['tool_mass_kg'] != 0.0 and p['backend'] != 'pybullet':
+            raise ParameterError(f"parameter 'tool_mass_kg' = {p['tool_mass_kg']!r}: backend "
+                                 f"{p['backend']!r} cannot mount a tool; use backend:=pybullet")
         if p['rotor_inertia'] and p['backend'] != 'mujoco':
             raise ParameterError(f"parameter 'rotor_inertia' = True: backend "
                                  f"{p['backend']!r} has no joint armature; use backend:=mujoco")
         return SimulationConfig(
             urdf_path=p['urdf_path'], gui=p['gui'], control_period=self.period_ns * 1e-9,
             physics_dt=p['physics_dt'], friction_enabled=p['joint_friction'],
-            k_s=p['finger_stiffness'], environment=env,
+            k_s=p['finger_stiffness'], environment=env, tool_mass=p['tool_mass_kg'],
+            tool_cog=tuple(float(c) for c in p['tool_cog_m']),
             rotor_inertia=self.robot.rotor_inertia.tolist() if p['rotor_inertia'] else None)
 
     # ------------------------------------------------------------------ I/O

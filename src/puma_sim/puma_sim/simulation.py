@@ -28,8 +28,9 @@ Signs of the sensed forces (quasi-static, i.e. after transients):
       exerts ON the finger tip, plus the weight of the sprung mass (see below). The force
       the finger applies TO the environment is -r. Pressing straight down on the table
       with the finger pointing down gives r_z < 0 (about -F; z_finger points down).
-      Each cell carries the mass beyond it (x: 24 g, y: 22 g, z: 20 g), so r also holds
-      m_i * (g - a)_i along its axis: with the finger vertical, r_z = -F + 0.196 N.
+      Each cell carries the mass beyond it (x: 24 g, y: 22 g, z: 20 g, plus a tool's), so
+      r also holds m_i * (g - a)_i along its axis: with the finger vertical, r_z = -F +
+      0.196 N.
   wrist_wrench()  (fx, fy, fz, mx, my, mz), N and N m, wrist_ft_sensor axes, moments about
       the wrist_ft_sensor frame origin: the wrench the tool (everything beyond the sensor:
       sensor plate, finger, load cells, tip, and whatever pushes on them) exerts ON the
@@ -41,6 +42,16 @@ Signs of the sensed forces (quasi-static, i.e. after transients):
   contact_wrench_true()  (fx, fy, fz, mx, my, mz) in R0, moments about finger_contact: the
       wrench the TIP APPLIES TO THE ENVIRONMENT (normal + friction, from PyBullet's contact
       points). Ground truth for logging and metrics only, never for control.
+
+Tool (SimulationConfig.tool_mass kg, tool_cog m; default none): a link 'tool' fixed to
+finger_contact, its centre of mass at tool_cog in that frame (finger axes, origin at the
+tip), inertia that of a 2 cm solid sphere of its mass; written into a copy of the URDF that
+PyBullet loads. Being beyond the last load cell it is sprung mass of every cell (the
+readings r hold its weight, load_cell_mass includes it, c_s is designed with it) and part
+of the tool the force wrist carries (tool_mass attribute: 0.424 kg + the tool), inertia
+included, so both sensors see its weight and its inertial forces as a real tool's. The
+controller knows it only through its own parameters of the same names (tool_mass_kg,
+tool_cog_m of the dynamics, servo and force_sensor nodes; cosmos_nodes.parameters.tool_specs).
 
 Finger force sensor (paper, sec. 6, Fig. 4): the prismatic joints finger_load_cell_x/y/z
 are springs -k_s delta - c_s delta_dot applied every physics step (explicit). The reading
@@ -86,6 +97,8 @@ from __future__ import annotations
 import copy
 from dataclasses import dataclass
 import math
+import os
+import tempfile
 from typing import Optional, Tuple
 import xml.etree.ElementTree as ElementTree
 
@@ -202,9 +215,7 @@ class PumaSimulation(PlantState):
                                     numSubSteps=0, deterministicOverlappingPairs=1,
                                     physicsClientId=cid)
         # Inertia from the file (not from collision shapes); no merging of fixed links.
-        self.robot_id = p.loadURDF(self.urdf_path, basePosition=[0.0, 0.0, 0.0],
-                                   useFixedBase=True, flags=p.URDF_USE_INERTIA_FROM_FILE,
-                                   physicsClientId=cid)
+        self.robot_id = self._load_robot()
         rid = self.robot_id
         n = p.getNumJoints(rid, physicsClientId=cid)
         infos = [p.getJointInfo(rid, j, physicsClientId=cid) for j in range(n)]
@@ -287,6 +298,53 @@ class PumaSimulation(PlantState):
         if cfg.gui:
             p.resetDebugVisualizerCamera(1.6, 60.0, -25.0, [0.4, -0.1, 0.4],
                                          physicsClientId=cid)
+
+    #: m: the tool's inertia is that of a solid sphere of this radius (module docstring).
+    _TOOL_RADIUS = 0.02
+
+    def _load_robot(self) -> int:
+        """Load the URDF; with a tool, a copy with the 'tool' link on the contact frame."""
+        cfg = self.config
+        kwargs = {'basePosition': [0.0, 0.0, 0.0], 'useFixedBase': True,
+                  'flags': p.URDF_USE_INERTIA_FROM_FILE, 'physicsClientId': self.client_id}
+        if float(cfg.tool_mass) == 0.0:
+            return p.loadURDF(self.urdf_path, **kwargs)
+        tree = ElementTree.parse(self.urdf_path)
+        root = tree.getroot()
+        names = {e.get('name') for e in root.iter('link')} | {
+            e.get('name') for e in root.iter('joint')}
+        contact = self.robot.contact_frame
+        if contact not in names:
+            raise ValueError(f'urdf_path = {self.urdf_path!r}: no link {contact!r}')
+        if 'tool' in names or 'tool_joint' in names:
+            raise ValueError(f'urdf_path = {self.urdf_path!r}: has a link or joint named '
+                             "'tool'/'tool_joint' already: cannot mount tool_mass on it")
+        m = float(cfg.tool_mass)
+        inertia = 0.4 * m * self._TOOL_RADIUS ** 2
+        cx, cy, cz = (float(c) for c in cfg.tool_cog)
+        joint = ElementTree.SubElement(root, 'joint', name='tool_joint', type='fixed')
+        ElementTree.SubElement(joint, 'parent', link=contact)
+        ElementTree.SubElement(joint, 'child', link='tool')
+        ElementTree.SubElement(joint, 'origin', xyz='0 0 0', rpy='0 0 0')
+        link = ElementTree.SubElement(root, 'link', name='tool')
+        inertial = ElementTree.SubElement(link, 'inertial')
+        ElementTree.SubElement(inertial, 'origin', xyz=f'{cx!r} {cy!r} {cz!r}', rpy='0 0 0')
+        ElementTree.SubElement(inertial, 'mass', value=repr(m))
+        ElementTree.SubElement(inertial, 'inertia', ixx=repr(inertia), iyy=repr(inertia),
+                               izz=repr(inertia), ixy='0', ixz='0', iyz='0')
+        # Next to the original, so that any relative mesh path still resolves (the PUMA's
+        # URDF has none: a read-only directory falls back to the temporary one).
+        try:
+            fd, path = tempfile.mkstemp(suffix='.urdf', prefix='.tool_',
+                                        dir=os.path.dirname(os.path.abspath(self.urdf_path)))
+        except OSError:
+            fd, path = tempfile.mkstemp(suffix='.urdf', prefix='tool_')
+        try:
+            with os.fdopen(fd, 'wb') as f:
+                tree.write(f)
+            return p.loadURDF(path, **kwargs)
+        finally:
+            os.unlink(path)
 
     def _in_subtree(self, link: int, root: int) -> bool:
         while link >= 0:
