@@ -170,8 +170,9 @@ def run(ctx) -> None:
         r.add(prefix + 'in_plane_tracking_max_error_m',
               float(s['in_plane_error'][steady_p].max()))
         r.add(prefix + 'p_only_in_plane_lag_m', float(np.nanmean(s['p_only_lag'][steady_c])),
-              note='what eq. 9 alone would leave: |(Lambda0^-1 f_t)_xy| / k_p, the friction '
-              'on the decoupled end effector over the position stiffness')
+              note='what eq. 9 alone would leave on the decoupled unit mass: '
+              '|(Lambda0^-1 f_t)_xy| / k_p (measured without the motion integral: about half '
+              'of it at 200 Hz, docs/beyond_paper.md)')
         r.add(prefix + 'friction_ratio',
               float(np.mean(s['tangential'][steady_c] / s['normal'][steady_c])),
               note=f'mean tangential / normal force; table friction coefficient {friction:g}')

@@ -145,7 +145,8 @@ def run(ctx) -> None:
             r.add(prefix + 'breakaway_force_n', onset_force, PAPER_BREAKAWAY_N,
                   ('<', 0.05), note='push at which the tip first moves at 2 mm/s')
             r.add(prefix + 'predicted_onset_force_n', ONSET_SPEED_MPS / admittance,
-                  note=f'2 mm/s / admittance (1 + k_f) / (m k_vf), m = {m_x:.3g} kg along '
+                  note="the proportional loop's: 2 mm/s / admittance (1 + k_f) / (m k_vf) "
+                  f'(the force integral moves the onset earlier), m = {m_x:.3g} kg along '
                   f'x0, designed k_f {gains["k_f"]:.3g}, k_vf {gains["k_vf"]:.3g} 1/s')
         r.add(prefix + 'force_at_0.5mm_n', disp_force, table=False)
         r.add(prefix + 'published_push_at_onset_n', commanded_at_onset, table=False)

@@ -12,8 +12,8 @@ earlier run:
   bounce at 0.1 m/s) and lowers the peak against eq. 17 from first contact, which pushes
   with (1 + k_f) f_d as soon as it touches;
 - a zero-force direction moves with the push at the controller's admittance
-  (1 + k_f) / (m k_vf); joint stiction (breakaway torques of 1 to 6 N m) holds it until the
-  push is an order of magnitude larger;
+  (1 + k_f) / (m k_vf) or sooner (the force integral); joint stiction (breakaway torques of
+  1 to 6 N m) holds it until the push is an order of magnitude larger;
 - sliding friction is Coulomb's mu N; the friction coupled through Lambda0^-1 into the
   force direction (cosmos_control.coupled_force_error, evaluated on the recorded states: what
   eq. 22's proportional loop alone would leave) is made up by the force integral, and the
@@ -129,9 +129,10 @@ def test_zero_force_moves_with_the_push_and_stiction_holds(run_quick):
     r = run_quick('zero_force')
     free = r.metrics['no_stiction_breakaway_force_n']
     predicted = r.metrics['no_stiction_predicted_onset_force_n']
-    # the speed lags the push, so the push measured at the onset is at least the
-    # quasi-static prediction, plus what the ramp adds during the loop's lag (<= 50 ms)
-    assert 0.8 * predicted < free < predicted + QUICK.ramp_n_per_s * 0.05
+    # the proportional loop's admittance gives the onset push, plus what the ramp adds
+    # during the loop's lag (<= 50 ms); the force integral (cosmos_control.integral) only
+    # adds motion along the zero-force direction, so it can move the onset earlier only
+    assert 0.0 < free < predicted + QUICK.ramp_n_per_s * 0.05
     stuck = r.metrics['stiction_breakaway_force_n']
     assert stuck is not None and stuck > 10.0 * free
 

@@ -7,9 +7,10 @@ process; the dynamics node in its own). In real time a torque that comes after i
 stepped is applied one period late; the simulator counts those ticks and the experiments
 report them (late_ticks_pct). Checked against the physics, whatever that share is on the
 host: a force step still settles on its command (eq. 22 has no steady-state error without
-friction) within the README's 18 ms, and sliding's normal-force error is still the table
-friction coupled through Lambda0^-1 (cosmos_control.coupled_force_error) and within the
-README's 0.3 N.
+friction) within the README's 18 ms, and sliding's normal-force error is within the
+README's 0.3 N, with the table friction coupled through Lambda0^-1
+(cosmos_control.coupled_force_error: what eq. 22 alone would leave) made up by the
+integrals of contact.
 """
 
 from __future__ import annotations
@@ -49,7 +50,7 @@ def test_real_time_force_steps_settle_on_their_commands(summary):
         assert 0.0 < step['rise_time_s'] <= 0.018, step
 
 
-def test_real_time_sliding_error_is_the_coupled_friction(summary):
+def test_real_time_sliding_makes_up_the_coupled_friction(summary):
     from cosmos_experiments.sliding import QUICK, REALTIME_RUNS
     label = REALTIME_RUNS[0].label
     metrics = summary['sliding']['metrics']
@@ -58,6 +59,7 @@ def test_real_time_sliding_error_is_the_coupled_friction(summary):
     assert abs(metrics[f'{label}_friction_ratio'] - friction) < 0.03
     measured = metrics[f'{label}_normal_force_mean_error_n']
     predicted = metrics[f'{label}_predicted_mean_error_n']
-    assert abs(measured - predicted) < 0.25 * abs(predicted) + 0.05
+    # the integrals make up what eq. 22 alone would leave (coupled_force_error) to a tenth
+    assert abs(measured) < 0.1 * abs(predicted) + 0.05
     assert metrics[f'{label}_normal_force_rms_error_n'] <= 0.3
     assert metrics[f'{label}_distance_travelled_m'] > QUICK.distance_m - 0.04

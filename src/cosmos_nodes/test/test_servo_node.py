@@ -128,11 +128,13 @@ def test_torque_is_the_control_law(harness, urdf_path, block):
     reference = laws.TaskReference(Mode.CONTACT, Omega, Omega_tilde, task.position_d,
                                    task.rotation_d, task.twist_d, task.accel_d, task.wrench_d)
     state = laws.EndEffectorState(position, rotation, coeffs.J0 @ QD, F_S, np.zeros(6))
-    # in contact the integrals (cosmos_control.integral) have the errors of this one tick
+    # in contact the integrals (cosmos_control.integral): this first tick is within their
+    # delay, as the servo's own
     rows = laws.BLOCK_ROWS[block]
     motion_unit, force_unit = INTEGRAL_UNITS[block]
     integral = IntegralAction(servo.params[f'integral_limit_{motion_unit}'],
-                              servo.params[f'integral_limit_{force_unit}'])
+                              servo.params[f'integral_limit_{force_unit}'],
+                              servo.params['integral_delay_s'])
     terms = integral.update(Omega[rows, rows] @ laws.pose_error(reference, state, block),
                             Omega_tilde[rows, rows] @ (task.wrench_d - F_S)[rows],
                             gains.block(block), servo.period_ns * 1e-9)
