@@ -84,7 +84,10 @@ def assert_torques_safe(obs) -> int:
 
 def assert_under_control(obs, graph, seconds: float = 0.5) -> None:
     """Check that the arm holds its pose (to 1 mm) and answers a 1 cm step (to 1 mm)."""
-    obs.run_for(0.1, graph)
+    # first what a last disturbance left dies out: the hold's eq. 9 error (critically
+    # damped at 20 rad/s) decays as (1 + 20 t) e^(-20 t), 0.41 of it after 0.1 s (a kick
+    # of a hostile torque seen once moving the tip 1.3 mm in the next 0.5 s), 5e-4 after 0.5 s
+    obs.run_for(0.5, graph)
     p0, R0 = obs.tip_pose()
     obs.run_for(seconds, graph)
     p1, _ = obs.tip_pose()
