@@ -14,8 +14,9 @@ counts once |e| > ``band``); ``cycles`` full swings (2 cycles sign changes) with
 ``window`` seconds are a sustained oscillation. A force step's designed response (zeta 0.7,
 under 5 % overshoot) makes at most one sign change, noise within the band none.
 
-What to do is the caller's (the servo's ``oscillation_action``): lower the force gains by a
-factor, or request the safe hold. Pure Python; one ``update`` per servo tick.
+What to do is ``response``'s rule (the servo's ``oscillation_action``): lower the force
+gains by a factor, up to MAX_LOWERINGS times, or request the safe hold. Pure Python; one
+``update`` per servo tick.
 """
 
 from __future__ import annotations
@@ -23,6 +24,26 @@ from __future__ import annotations
 import collections
 
 import numpy as np
+
+#: 'lower_gains' lowers K_f this many times; the next oscillation requests the hold.
+MAX_LOWERINGS = 3
+ACTIONS = ('lower_gains', 'hold', 'off')
+
+
+def response(action: str, lowerings: int) -> str:
+    """
+    Return what to do on a detected oscillation: 'lower', 'hold' or 'none'.
+
+    action: 'lower_gains' (lower K_f, MAX_LOWERINGS times at most, then hold), 'hold' (at
+    once) or 'off'; lowerings: how often K_f was lowered since the specification began.
+    """
+    if action not in ACTIONS:
+        raise ValueError(f'action: expected one of {list(ACTIONS)}, got {action!r}')
+    if action == 'off':
+        return 'none'
+    if action == 'hold' or lowerings >= MAX_LOWERINGS:
+        return 'hold'
+    return 'lower'
 
 
 class OscillationMonitor:

@@ -4,6 +4,7 @@ import math
 
 from cosmos_control import force_frame_from_normal, OscillationMonitor, TaskSpecification
 from cosmos_control.gain_design import force_step_response
+from cosmos_control.oscillation import MAX_LOWERINGS, response
 import numpy as np
 import pytest
 
@@ -77,3 +78,11 @@ def test_a_tilted_force_axis_counts_each_swing_once():
 def test_monitor_parameters_are_checked(kwargs, field):
     with pytest.raises(ValueError, match=rf'{field} = '):
         OscillationMonitor(**{'window': 0.2, 'cycles': 3, 'band': 1.0, **kwargs})
+
+
+def test_response_lowers_the_gains_max_lowerings_times_then_holds():
+    assert [response('lower_gains', n) for n in range(MAX_LOWERINGS + 2)] == (
+        ['lower'] * MAX_LOWERINGS + ['hold', 'hold'])
+    assert response('hold', 0) == 'hold' and response('off', 10) == 'none'
+    with pytest.raises(ValueError, match=r"action: expected one of .*, got 'loud'"):
+        response('loud', 0)

@@ -74,6 +74,8 @@ from typing import Optional
 from cosmos_control import applied_wrench_bound, control_laws as laws
 from cosmos_control import (GainRamp, ImpactTransition, IntegralAction, lost_contact_reference,
                             Mode, moving_reference, OperationalSpaceModel, OscillationMonitor)
+from cosmos_control.oscillation import (ACTIONS as OSCILLATION_ACTIONS, MAX_LOWERINGS,
+                                        response as oscillation_response)
 from cosmos_interfaces.msg import DynamicCoefficients
 from cosmos_nodes.conversions import coefficients_from_msg, SerializedCoefficients, task_from_msg
 from cosmos_nodes.diagnostics import Status
@@ -97,7 +99,6 @@ BLOCKS = {'translation': 'position_servo', 'rotation': 'orientation_servo'}
 
 #: block -> the units of its integral clamps (cosmos_control.integral): motion, force.
 INTEGRAL_UNITS = {'translation': ('m', 'n'), 'rotation': ('rad', 'nm')}
-OSCILLATION_ACTIONS = ('lower_gains', 'hold', 'off')
 
 
 def beyond_paper_specs(block: str) -> list:
@@ -140,8 +141,8 @@ def beyond_paper_specs(block: str) -> list:
         ParamSpec('oscillation_band_n', 1.0,
                   'A swing counts once the force error is beyond +-this, N.', positive),
         ParamSpec('oscillation_gain_factor', 0.5,
-                  'lower_gains multiplies K_f (K_m) by this, each time; at the fourth time '
-                  'the safe hold is requested.', in_range(0.05, 0.95)),
+                  f'lower_gains multiplies K_f (K_m) by this, {MAX_LOWERINGS} times at most; '
+                  'the next oscillation requests the safe hold.', in_range(0.05, 0.95)),
     ]
 
 
@@ -210,6 +211,7 @@ class ServoNode(CosmosNode):
                                               self.params['oscillation_cycles'],
                                               self.params['oscillation_band_n'])
         self.force_scale = 1.0        # lowered by the oscillation monitor (lower_gains)
+        self.lowerings = 0            # how often, since the specification began
         self.scaled = None            # (gains, scale, the scaled gains) of the last update
         self.phase = None             # the phase of the last tick
         self.p_lost = None            # m, R0: the contact point where contact was lost
@@ -465,6 +467,7 @@ class ServoNode(CosmosNode):
             self.integral.reset()
             self.oscillation.reset()
             self.force_scale = 1.0
+            self.lowerings = 0
             # the tick the specification took effect: x_d moves on with twist_d from there
             self.task_start_ns = stamp_to_ns(coeff_msg.header.stamp)
         t = self.task
@@ -541,11 +544,11 @@ class ServoNode(CosmosNode):
         self.oscillation.reset()
         what = (f'force error oscillates ({swings} sign changes beyond '
                 f'{self.oscillation.band:g} N in {self.oscillation.window:g} s)')
-        factor = self.params['oscillation_gain_factor']
-        if action == 'hold' or self.force_scale < factor ** 2 * (1.0 + 1e-9):
+        if oscillation_response(action, self.lowerings) == 'hold':
             self.holds.request(what)
             return
-        self.force_scale *= factor
+        self.lowerings += 1
+        self.force_scale *= self.params['oscillation_gain_factor']
         self.integral.reset()
         self.status.report(Status.WARN, f'{what}: force gains x{self.force_scale:g}',
                            tick=tick, force_gain_scale=self.force_scale)
