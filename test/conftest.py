@@ -33,20 +33,39 @@ _RUNNING: List[CosmosGraph] = []
 
 
 def start_graph(log_dir: str, overrides=None, order=None, wait: bool = True, name='observer',
-                remaps=None, params_files=(), compose=()):
+                remaps=None, params_files=(), compose=(), robot=None):
     """
     Start a graph and an Observer; the caller stops both (see the fixtures).
+
+    robot: cosmos_description's robot of every node (None: the default, the PUMA).
 
     Two graphs on one ROS domain would hear each other's topics: refuse a second one.
     """
     running = [g for g in _RUNNING if any(p.popen.poll() is None for p in g.processes)]
     assert not running, 'another graph is still running in this domain'
     graph, observer = start_observed_graph(log_dir, overrides, order, wait,
-                                           name=f'graph_test_{name}', urdf=URDF,
+                                           name=f'graph_test_{name}',
+                                           urdf=URDF if robot is None else None,
                                            remaps=remaps, params_files=params_files,
-                                           compose=compose)
+                                           compose=compose, robot=robot)
     _RUNNING.append(graph)
     return graph, observer
+
+
+def set_parameters(obs, graph, node: str, **values):
+    """
+    Set parameters of ``node`` through its parameter service (`ros2 param set`).
+
+    Returns [(successful, reason)], one per parameter, in the order given.
+    """
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    client = obs.node.create_client(SetParameters, f'/{node}/set_parameters')
+    obs.spin_until(client.service_is_ready, 20.0, f'{node} parameter service', graph)
+    future = client.call_async(SetParameters.Request(
+        parameters=[Parameter(k, value=v).to_parameter_msg() for k, v in values.items()]))
+    obs.spin_until(future.done, 20.0, f'{node} set_parameters', graph)
+    return [(r.successful, r.reason) for r in future.result().results]
 
 
 @pytest.fixture
@@ -55,10 +74,10 @@ def make_graph(ros, tmp_path):
     started = []
 
     def factory(overrides=None, order=None, wait: bool = True, remaps=None, params_files=(),
-                compose=()):
+                compose=(), robot=None):
         pair = start_graph(str(tmp_path / f'graph{len(started)}'), overrides, order, wait,
                            name=f'observer{len(started)}', remaps=remaps,
-                           params_files=params_files, compose=compose)
+                           params_files=params_files, compose=compose, robot=robot)
         started.append(pair)
         return pair
 

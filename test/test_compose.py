@@ -52,6 +52,13 @@ def test_bringup_refuses_a_bad_composition(groups, message):
     assert 'started' not in out.stdout, out.stdout
 
 
+def test_bringup_refuses_an_unknown_robot():
+    out = run([BRINGUP, '--robot', 'kuka', '--timeout', '5'])
+    assert out.returncode == 2, out
+    assert "--robot 'kuka': not one of panda, puma560, ur5" in out.stderr, out.stderr
+    assert 'started' not in out.stdout, out.stdout
+
+
 def endpoints(obs, graph, settle_s: float = 2.0):
     """{(topic, 'pub'|'sub', node): (type, reliability, durability, depth)} of the graph."""
     def snapshot():

@@ -34,14 +34,13 @@ from __future__ import annotations
 import math
 import time
 
+import conftest
 from cosmos_commander.specs import motion_spec
 from cosmos_control.payload import carried_payload, Payload
 from cosmos_description import load_robot
 from cosmos_nodes.conversions import wrench_to_array
 import numpy as np
 import pinocchio as pin
-from rcl_interfaces.srv import SetParameters
-from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
 
 ROBOT = load_robot()
@@ -65,14 +64,9 @@ CARRIED_KG, REACH_M = 0.424 + MASS, 1.5
 
 
 def set_parameters(obs, graph, node, **values):
-    """Set parameters of ``node`` through its parameter service (`ros2 param set`)."""
-    client = obs.node.create_client(SetParameters, f'/{node}/set_parameters')
-    obs.spin_until(client.service_is_ready, 20.0, f'{node} parameter service', graph)
-    future = client.call_async(SetParameters.Request(
-        parameters=[Parameter(k, value=v).to_parameter_msg() for k, v in values.items()]))
-    obs.spin_until(future.done, 20.0, f'{node} set_parameters', graph)
-    results = future.result().results
-    assert all(r.successful for r in results), [r.reason for r in results]
+    """Set parameters of ``node`` (conftest.set_parameters); every one must be taken."""
+    results = conftest.set_parameters(obs, graph, node, **values)
+    assert all(ok for ok, _ in results), results
 
 
 def tare(obs, graph):

@@ -23,6 +23,7 @@ setup(
             'position_servo = cosmos_nodes.servo_node:main_position',
             'orientation_servo = cosmos_nodes.servo_node:main_orientation',
             'force_sensor = cosmos_nodes.force_sensor_node:main',
+            'posture_servo = cosmos_nodes.posture_servo_node:main',
         ],
     },
 )

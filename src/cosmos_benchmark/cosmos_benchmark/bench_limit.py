@@ -33,7 +33,7 @@ import time
 from cosmos_description import load_robot
 from cosmos_interfaces.msg import DynamicCoefficients
 from cosmos_nodes.conversions import SerializedCoefficients
-from cosmos_nodes.lockstep import (COEFFICIENT_HISTORY, coefficients_due, ns_to_stamp,
+from cosmos_nodes.lockstep import (CoefficientHistory, coefficients_due, ns_to_stamp,
                                    stamp_to_ns, tick_of)
 from cosmos_nodes.runtime import make_executor, set_realtime_priority, spin
 from cosmos_nodes.timing import TickRecorder
@@ -220,7 +220,7 @@ class LimitNode(Node):
 
     # ------------------------------------------------------------------ servo
     def _setup_servo(self, resend_s: float) -> None:
-        self.coeffs = {}    # by tick, as the servos keep them
+        self.coeffs = CoefficientHistory()    # by tick, as the servos keep them
         self.wrench = None
         self.last = None
         self.writer = JointStateWriter(JOINT_NAMES, frame_id=self.get_name())
@@ -239,9 +239,7 @@ class LimitNode(Node):
 
     def on_coefficients(self, data: bytes) -> None:
         coeff = SerializedCoefficients(data)
-        self.coeffs[tick_of(coeff.header.stamp, self.period_ns)] = coeff
-        while len(self.coeffs) > COEFFICIENT_HISTORY:
-            self.coeffs.pop(next(iter(self.coeffs)))
+        self.coeffs.add(tick_of(coeff.header.stamp, self.period_ns), coeff)
         self.servo_answer(False)
 
     def on_wrench(self, data: bytes) -> None:

@@ -4,7 +4,8 @@ Several COSMOS nodes in one process (composition), each unchanged.
     ros2 run cosmos_bringup container NODE [NODE ...] [--ros-args ...]
 
 NODE: the executables' names (NODES of cosmos_bringup.graph: puma_sim, force_sensor,
-dynamics, position_servo, orientation_servo). The nodes are built in the order given and
+dynamics, position_servo, orientation_servo; posture_servo for a redundant arm). The nodes
+are built in the order given and
 spun by one executor in one thread (cosmos_nodes.runtime.run_nodes); they talk over the
 same topics with the same QoS and take the same parameters as when each runs in a process
 of its own. The ROS arguments apply to every node of the process: a params file's '/**'
@@ -26,6 +27,7 @@ FACTORIES = {
     'dynamics': ('cosmos_nodes.dynamics_node', 'DynamicsNode'),
     'position_servo': ('cosmos_nodes.servo_node', 'position_servo'),
     'orientation_servo': ('cosmos_nodes.servo_node', 'orientation_servo'),
+    'posture_servo': ('cosmos_nodes.posture_servo_node', 'PostureServoNode'),
 }
 
 
@@ -79,6 +81,7 @@ def main(argv=None) -> None:
 
 GROUPS: Dict[str, Sequence[str]] = {
     # the low-level processors and the arm in one process, the high-level one in its own
-    'chain': ('puma_sim', 'force_sensor', 'position_servo', 'orientation_servo'),
+    'chain': ('puma_sim', 'force_sensor', 'position_servo', 'orientation_servo',
+              'posture_servo'),
     'all': tuple(FACTORIES),
 }

@@ -1,5 +1,8 @@
 """
-Start and stop the five-node COSMOS graph, each node its own process (or composed).
+Start and stop the COSMOS graph, each node its own process (or composed).
+
+Five nodes (NODES); a redundant arm (more than 6 joints) adds the posture servo
+(POSTURE_NODE: the null-space torque of Khatib 1987, a third low-level processor).
 
 launch is not available from the PyPI wheels, so this does what a launch file would: start
 every node with `ros2 run`, wait until each is up and publishing, and stop them all (SIGINT,
@@ -27,6 +30,14 @@ NODES = (
     ('cosmos_nodes', 'position_servo', '/position_servo/torque'),
     ('cosmos_nodes', 'orientation_servo', '/orientation_servo/torque'),
 )
+#: The redundant arm's third low-level processor (cosmos_nodes.posture_servo_node).
+POSTURE_NODE = ('cosmos_nodes', 'posture_servo', '/posture_servo/torque')
+
+
+def graph_nodes(robot: str) -> Tuple[Tuple[str, str, str], ...]:
+    """Return the nodes of ``robot``'s graph: NODES, and POSTURE_NODE for n > 6."""
+    from cosmos_description import load_robot
+    return NODES + ((POSTURE_NODE,) if len(load_robot(robot).arm_joints) > 6 else ())
 
 
 #: --compose of scripts/bringup and scripts/demo.
@@ -35,15 +46,17 @@ COMPOSE_HELP = ("run these nodes in one process, one executor: 'chain' (puma_sim
                 'commas; may be repeated (default: one process per node)')
 
 
-def compose_groups(groups) -> Tuple[Tuple[str, ...], ...]:
+def compose_groups(groups, nodes: Sequence[Tuple[str, str, str]] = NODES
+                   ) -> Tuple[Tuple[str, ...], ...]:
     """
-    Return checked composition groups: each a tuple of NODES' executables, none in two.
+    Return checked composition groups: each a tuple of ``nodes``' executables, none in two.
 
-    A group may be a name of cosmos_bringup.container.GROUPS ('chain', 'all') or
-    executables joined by commas ('puma_sim,force_sensor'), as --compose takes it.
-    ValueError names the unknown or repeated executable.
+    A group may be a name of cosmos_bringup.container.GROUPS ('chain', 'all': of these,
+    the members the graph has) or executables joined by commas ('puma_sim,force_sensor'),
+    as --compose takes it. ValueError names the unknown or repeated executable.
     """
     from cosmos_bringup.container import check_names, GROUPS
+    present = [n[1] for n in nodes]
     out = []
     for group in groups or ():
         if isinstance(group, str) and ',' in group:
@@ -51,8 +64,9 @@ def compose_groups(groups) -> Tuple[Tuple[str, ...], ...]:
         if isinstance(group, str) and group not in GROUPS:
             raise ValueError(f'compose: {group!r} is not one of {", ".join(GROUPS)} '
                              '(or a list of executables)')
-        out.append(tuple(GROUPS[group]) if isinstance(group, str) else tuple(group))
-    check_names([exe for members in out for exe in members], [n[1] for n in NODES],
+        out.append(tuple(m for m in GROUPS[group] if m in present) if isinstance(group, str)
+                   else tuple(group))
+    check_names([exe for members in out for exe in members], present,
                 'compose: {name!r} is not one of {known}', 'compose: {name!r} is in two groups')
     return tuple(out)
 
@@ -77,23 +91,30 @@ def default_params_file() -> str:
     return os.path.join(share_dir(), 'config', 'cosmos.yaml')
 
 
-def simulator_parameters(params_files: Optional[Sequence[str]] = None) -> Dict[str, object]:
+def simulator_parameters(params_files: Optional[Sequence[str]] = None,
+                         robot: Optional[str] = None) -> Dict[str, object]:
     """
     Return the simulator's parameters as these params files set them (default: config's).
 
-    The node's declared defaults (puma_sim_node.parameter_specs), then each file's '/**'
-    and 'puma_sim' sections in order, as ROS 2 resolves them without `-p`: what a
-    graph started with these files runs with (the scene's geometry, the home pose).
+    The node's declared defaults (puma_sim_node.parameter_specs) for the robot (``robot``,
+    else the files' ``robot``, else the default one), then each file's '/**' and
+    'puma_sim' sections in order, as ROS 2 resolves them without `-p`: what a graph
+    started with these files runs with (the scene's geometry, the home pose).
     """
     import yaml
 
+    from cosmos_description import DEFAULT_ROBOT
     from puma_sim.puma_sim_node import parameter_specs
-    values = {spec.name: spec.default for spec in parameter_specs()}
+    given: Dict[str, object] = {}
     for path in params_files or [default_params_file()]:
         with open(path) as f:
             data = yaml.safe_load(f) or {}
         for key in ('/**', 'puma_sim'):
-            values.update((data.get(key) or {}).get('ros__parameters', {}))
+            given.update((data.get(key) or {}).get('ros__parameters', {}))
+    name = str(robot or given.get('robot', DEFAULT_ROBOT))
+    values = {spec.name: spec.default for spec in parameter_specs(name)}
+    values.update(given)
+    values['robot'] = name
     return values
 
 
@@ -154,6 +175,10 @@ class CosmosGraph:
     container <names>`: one executor, the nodes unchanged); the rest one process each. A
     composed process is named by its nodes joined by '+' (kill(), restart() take that name),
     and started where its first node would be.
+    robot: the robot of every node, given as a user gives it (`-p robot:=<robot>` after the
+    params files); None: the params files' (or the default robot), nothing added.
+    ``nodes``: the graph's nodes (graph_nodes: the posture servo too for more than 6
+    joints).
     """
 
     params_files: Sequence[str] = ()
@@ -166,11 +191,17 @@ class CosmosGraph:
     expect_dead: set[str] = field(default_factory=set)
     extra_arguments: Dict[str, List[str]] = field(default_factory=dict)
     compose: Sequence[Sequence[str]] = ()
+    robot: Optional[str] = None
 
     def __post_init__(self):
-        self.compose = compose_groups(self.compose)
         if not self.params_files:
             self.params_files = [default_params_file()]
+        self._robot_argument = self.robot is not None
+        if self.robot is None:
+            self.robot = str((self.overrides.get('/**') or {}).get(
+                'robot', simulator_parameters(self.params_files)['robot']))
+        self.nodes = graph_nodes(self.robot)
+        self.compose = compose_groups(self.compose, self.nodes)
         if self.log_dir is None:
             self.log_dir = tempfile.mkdtemp(prefix='cosmos_graph_')
         os.makedirs(self.log_dir, exist_ok=True)
@@ -208,6 +239,8 @@ class CosmosGraph:
             # A YAML file after the others: node-specific entries of a params file win over
             # `-p name:=value` (seen with these wheels), so overrides go in a file too.
             args += ['--params-file', self._overrides_file()]
+        if self._robot_argument:
+            args += ['-p', f'robot:={self.robot}']
         return args
 
     def _overrides_file(self) -> str:
@@ -220,8 +253,8 @@ class CosmosGraph:
         return path
 
     def start(self) -> 'CosmosGraph':
-        order = list(self.order) if self.order else [n[1] for n in NODES]
-        by_exe = {n[1]: n for n in NODES}
+        order = list(self.order) if self.order else [n[1] for n in self.nodes]
+        by_exe = {n[1]: n for n in self.nodes}
         composed = {tuple(g) for g in self.compose}
         for members in processes_of(order, self.compose):
             if members in composed:
@@ -272,7 +305,7 @@ class CosmosGraph:
         seen = set()
         subs = []
         running = {exe for p in self.processes for exe in p.nodes}
-        for _, exe, topic in NODES:
+        for _, exe, topic in self.nodes:
             if exe not in running:
                 continue
             # raw: only the arrival matters, so nothing is deserialized (a sample the
@@ -280,7 +313,7 @@ class CosmosGraph:
             subs.append(node.create_subscription(
                 TOPIC_TYPES[topic], topic, lambda _m, t=topic: seen.add(t), CONTROL_QOS,
                 raw=True))
-        wanted = {t for _, exe, t in NODES if exe in running}
+        wanted = {t for _, exe, t in self.nodes if exe in running}
         deadline = time.monotonic() + timeout
         try:
             while not wanted <= seen:
@@ -362,7 +395,7 @@ class CosmosGraph:
         replaces the old one in `processes` (so stop() stops it) and check_alive() watches
         it again.
         """
-        by_exe = {n[1]: n for n in NODES}
+        by_exe = {n[1]: n for n in self.nodes}
         nodes = next((p.nodes for p in self.processes if p.name == executable), (executable,))
         package = by_exe[executable][0] if len(nodes) == 1 else 'cosmos_bringup'
         index = None
@@ -401,7 +434,8 @@ class CosmosGraph:
 
 def start_observed_graph(log_dir: str, overrides=None, order=None, wait: bool = True,
                          name: str = 'cosmos_observer', urdf: Optional[str] = None,
-                         remaps=None, params_files=(), compose=()):
+                         remaps=None, params_files=(), compose=(),
+                         robot: Optional[str] = None):
     """
     Start the graph and an Observer; wait until every node publishes and coefficients flow.
 
@@ -410,20 +444,20 @@ def start_observed_graph(log_dir: str, overrides=None, order=None, wait: bool = 
     remaps: CosmosGraph.remaps; a remapped publisher's topic then needs a relay before
     `wait` can see it publish (start with wait=False, add the relay, then wait).
     params_files: more params files after config/cosmos.yaml (e.g. config/cosmos_1khz.yaml).
-    compose: CosmosGraph.compose (default: one process per node).
+    compose: CosmosGraph.compose (default: one process per node). robot: CosmosGraph.robot.
     The Observer's model has the rotor inertias when the simulator has them (its parameter
     rotor_inertia from these files and overrides; every node carries the same).
     """
     from cosmos_commander.observer import Observer
     graph = CosmosGraph(params_files=[default_params_file(), *params_files],
                         overrides=overrides or {}, order=order, log_dir=log_dir,
-                        remaps=remaps or {}, compose=compose)
+                        remaps=remaps or {}, compose=compose, robot=robot)
     observer = None
     try:
         graph.start()
         rotors = (overrides or {}).get('puma_sim', {}).get(
             'rotor_inertia', simulator_parameters(graph.params_files)['rotor_inertia'])
-        observer = Observer(name, urdf=urdf, rotor_inertia=bool(rotors))
+        observer = Observer(name, urdf=urdf, rotor_inertia=bool(rotors), robot=graph.robot)
         if wait:
             graph.wait_until_publishing(observer.node, timeout=90.0,
                                         executor=observer.executor)
@@ -439,14 +473,23 @@ def start_observed_graph(log_dir: str, overrides=None, order=None, wait: bool = 
     return graph, observer
 
 
+def robots() -> List[str]:
+    """Return the robots of cosmos_description (urdf/<robot>.yaml)."""
+    from cosmos_description import urdf_dir
+    return sorted(p.stem for p in urdf_dir().glob('*.yaml'))
+
+
 def main(argv=None) -> int:
     """bringup: start the graph, wait until it publishes, run until Ctrl-C, stop everything."""
     import argparse
 
     import rclpy
     parser = argparse.ArgumentParser(
-        prog='bringup', description='Start the five COSMOS nodes as separate processes, wait '
+        prog='bringup', description='Start the COSMOS nodes as separate processes, wait '
         'until each publishes, and stop them all on Ctrl-C or when one fails.')
+    parser.add_argument('--robot', default=None, help='the robot of every node (parameter '
+                        'robot): ' + ', '.join(robots()) + " (default: the params files' or "
+                        'puma560)')
     parser.add_argument('--params-file', action='append', default=[],
                         help='YAML parameters (default: share/cosmos_bringup/config/cosmos.yaml)'
                         '; may be repeated, later files override earlier ones')
@@ -456,22 +499,23 @@ def main(argv=None) -> int:
     parser.add_argument('--compose', action='append', default=[], metavar='GROUP',
                         help=COMPOSE_HELP)
     args = parser.parse_args(argv)
-    try:
-        compose = compose_groups(args.compose)
-    except ValueError as err:
-        parser.error(str(err))
     for path in args.params_file:
         if not os.path.isfile(path):
             parser.error(f'--params-file {path!r}: no such file')
     if args.timeout <= 0:
         parser.error(f'--timeout {args.timeout}: must be > 0')
+    if args.robot is not None and args.robot not in robots():
+        parser.error(f'--robot {args.robot!r}: not one of {", ".join(robots())}')
 
     # Ctrl-C (SIGINT) and SIGTERM both stop the graph; SIGINT is re-armed because a shell
     # starts background jobs with it ignored.
     signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, signal.default_int_handler)
-    graph = CosmosGraph(params_files=args.params_file or (), log_dir=args.log_dir,
-                        compose=compose)
+    try:
+        graph = CosmosGraph(params_files=args.params_file or (), log_dir=args.log_dir,
+                            compose=args.compose, robot=args.robot)
+    except ValueError as err:
+        parser.error(str(err))
     # Without rclpy's signal handlers: theirs chain to the Python one through pybind11,
     # which failed ('Unable to convert call argument') when Ctrl-C came during the wait.
     from rclpy.signals import SignalHandlerOptions

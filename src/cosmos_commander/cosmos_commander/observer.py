@@ -13,7 +13,7 @@ from typing import Callable, Dict, List, Optional, Tuple
 
 from cosmos_commander.specs import find_decision, Resender
 from cosmos_control import load_model, OperationalSpaceModel
-from cosmos_description import load_robot
+from cosmos_description import DEFAULT_ROBOT, load_robot
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 from cosmos_nodes.lockstep import ns_to_stamp, stamp_to_ns
 from cosmos_nodes.topics import (SAFETY_RECOVER_SERVICE, SAFETY_RESET_SERVICE, SAFETY_STATE_QOS,
@@ -39,9 +39,9 @@ class Observer:
     """Records the graph's topics; spins until conditions on simulated time hold."""
 
     def __init__(self, name: str = 'cosmos_observer', urdf: Optional[str] = None,
-                 rotor_inertia: bool = False):
+                 rotor_inertia: bool = False, robot: str = DEFAULT_ROBOT):
         """
-        Create the node; ``kin`` is the robot's model (the URDF's, or ``urdf``).
+        Create the node; ``kin`` is ``robot``'s model (its URDF's, or ``urdf``).
 
         rotor_inertia: the model carries the robot description's rotor inertias, as the
         graph's nodes do with their parameter ``rotor_inertia`` (Lambda0 of the robot
@@ -50,7 +50,8 @@ class Observer:
         self.node = rclpy.create_node(name)
         self.executor = rclpy.executors.SingleThreadedExecutor()
         self.executor.add_node(self.node)
-        robot = load_robot()
+        robot = load_robot(robot)
+        self.robot = robot
         self.kin = OperationalSpaceModel(
             load_model(urdf or robot.urdf_path, robot.load_cell_joints,
                        armature=robot.rotor_inertia if rotor_inertia else None),
@@ -61,6 +62,8 @@ class Observer:
         self.contact: List[WrenchStamped] = []
         self.torques: Dict[str, List[JointState]] = {'/position_servo/torque': [],
                                                      '/orientation_servo/torque': []}
+        if len(robot.arm_joints) > 6:        # the redundant arm's posture servo
+            self.torques['/posture_servo/torque'] = []
         self.diagnostics: List = []
         n = self.node
         qos = OBSERVER_QOS

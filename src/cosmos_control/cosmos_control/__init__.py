@@ -19,6 +19,8 @@ Pure numpy + Pinocchio (no ROS). Modules follow the paper:
 - ``oscillation``: the sustained-oscillation monitor of the force error (OscillationMonitor).
 - ``trajectory``: the desired pose moving with a specification's constant twist.
 - ``kinematics``: inverse kinematics of the operational frame within the joint limits.
+- ``nullspace``: the dynamically consistent inverse and null-space projector of a redundant
+  arm and the joint-space posture servo with joint-limit avoidance (Khatib 1987).
 - ``servo_analysis``: the eq. 9 servo's peak speed on a step and its stability when sampled.
 - ``task_validation``: whole-specification checks of a task (fields, limits, reachability
   and the eq. 9 servo's peak speed), DecodedTask.
@@ -80,6 +82,17 @@ from .kinematics import (
     IKResult,
     inverse_kinematics,
     reach_bound,
+)
+from .nullspace import (
+    DEFAULT_POSTURE_GAINS,
+    dynamically_consistent_inverse,
+    joint_limit_acceleration,
+    joint_position_limits,
+    null_space_projector,
+    null_space_torque,
+    posture_torque,
+    PostureGains,
+    projector_of,
 )
 from .operational_space import (
     b_tilde,
@@ -156,4 +169,7 @@ __all__ = [
     'SENSOR_SOURCES', 'servo_contribution', 'sigma_from_flags', 'TASK_MODES', 'TaskLimits',
     'TaskReference', 'TaskSpecification', 'TorqueGuard', 'unified_torque', 'validate_rotation',
     'validate_task', 'wrench_to_base',
+    'DEFAULT_POSTURE_GAINS', 'dynamically_consistent_inverse', 'joint_limit_acceleration',
+    'joint_position_limits', 'null_space_projector', 'null_space_torque', 'posture_torque',
+    'PostureGains', 'projector_of',
 ]

@@ -29,12 +29,13 @@ from typing import List, Optional
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from cosmos_bringup.graph import COMPOSE_HELP
+    from cosmos_bringup.graph import COMPOSE_HELP, robots
+    from cosmos_description import DEFAULT_ROBOT
     from cosmos_experiments import NAMES
     parser = argparse.ArgumentParser(
         prog='scripts/demo', description='Run the COSMOS experiments (Khatib & Burdick, '
-        'section 6, and more) on the simulated PUMA 560 through the five-node ROS 2 graph '
-        'and compare with the paper.')
+        'section 6, and more) on a simulated arm (the PUMA 560 by default) through the ROS 2 '
+        'graph and compare with the paper.')
     parser.add_argument('names', nargs='*', metavar='NAME',
                         help=f'experiments to run (default: all): {", ".join(NAMES)}')
     parser.add_argument('--quick', action='store_true',
@@ -49,6 +50,9 @@ def build_parser() -> argparse.ArgumentParser:
                         'or mujoco (the PUMA with its rotor inertias, config/cosmos_mujoco.yaml)')
     parser.add_argument('--compose', action='append', default=[], metavar='GROUP',
                         help=COMPOSE_HELP)
+    parser.add_argument('--robot', default=DEFAULT_ROBOT, choices=robots(),
+                        help='the simulated arm (cosmos_description; default: '
+                        f"{DEFAULT_ROBOT}, the paper's)")
     parser.add_argument('--realtime', action='store_true',
                         help='the experiments that have a real-time run (default: '
                         'step_response and sliding) at 1000 Hz with the graph in real time '
@@ -83,9 +87,9 @@ def main(argv: Optional[List[str]] = None) -> int:
         args.compose = args.compose or ['chain']
     else:
         names = args.names or list(NAMES)
-    from cosmos_bringup.graph import compose_groups
+    from cosmos_bringup.graph import compose_groups, graph_nodes
     try:
-        compose = compose_groups(args.compose)
+        compose = compose_groups(args.compose, graph_nodes(args.robot))
     except ValueError as err:
         parser.error(str(err))
 
@@ -114,7 +118,8 @@ def main(argv: Optional[List[str]] = None) -> int:
         for index, name in enumerate(names, start=1):
             result = run_experiment(load(name), out_dir, quick=args.quick, index=index,
                                     total=len(names), log=log, backend=args.backend,
-                                    compose=compose, realtime=args.realtime)
+                                    compose=compose, realtime=args.realtime,
+                                    robot=args.robot)
             results.append(result)
             report.write_summary(summary_path, report.summary(
                 results, run, time.monotonic() - started, vars(args)))

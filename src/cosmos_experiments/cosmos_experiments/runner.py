@@ -24,6 +24,7 @@ import traceback
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 from cosmos_bringup.graph import start_observed_graph
+from cosmos_description import DEFAULT_ROBOT
 from cosmos_experiments.recording import McapBag, TopicRecorder
 import numpy as np
 
@@ -125,7 +126,6 @@ def _plain(value):
 
 # Lockstep pacing by the experiment process (Session(pace=True)).
 PACE_TOPIC = '/experiment/pace'
-DEFAULT_CONTRIBUTIONS = ('/position_servo/torque', '/orientation_servo/torque')
 
 
 class SafeHold(RuntimeError):
@@ -162,8 +162,10 @@ class Session:
         self._update_period_ns: Optional[int] = None   # the dynamics node's, learnt
         if pace:
             sim = overrides.setdefault('puma_sim', {})
-            sim['contributions'] = list(sim.get('contributions', DEFAULT_CONTRIBUTIONS)) + [
-                PACE_TOPIC]
+            from cosmos_description import load_robot
+            from puma_sim.puma_sim_node import default_contributions
+            sim['contributions'] = list(sim.get(
+                'contributions', default_contributions(load_robot(ctx.robot)))) + [PACE_TOPIC]
         self.overrides = _plain(overrides)    # numpy values -> YAML-safe numbers
         self.graph = None
         self.obs = None
@@ -178,7 +180,7 @@ class Session:
         self.ctx.progress(f'{self.label}: starting the graph')
         self.graph, self.obs = start_observed_graph(
             log_dir, self.overrides, name=f'experiment_{self.ctx.name}',
-            params_files=self.params_files, compose=self.ctx.compose)
+            params_files=self.params_files, compose=self.ctx.compose, robot=self.ctx.robot)
         try:
             self.recorder = TopicRecorder(self.obs.node, self.ctx.bag)
             self.recorder.discover()
@@ -303,7 +305,6 @@ class Session:
             return
         if self._pace_held is not None and self._pace_held():
             return
-        from cosmos_description import load_robot
         from cosmos_nodes.topics import CONTROL_QOS
         from sensor_msgs.msg import JointState
         if self._pace_pub is None:
@@ -313,7 +314,7 @@ class Session:
         msg = JointState()
         msg.header.stamp = stamp
         msg.header.frame_id = 'experiment'
-        joints = load_robot().arm_joints
+        joints = self.obs.robot.arm_joints
         msg.name = list(joints)
         msg.effort = [0.0] * len(joints)
         self._pace_pub.publish(msg)
@@ -512,9 +513,12 @@ class ExperimentContext:
     def __init__(self, name: str, title: str, out_dir: str, quick: bool = False,
                  index: int = 1, total: int = 1, log: Callable[[str], None] = print,
                  params_files: Sequence[str] = (), compose: Sequence = (),
-                 realtime: bool = False):
+                 realtime: bool = False, robot: str = DEFAULT_ROBOT):
         """
         Set up the context of one experiment.
+
+        robot: the robot of every session's graph (cosmos_description), made the
+        experiments' robot (tasks.select_robot: poses and scene).
 
         params_files: given to every session after its own (the plant: BACKEND_FILES).
         compose: the processes of every session's graph (CosmosGraph.compose; default one
@@ -522,7 +526,10 @@ class ExperimentContext:
         false: the simulator steps on its period timer whether or not the torques came), and
         no session is paced (pacing is a lockstep contribution).
         """
+        from cosmos_experiments.tasks import select_robot
         self.name = name
+        self.robot = robot
+        select_robot(robot)
         self.params_files = tuple(params_files)
         self.compose = tuple(compose)
         self.realtime = bool(realtime)
@@ -597,13 +604,14 @@ def backend_paths(backend: str) -> Tuple[str, ...]:
 def run_experiment(module, out_dir: str, quick: bool = False, index: int = 1,
                    total: int = 1, log: Callable[[str], None] = print,
                    backend: str = 'pybullet', compose: Sequence = (),
-                   realtime: bool = False) -> Result:
+                   realtime: bool = False, robot: str = DEFAULT_ROBOT) -> Result:
     """
     Run one experiment module; return its Result (status 'error' with the traceback if it failed).
 
     ``backend``: the simulator's plant for every session (BACKEND_FILES); ``compose``: its
     processes (CosmosGraph.compose); ``realtime``: its graphs in real time
-    (ExperimentContext; only modules with REALTIME = True have real-time runs).
+    (ExperimentContext; only modules with REALTIME = True have real-time runs); ``robot``:
+    cosmos_description's robot of every session.
 
     Ctrl-C (KeyboardInterrupt) stops the experiment: its graph is stopped and its MCAP
     file closed, and the Result comes back with status 'interrupted' (the caller stops).
@@ -612,7 +620,7 @@ def run_experiment(module, out_dir: str, quick: bool = False, index: int = 1,
         raise ValueError(f'experiment {module.NAME!r} has no real-time run')
     ctx = ExperimentContext(module.NAME, module.TITLE, out_dir, quick, index, total, log,
                             params_files=backend_paths(backend), compose=compose,
-                            realtime=realtime)
+                            realtime=realtime, robot=robot)
     ctx.progress(f'{module.TITLE}{" (quick)" if quick else ""}')
     try:
         module.run(ctx)

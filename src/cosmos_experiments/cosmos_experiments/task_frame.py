@@ -42,6 +42,7 @@ from cosmos_commander.specs import force_spec
 from cosmos_experiments import tasks
 from cosmos_experiments.design import cylinder_point, FAST_SETUP, inverse_kinematics, rot_x, Setup
 from cosmos_experiments.report import pyplot, save
+from cosmos_experiments.runner import SafeHold
 import numpy as np
 
 NAME = 'task_frame'
@@ -224,13 +225,22 @@ def run(ctx) -> None:
                                   'update_period_s': cfg.update_period_s,
                                   'setup': cfg.setup.__dict__})
     incline = run_incline(ctx, cfg)
-    cylinder = run_cylinder(ctx, cfg)
     r = ctx.result
+    try:
+        cylinder = run_cylinder(ctx, cfg)
+    except SafeHold as err:       # the incline's results stand; the hold is the result
+        cylinder = None
+        r.add('cylinder_hold', str(err), target=('==', 'none'),
+              note='the drive held the arm during the cylinder run (docs/safety.md)')
     r.add('incline_normal_force_rms_error_n', incline['force_rms_error_n'],
           note='along the plane normal (0, -0.342, 0.940): not a base axis; '
           f'Omega_tilde[y, z] = {incline["omega_tilde_yz"]:.3f} in R0')
     r.add('incline_in_plane_tracking_rms_error_m', incline['in_plane_rms_error_m'])
     r.add('incline_friction_ratio', incline['friction_ratio'])
+    r.series['incline'] = incline
+    if cylinder is None:
+        plot(ctx, incline, None)
+        return
     r.add('cylinder_normal_force_rms_error_n', cylinder['force_rms_error_n'],
           note='force along the true surface normal at the tip while moving')
     r.add('cylinder_arc_tracking_rms_error_m', cylinder['arc_rms_error_m'])
@@ -242,7 +252,7 @@ def run(ctx) -> None:
           'simulated time (asked: every update_period_s)')
     r.add('cylinder_friction_ratio', cylinder['friction_ratio'], table=False)
     r.add('cylinder_swept_deg', cylinder['swept_deg'], table=False)
-    r.series.update({'incline': incline, 'cylinder': cylinder})
+    r.series['cylinder'] = cylinder
     plot(ctx, incline, cylinder)
 
 
@@ -251,6 +261,9 @@ def plot(ctx, incline, cylinder) -> None:
     fig, axes = plt.subplots(2, 2, figsize=(13, 6.5), sharex='col')
     for col, (label, s, err_key) in enumerate((('inclined plane', incline, 'in_plane_error'),
                                                ('cylinder', cylinder, 'arc_error'))):
+        if s is None:             # the run ended in a safe hold: nothing to plot
+            axes[0, col].set_title(f'{label}: safe hold (see the table)')
+            continue
         ax = axes[0, col]
         ax.plot(s['tc'], s['normal_force'], lw=1, label='true normal force')
         ax.plot(s['tc'], s['tangential'], lw=1, label='true tangential force')

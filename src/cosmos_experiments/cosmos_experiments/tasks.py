@@ -12,6 +12,7 @@ from typing import Dict, Optional, Sequence, Tuple
 
 from cosmos_bringup.graph import simulator_parameters
 from cosmos_commander.specs import force_spec, motion_spec
+from cosmos_description import DEFAULT_ROBOT
 from cosmos_experiments.design import inverse_kinematics
 from cosmos_nodes.conversions import wrench_to_array
 import numpy as np
@@ -19,10 +20,27 @@ import numpy as np
 DOWN = np.array([0.0, 0.0, -1.0])
 
 
+#: The robot the experiments run on (select_robot; cosmos_description's name).
+_ROBOT = [DEFAULT_ROBOT]
+
+
+def select_robot(name: str) -> None:
+    """Make ``name`` the robot of the experiments that follow (their poses and scene)."""
+    if name != _ROBOT[0]:
+        _ROBOT[0] = name
+        simulator.cache_clear()
+        controller_model.cache_clear()
+
+
+def robot_name() -> str:
+    """Return the robot the experiments run on (select_robot)."""
+    return _ROBOT[0]
+
+
 @functools.lru_cache(maxsize=1)
 def simulator() -> Dict[str, object]:
     """Return the simulator's parameters with config/cosmos.yaml (simulator_parameters)."""
-    return simulator_parameters()
+    return simulator_parameters(robot=_ROBOT[0])
 
 
 def sim_param(key: str):
@@ -39,7 +57,7 @@ def controller_model():
     """
     from cosmos_control import load_model, OperationalSpaceModel
     from cosmos_description import load_robot
-    robot = load_robot()
+    robot = load_robot(_ROBOT[0])
     return OperationalSpaceModel(load_model(robot.urdf_path, robot.load_cell_joints),
                                  frame=robot.contact_frame)
 

@@ -33,6 +33,7 @@ from __future__ import annotations
 import collections
 import math
 
+from cosmos_description import DEFAULT_ROBOT
 from cosmos_experiments import load, tasks
 from cosmos_experiments.runner import run_experiment
 import numpy as np
@@ -43,22 +44,29 @@ _RESULTS = {}
 
 @pytest.fixture(scope='module')
 def run_quick(ros, tmp_path_factory):
-    """Run an experiment's quick version once per module; return its Result."""
-    def runner(name: str):
-        if name not in _RESULTS:
-            out = str(tmp_path_factory.mktemp(name))
-            result = run_experiment(load(name), out, quick=True)
+    """Run an experiment's quick version once per module (and robot); return its Result."""
+    def runner(name: str, robot: str = DEFAULT_ROBOT):
+        if (name, robot) not in _RESULTS:
+            out = str(tmp_path_factory.mktemp(f'{name}_{robot}'))
+            result = run_experiment(load(name), out, quick=True, robot=robot)
             result.out_dir = out
-            _RESULTS[name] = result
-        result = _RESULTS[name]
+            _RESULTS[name, robot] = result
+        result = _RESULTS[name, robot]
         assert result.status == 'ok', result.error
         return result
     return runner
 
 
-def test_step_response_settles_on_the_command(run_quick):
+#: the robots the force step and the impacts also run on (scripts/demo --robot R --quick):
+#: the Panda (7 joints, with its posture servo) and the UR5, their gains designed from their
+#: own m_zf (eq. 19-21), their own home pose
+ROBOTS = (DEFAULT_ROBOT, 'ur5', 'panda')
+
+
+@pytest.mark.parametrize('robot', ROBOTS)
+def test_step_response_settles_on_the_command(run_quick, robot):
     from cosmos_experiments.step_response import QUICK
-    r = run_quick('step_response')
+    r = run_quick('step_response', robot)
     steps = r.metrics['200hz_steps']
     assert r.parameters['200hz_gains']['designed'] is True     # the dynamics node's design
     assert len(steps) == QUICK.steps
@@ -114,8 +122,9 @@ def test_mcap_holds_every_topic_decodable_with_a_message_per_tick(run_quick):
     assert np.all(np.diff(coeff) == 2 * period)
 
 
-def test_transition_control_damps_the_impact(run_quick):
-    r = run_quick('impact')
+@pytest.mark.parametrize('robot', ROBOTS)
+def test_transition_control_damps_the_impact(run_quick, robot):
+    r = run_quick('impact', robot)
     assert r.parameters['transition_damping_ratio'] > 1.0
     with_peak = r.metrics['with_transition_peak_force_n']
     without_peak = r.metrics['without_transition_peak_force_n']

@@ -51,3 +51,10 @@ float64[] m_effective         # kg, 1 / (u^T Lambda0^-1 u) along x_f, y_f, z_f (
 float64 k_zf                  # N/m, (1/k_s + 1/k_e)^-1 of eq. 20
 float64 omega_n               # rad/s, the designed loop's natural frequency (eq. 19 + 21)
 float64 zeta                  # the designed loop's damping ratio
+
+# A redundant arm (n > 6; both empty for n <= 6, where the null space is {0}): the
+# dynamically consistent null space of Khatib (1987), Gamma = J0^T F + N^T Gamma_0, for the
+# posture servo (cosmos_control.nullspace), computed at the configuration q as eq. 11's
+# coefficients are.
+float64[] null_space_t        # n x n N^T = I - J0^T Jbar^T, Jbar = M^-1 J0^T Lambda0
+float64[] mass_matrix         # n x n joint-space kinetic energy matrix M(q) (kg m^2)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import array
 from dataclasses import dataclass
-from typing import Optional
+from typing import Optional, Tuple
 
 # DecodedTask and the gain names live in the library; re-exported for existing users.
 from cosmos_control import (  # noqa: F401
@@ -112,12 +112,14 @@ def _doubles(values) -> array.array:
 
 def coefficients_to_msg(coeffs, task: DecodedTask, Omega, Omega_tilde, revision: int,
                         stamp, gains: GainsInForce,
-                        out: Optional[DynamicCoefficients] = None) -> DynamicCoefficients:
+                        out: Optional[DynamicCoefficients] = None,
+                        null_space_t: Optional[np.ndarray] = None) -> DynamicCoefficients:
     """
     Fill a DynamicCoefficients (``out``, refilled in place, or a new one) and return it.
 
     ``task``: the specification in force, decoded (validate_task); ``gains``: the gains in
-    force (cosmos_control.resolve_gains), with their design.
+    force (cosmos_control.resolve_gains), with their design. ``null_space_t``: N^T of a
+    redundant arm (cosmos_control.nullspace), sent with M(q); None: both fields empty.
 
     Refilling one message saves building its nested messages (TaskSpec, Pose, Header) at
     every update, which cost more than the rest of the conversion (scripts/benchmark).
@@ -156,7 +158,27 @@ def coefficients_to_msg(coeffs, task: DecodedTask, Omega, Omega_tilde, revision:
     msg.m_effective = _doubles(np.zeros(3) if d is None else d.m_effective)
     msg.k_zf, msg.omega_n, msg.zeta = (0.0, 0.0, 0.0) if d is None else (
         d.k_zf, d.omega_design, d.zeta)
+    empty = np.zeros(0)
+    msg.null_space_t = _doubles(empty if null_space_t is None else null_space_t)
+    msg.mass_matrix = _doubles(empty if null_space_t is None else coeffs.M)
     return msg
+
+
+def null_space_from_msg(msg, n: int) -> Tuple[np.ndarray, np.ndarray]:
+    """
+    Return (N^T, M), (n, n) each, of a DynamicCoefficients for an n-joint redundant arm.
+
+    ValueError names the field: empty (a non-redundant arm's, or a dynamics node for
+    another arm), the wrong size, or not finite.
+    """
+    out = []
+    for field in ('null_space_t', 'mass_matrix'):
+        values = _finite(f'coefficients.{field}', getattr(msg, field))
+        if values.size != n * n:
+            raise ValueError(f'coefficients.{field} has {values.size} values: expected '
+                             f'{n * n} ({n} x {n}; the dynamics node sends it for n > 6)')
+        out.append(values.reshape(n, n))
+    return out[0], out[1]
 
 
 #: GainsInForce scalars, and DynamicCoefficients' 3 x 3 gain fields -> GainsInForce names.
@@ -176,7 +198,7 @@ class SerializedCoefficients:
 
     ARRAYS = ('q', 'j0', 'lambda0', 'b_tilde', 'c_tilde', 'g', 'omega', 'omega_tilde',
               'position_d', 'rotation_d', 'twist_d', 'accel_d', 'wrench_d',
-              'k_f', 'k_vf', 'k_m', 'k_vm')
+              'k_f', 'k_vf', 'k_m', 'k_vm', 'null_space_t', 'mass_matrix')
     SCALARS = ('n', 'task_revision', 'mode', 'twist_duration_s', 'force_gains') + SCALAR_GAINS
     _layout = None
 

@@ -5,6 +5,9 @@ At dynamics_rate_hz (COSMOS: 100 Hz; every servo_rate_hz / dynamics_rate_hz cont
 it computes the configuration-dependent coefficients J0, Lambda0, B_tilde, C_tilde, g and the
 contact-frame pose for the latest joint state (eq. 10, 11, 12, 14) and decodes the current
 task specification into Omega and Omega_tilde (eq. 3, 4: 'run time program decoding').
+For a redundant arm (n > 6) it adds the dynamically consistent null-space projector
+N^T = I - J0^T Jbar^T and M(q) (Khatib 1987; cosmos_control.nullspace), configuration-
+dependent coefficients like eq. 11's, for the posture servo.
 In lockstep the servos use the coefficients of tick k from tick k + 1 on
 (lockstep.coefficients_due), so this node works beside a tick's chain, not in it; it reads
 /joint_states keeping two samples (topics.DYNAMICS_JOINT_QOS), since tick k + 1 may then
@@ -51,7 +54,8 @@ from collections import OrderedDict
 from cosmos_control import (check_sampled_gains, commanded_force, DEFAULT_FORCE_DESIGN,
                             DEFAULT_GAINS, design_omega_n, FORCE_GAIN_MODES, Mode,
                             OperationalSpaceModel, resolve_gains, TaskLimits)
-from cosmos_description import load_robot
+from cosmos_control.nullspace import projector_of
+from cosmos_description import Robot
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 from cosmos_nodes.conversions import coefficients_to_msg, decode_task, hold_task_msg
 from cosmos_nodes.diagnostics import Status
@@ -104,11 +108,15 @@ DESIGN_DESCRIPTIONS = {
 }
 
 
-def gain_specs() -> list:
-    """Return the servo gains and the force design (cosmos_control.gains: defaults, rule)."""
+def gain_specs(robot: Robot) -> list:
+    """
+    Return the servo gains and the force design (cosmos_control.gains: defaults, rule).
+
+    finger_stiffness defaults to ``robot``'s k_s (cosmos_description).
+    """
     specs = [ParamSpec(name, DEFAULT_GAINS[name], *GAIN_DESCRIPTIONS[name])
              for name in DEFAULT_GAINS]
-    specs.append(ParamSpec('finger_stiffness', load_robot().finger_stiffness,
+    specs.append(ParamSpec('finger_stiffness', robot.finger_stiffness,
                            DESIGN_DESCRIPTIONS['finger_stiffness'], positive))
     specs.append(ParamSpec('force_gains', 'designed', 'designed: K_f and K_vf from eq. 19-21 '
                            'along each force axis at the current configuration; fixed: k_f '
@@ -151,7 +159,7 @@ class DynamicsNode(CosmosNode):
     """High-level processor: dynamic coefficients and task decoding."""
 
     def __init__(self, **node_options):
-        specs = model_specs() + [
+        own = [
             input_safety_spec(),
             ParamSpec('max_force_n', 50.0, 'Largest |force| of a task wrench_d, N.', positive),
             ParamSpec('max_moment_nm', 5.0, 'Largest |moment| of a task wrench_d, N m.',
@@ -161,9 +169,9 @@ class DynamicsNode(CosmosNode):
             ParamSpec('max_angular_speed_rps', 3.0, 'The same for rotation, rad/s.', positive),
             ParamSpec('singularity_warning', 0.02, 'The status warns of a singularity while '
                       'the smallest singular value of J0 is below this.', positive),
-        ] + gain_specs()
-        super().__init__('dynamics', specs, on_change=self._on_params, cross_check=check_gains,
-                         **node_options)
+        ]
+        super().__init__('dynamics', lambda robot: model_specs(robot) + own + gain_specs(robot),
+                         on_change=self._on_params, cross_check=check_gains, **node_options)
         self.osm = OperationalSpaceModel(self.load_model(self.params['urdf_path']),
                                          frame=self.params['contact_frame'])
         self._on_params({})
@@ -313,8 +321,10 @@ class DynamicsNode(CosmosNode):
             self.get_logger().info(f'task specification {self.revision}: '
                                    f'{describe_gains(gains)}')
         # One message refilled at every update (the answer kept is always the latest).
+        # a redundant arm: the null-space projector of its posture servo (Khatib 1987)
+        N_T = projector_of(coeffs) if self.osm.n > 6 else None
         out = coefficients_to_msg(coeffs, self.task, Omega, Omega_tilde, self.revision,
-                                  msg.header.stamp, gains, self.out_msg)
+                                  msg.header.stamp, gains, self.out_msg, N_T)
         self.ticks.record(tick, out)
         self.pub.publish(out)
         if not self.ready.done:

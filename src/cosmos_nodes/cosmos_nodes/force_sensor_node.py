@@ -79,7 +79,7 @@ class ForceSensorNode(CosmosNode):
 
     def __init__(self):
         # tool_mass_kg, tool_cog_m: the controller's, here changeable at run time
-        specs = model_specs(tool_at_run_time=True) + [
+        own = [
             ParamSpec('source', 'finger', "Which sensor feeds the controller: 'finger' (three "
                       "load cells, forces only) or 'wrist' (six-axis force wrist).",
                       one_of(*SENSOR_SOURCES)),
@@ -96,7 +96,8 @@ class ForceSensorNode(CosmosNode):
                       one_of(True, False)),
             input_safety_spec(),
         ]
-        super().__init__('force_sensor', specs, on_change=self._on_params,
+        super().__init__('force_sensor', lambda robot: model_specs(robot, True) + own,
+                         on_change=self._on_params,
                          cross_check=self._cross_check)
         self.sensor_frames = self.robot.sensor_frames
         model = self.load_model(self.params['urdf_path'])

@@ -65,6 +65,41 @@ def coefficients_due(tick: int, decimation: int) -> int:
     return 0 if tick <= 0 else decimation * ((tick - 1) // decimation)
 
 
+class CoefficientHistory:
+    """
+    The coefficients a servo keeps, by the tick they belong to (oldest first).
+
+    ``add(tick, item)`` keeps ``item`` for ``tick`` and drops what it supersedes: a repeat of
+    the tick, or ticks after it (a restarted dynamics node starts again from an earlier
+    tick), then the oldest beyond ``size`` (COEFFICIENT_HISTORY: those in use, those of the
+    update that may already be there, one spare). Iterating gives the ticks, as
+    ``pick_coefficients`` and ``choose_inputs`` take them.
+    """
+
+    def __init__(self, size: int = COEFFICIENT_HISTORY) -> None:
+        self.size = int(size)
+        self._items: Dict[int, Any] = {}      # insertion order is tick order
+
+    def add(self, tick: int, item: Any) -> None:
+        for old in [k for k in self._items if k >= tick]:
+            del self._items[old]
+        self._items[tick] = item
+        while len(self._items) > self.size:
+            del self._items[next(iter(self._items))]
+
+    def __getitem__(self, tick: int) -> Any:
+        return self._items[tick]
+
+    def __contains__(self, tick: int) -> bool:
+        return tick in self._items
+
+    def __iter__(self):
+        return iter(list(self._items))
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+
 class TickAnswers:
     """
     Answer each tick once; answer a re-sent tick again, with the same answer.

@@ -13,18 +13,20 @@ recorder.
 from __future__ import annotations
 
 import time
-from typing import Any, Callable, Dict, Iterable, Optional, Sequence
+from typing import Any, Callable, Dict, Iterable, Optional, Sequence, Union
 
 from cosmos_control import load_model, SampleMonitor
 from cosmos_control.operational_space import attach_payload
-from cosmos_description import load_robot
+from cosmos_description import Robot
 from cosmos_nodes.diagnostics import guarded, HoldRequester, ReadyLine, Status
 from cosmos_nodes.inputs import FloodGuard, ReceiverClock, StampRule
 from cosmos_nodes.lockstep import period_ns, tick_of
-from cosmos_nodes.parameters import declare_parameters, ParamSpec, shared_rate_specs
+from cosmos_nodes.parameters import (declare_parameters, declare_robot, ParamSpec,
+                                     shared_rate_specs)
 from cosmos_nodes.samples import JointStateCheck
 from cosmos_nodes.timing import TickRecorder
 from cosmos_nodes.topics import SAFETY_STATE_QOS, SAFETY_STATE_TOPIC
+from cosmos_nodes.wire import read_joint_state
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
 
@@ -55,12 +57,21 @@ class CosmosNode(Node):
     simulator's safe hold, after ``watch_safety``).
     """
 
-    def __init__(self, name: str, specs: Iterable[ParamSpec],
+    def __init__(self, name: str,
+                 specs: Union[Iterable[ParamSpec], Callable[[Robot], Iterable[ParamSpec]]],
                  on_change: Optional[Callable[[Dict[str, Any]], None]] = None,
                  cross_check: Optional[Callable[[Dict[str, Any]], None]] = None,
                  **node_options) -> None:
+        """
+        Declare the parameter ``robot`` first, then ``specs``.
+
+        ``specs`` may be a function of the robot (cosmos_description.Robot): the defaults
+        that are the robot's facts then come from the robot the parameter names.
+        """
         super().__init__(name, **node_options)
-        self.robot = load_robot()
+        self.robot = declare_robot(self)
+        if callable(specs):
+            specs = specs(self.robot)
         self.status = Status(self, self.robot.name)
         self.ready = ReadyLine(self)
         self.holds = HoldRequester(self, self.status)
@@ -70,6 +81,7 @@ class CosmosNode(Node):
         self.clock: Optional[ReceiverClock] = None
         self.params = declare_parameters(self, list(shared_rate_specs()) + list(specs),
                                          on_change=self._changed, cross_check=cross_check)
+        self.params['robot'] = self.robot.name
         self.period_ns = period_ns(self.params)
         self.clock = ReceiverClock(self.period_ns * 1e-9)
         self.holding = False
@@ -179,6 +191,24 @@ class CosmosNode(Node):
         if problem is None:
             self._last_joint = (tick_of(msg.header.stamp, self.period_ns), msg.position)
         return problem
+
+    def take_joint_state(self, msg, monitor: SampleMonitor):
+        """
+        Return a joint state read (bytes or a JointState) and judged (joint_state_problem).
+
+        None: the sample was bad, and is dropped and counted on ``monitor`` (``drop``);
+        otherwise ``monitor`` counts it good.
+        """
+        topic = '/joint_states'
+        try:
+            msg = read_joint_state(msg)
+        except ValueError as err:
+            return self.drop(monitor, str(err), topic)
+        problem = self.joint_state_problem(msg)
+        if problem is not None:
+            return self.drop(monitor, problem, topic)
+        monitor.good()
+        return msg
 
     def rearm_inputs(self) -> None:
         """Forget every input's stamp reference, the clock and the last joint state."""

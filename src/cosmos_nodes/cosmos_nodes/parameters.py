@@ -17,7 +17,7 @@ from typing import Any, Callable, Dict, Iterable, Optional
 
 from cosmos_control.payload import (tool_cog_check, TOOL_COG_MAX_M, tool_mass_check,
                                     TOOL_MASS_MAX_KG)
-from cosmos_description import load_robot
+from cosmos_description import DEFAULT_ROBOT, load_robot, Robot
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 
@@ -177,16 +177,48 @@ def rotor_spec() -> ParamSpec:
                      one_of(True, False), read_only=True)
 
 
-def model_specs(tool_at_run_time: bool = False) -> list:
+def robot_spec() -> ParamSpec:
+    """
+    Return ``robot``: the robot of cosmos_description (urdf/<robot>.yaml) a node is for.
+
+    One parameter for every node (config '/**' or ``-p robot:=panda``), read first: the
+    defaults of the others that are the robot's facts (urdf_path, the home pose, the
+    load cells' k_s, the torque limits) come from it (CosmosNode).
+    """
+    return ParamSpec('robot', DEFAULT_ROBOT, 'The robot (cosmos_description: '
+                     'urdf/<robot>.yaml and the URDF it names), e.g. puma560, panda, ur5; '
+                     'every node of a graph must have the same.', _known_robot,
+                     read_only=True)
+
+
+def _known_robot(value) -> Optional[str]:
+    if not isinstance(value, str) or not value:
+        return 'must be the name of a robot of cosmos_description'
+    try:
+        load_robot(value)
+    except ValueError as err:
+        return str(err)
+    return None
+
+
+def declare_robot(node: Node) -> Robot:
+    """Declare and check ``robot`` (robot_spec) on ``node``; return the robot it names."""
+    spec = robot_spec()
+    descriptor = ParameterDescriptor(description=spec.description, read_only=True)
+    value = node.declare_parameter(spec.name, spec.default, descriptor).value
+    check_value(spec, value)
+    return load_robot(value)
+
+
+def model_specs(robot: Robot, tool_at_run_time: bool = False) -> list:
     """
     Return the parameters naming the robot model, the operational point and the tool.
 
     tool_mass_kg / tool_cog_m (tool_specs) are the tool mounted between the sensors and
     the tip, part of every controller model (CosmosNode.load_model): read-only, unless
     ``tool_at_run_time`` (the force_sensor node, whose weight compensation is all that uses
-    them, can follow a change).
+    them, can follow a change). Defaults: ``robot``'s (cosmos_description).
     """
-    robot = load_robot()
     return [
         ParamSpec('urdf_path', robot.urdf_path,
                   f'Robot description (URDF file); default: the {robot.name} of '

@@ -67,7 +67,6 @@ Publishes:  /<node>/torque (sensor_msgs/JointState, effort = joint torque contri
 
 from __future__ import annotations
 
-import collections
 import dataclasses
 from typing import Optional
 
@@ -77,17 +76,16 @@ from cosmos_control import (GainRamp, ImpactTransition, IntegralAction, lost_con
 from cosmos_control.oscillation import (ACTIONS as OSCILLATION_ACTIONS, MAX_LOWERINGS,
                                         response as oscillation_response)
 from cosmos_interfaces.msg import DynamicCoefficients
-from cosmos_nodes.conversions import coefficients_from_msg, SerializedCoefficients, task_from_msg
+from cosmos_nodes.conversions import coefficients_from_msg, task_from_msg
 from cosmos_nodes.diagnostics import Status
-from cosmos_nodes.lockstep import (choose_inputs, COEFFICIENT_HISTORY, decimation, stamp_to_ns,
-                                   tick_of, TickAnswers)
-from cosmos_nodes.node import CosmosNode
+from cosmos_nodes.lockstep import choose_inputs, decimation, stamp_to_ns, tick_of
 from cosmos_nodes.parameters import (check_rates, in_range, input_safety_spec, model_specs,
                                      non_negative, one_of, ParamSpec, positive)
 from cosmos_nodes.runtime import run_node
+from cosmos_nodes.tick_servo import TickServo
 from cosmos_nodes.timing import TickRecorder
 from cosmos_nodes.topics import CONTROL_QOS
-from cosmos_nodes.wire import JointStateWriter, read_joint_state, read_wrench
+from cosmos_nodes.wire import read_wrench
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 from sensor_msgs.msg import JointState
@@ -164,13 +162,13 @@ def input_safety_specs() -> list:
     ]
 
 
-class ServoNode(CosmosNode):
+class ServoNode(TickServo):
     """One low-level processor: the translation or the rotation rows of eq. 17."""
 
     def __init__(self, block: str):
         name = BLOCKS[block]
         self.block = block
-        specs = model_specs() + [
+        own = [
             ParamSpec('transition_duration_s', 0.05,
                       'Impact transition (eq. 18) lasts this long after contact is sensed, '
                       'then eq. 17 takes over; 0 keeps eq. 18 until the task changes.',
@@ -190,12 +188,13 @@ class ServoNode(CosmosNode):
                       'Add b_tilde + g (eq. 11, 14) to this contribution (exactly one servo).',
                       None, True),
         ] + beyond_paper_specs(block) + input_safety_specs()
-        super().__init__(name, specs, on_change=self._on_params, cross_check=check_rates)
+        super().__init__(name, lambda robot: model_specs(robot) + own,
+                         on_change=self._on_params, cross_check=check_rates)
         model = self.load_model(self.params['urdf_path'])
+        self.start_servo(model, f'/{name}/torque')
         self.kinematics = OperationalSpaceModel(model, frame=self.params['contact_frame'])
         self.n = model.nv
         self.coefficient_bounds = self.kinematics.coefficient_bounds()
-        self.peak_torque = np.array(model.effortLimit, dtype=float)   # N m, the URDF's
         self.wrench_bound = self.applied_wrench_bounds()
         self.transition = ImpactTransition(self.params['transition_duration_s'],
                                            self.params['contact_threshold_n'],
@@ -218,9 +217,6 @@ class ServoNode(CosmosNode):
         self._on_params({})
 
         self.joint_msg = None
-        # The last few coefficients by tick, each with its arrays: a servo answers tick k
-        # with those of coefficients_due(k), while those of tick k itself may be here.
-        self.coeff_history = collections.OrderedDict()
         self.latest_coeffs = None     # the newest message (stamps must not go backwards)
         self.wrench_msg = None
         self.wrench_values = None     # wrench_msg as a (6,) array
@@ -229,17 +225,11 @@ class ServoNode(CosmosNode):
             '/force_sensor/wrench_rate')}
         for topic in self.monitors:
             self.declare_input(topic)     # all computed from the joint state of the same tick
-        self.saturated = False
-        self.ticks = TickAnswers()    # the torque of the tick answered, for its re-sends
         self.injected = -1            # fault_injection_exception_tick already raised for
         self.wrench_rate = np.zeros(6)
-        # The torque is written as bytes (cosmos_nodes.wire); the answer kept for a re-sent
-        # tick is those bytes.
-        self.writer = JointStateWriter(self.joint_names, frame_id=name)
         self.task = None              # conversions.ServoTask in force
         self.task_start_ns = 0
 
-        self.pub = self.create_publisher(JointState, f'/{name}/torque', CONTROL_QOS)
         self.create_subscription(JointState, '/joint_states', self.guard(self.on_joint_state),
                                  CONTROL_QOS, raw=True)
         # Raw: read the arrays from the bytes (SerializedCoefficients) instead of letting
@@ -291,60 +281,28 @@ class ServoNode(CosmosNode):
             self.oscillation.band = self.params['oscillation_band_n']
 
     # ------------------------------------------------------------------ inputs
-    def bad_sample(self, topic: str, problem: str) -> None:
-        """Drop a bad sample and count it; several in a row: request the hold."""
-        self.drop(self.monitors[topic], problem, topic)
-
     def on_shutdown(self) -> None:
         self.holds.request('shutting down')
 
-    def on_joint_state(self, msg) -> None:
-        """Take a joint state: serialized bytes (the subscription) or a JointState."""
-        topic = '/joint_states'
-        if self.flooded(topic):
-            return
-        try:
-            msg = read_joint_state(msg)
-        except ValueError as err:
-            return self.bad_sample(topic, str(err))
-        problem = self.joint_state_problem(msg)
-        if problem is not None:
-            return self.bad_sample(topic, problem)
-        self.monitors[topic].good()
-        tick = tick_of(msg.header.stamp, self.period_ns)
+    def before_tick(self, tick: int) -> None:
+        """Fault-injection tests: raise once at fault_injection_exception_tick."""
         inject = self.params['fault_injection_exception_tick']
         if 0 <= inject <= tick and inject != self.injected:
             self.injected = inject      # once per value set
             raise RuntimeError(f'fault injection: exception at tick {tick}')
-        self.ticks.see(tick)
-        self.joint_msg = msg
-        self.try_answer(trigger=True)
 
     def on_coefficients(self, msg) -> None:
         """Take coefficients: serialized bytes (the subscription) or a DynamicCoefficients."""
-        topic = '/dynamics/coefficients'
-        if self.flooded(topic):
-            return
-        try:
-            if isinstance(msg, (bytes, bytearray, memoryview)):
-                msg = SerializedCoefficients(msg)
-            coeffs = coefficients_from_msg(msg, self.n, self.coefficient_bounds)
-            laws.check_block_diagonal(coeffs.Omega, coeffs.Omega_tilde)
-        except ValueError as err:
-            return self.bad_sample(topic, str(err))
-        problem = self.take_stamp(topic, msg.header.stamp)
-        if problem is not None:
-            return self.bad_sample(topic, problem)
-        self.monitors[topic].good()
-        self.latest_coeffs = msg
-        tick = tick_of(msg.header.stamp, self.period_ns)
-        history = self.coeff_history
-        for old in [k for k in history if k >= tick]:
-            del history[old]          # superseded (a repeat, or a restarted dynamics node)
-        history[tick] = (msg, coeffs)
-        while len(history) > COEFFICIENT_HISTORY:
-            history.popitem(last=False)
-        self.try_answer()
+        msg = self.take_coefficients(msg, self.decode_coefficients)
+        if msg is not None:
+            self.latest_coeffs = msg
+            self.try_answer()
+
+    def decode_coefficients(self, msg):
+        """Return (msg, its checked arrays); ValueError names the field (coefficients_from_msg)."""
+        coeffs = coefficients_from_msg(msg, self.n, self.coefficient_bounds)
+        laws.check_block_diagonal(coeffs.Omega, coeffs.Omega_tilde)
+        return msg, coeffs
 
     def on_wrench(self, msg) -> None:
         """Take F_s: serialized bytes (the subscription) or a WrenchStamped."""
@@ -403,11 +361,7 @@ class ServoNode(CosmosNode):
         if self.joint_msg is None or self.latest_coeffs is None or self.wrench_msg is None:
             return
         tick = tick_of(self.joint_msg.header.stamp, self.period_ns)
-        if not self.ticks.due(tick):
-            if trigger:
-                # A re-sent tick (lockstep; in real time tick 0 while the graph starts): the
-                # same answer again.
-                self.pub.publish(self.ticks.answer)
+        if self.answered(tick, trigger):
             return
         wrench_tick = tick_of(self.wrench_msg.header.stamp, self.period_ns)
         resends = self.ticks.resends if self.ticks.seen == tick else 0
@@ -418,11 +372,7 @@ class ServoNode(CosmosNode):
             return
         if not self.inputs_usable(tick, wrench_tick, coeff_tick):
             return
-        out = self.compute(tick, *self.coeff_history[coeff_tick])
-        self.ticks.record(tick, out)
-        self.pub.publish(out)
-        if not self.ready.done:
-            self.ready(f'first torque published (tick {tick})')
+        self.answer(tick, self.compute(tick, *self.coeff_history[coeff_tick]))
         if self.timing is not None:
             self.timing.mark(TickRecorder.ANSWER, tick, wrench_tick)
 
@@ -441,12 +391,7 @@ class ServoNode(CosmosNode):
             self.holds.request(f'/force_sensor/wrench: newest sample is {age_ticks} ticks old '
                                f'(limit {self.params["max_input_age_ticks"]})')
             return False
-        age_s = (tick - coeff_tick) * self.period_ns * 1e-9
-        if age_s > self.params['coefficient_timeout_s'] + 1e-12:
-            self.holds.request(f'/dynamics/coefficients: newest are {age_s:.3f} s old (limit '
-                               f'{self.params["coefficient_timeout_s"]} s)')
-            return False
-        return True
+        return self.coefficients_fresh(tick, coeff_tick)
 
     def compute(self, tick: int, coeff_msg, c) -> bytes:
         """
@@ -552,18 +497,6 @@ class ServoNode(CosmosNode):
         self.integral.reset()
         self.status.report(Status.WARN, f'{what}: force gains x{self.force_scale:g}',
                            tick=tick, force_gain_scale=self.force_scale)
-
-    def saturate(self, tick: int, tau: np.ndarray) -> np.ndarray:
-        """Clip the contribution at the peak torques; say so at the first tick of a run."""
-        # ndarray.clip: np.clip's wrapper costs several us (servo rate)
-        clipped = tau.clip(-self.peak_torque, self.peak_torque)
-        saturated = bool((clipped != tau).any())
-        if saturated and not self.saturated:
-            joints = [self.joint_names[i] for i in np.flatnonzero(clipped != tau)]
-            self.status.report(Status.WARN, f'contribution saturated at the peak torque of '
-                               f'{joints}', tick=tick)
-        self.saturated = saturated
-        return clipped
 
 
 def position_servo() -> ServoNode:

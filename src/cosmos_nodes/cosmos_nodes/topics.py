@@ -90,6 +90,7 @@ TOPIC_TYPES = {
     '/dynamics/task': TaskSpec,
     '/dynamics/task_status': DiagnosticStatus,
     '/position_servo/torque': JointState,
+    '/posture_servo/torque': JointState,
     '/orientation_servo/torque': JointState,
     '/task_spec': TaskSpec,
     '/diagnostics': DiagnosticArray,

@@ -73,3 +73,16 @@ def test_real_time_inputs():
     assert choose_inputs(5, 4, [2, 4], 2, False, 0, 5) is None
     assert choose_inputs(5, 5, [2, 4], 2, False, 0, 5) == 4
     assert choose_inputs(5, 2, [0, 2], 2, False, 0, 5) == 2
+
+
+def test_the_coefficient_history_keeps_the_last_ticks_and_drops_the_superseded():
+    from cosmos_nodes.lockstep import CoefficientHistory, COEFFICIENT_HISTORY
+    history = CoefficientHistory()
+    for tick in (0, 2, 4, 6):
+        history.add(tick, f'c{tick}')
+    assert len(history) == COEFFICIENT_HISTORY == 3 and list(history) == [2, 4, 6]
+    assert 0 not in history and history[4] == 'c4'
+    history.add(4, 'again')         # a repeat of tick 4 supersedes it and what came after
+    assert list(history) == [2, 4] and history[4] == 'again'
+    history.add(0, 'restarted')     # a dynamics node started again from an earlier tick
+    assert list(history) == [0] and history[0] == 'restarted'

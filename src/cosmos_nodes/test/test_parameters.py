@@ -151,8 +151,39 @@ def make_cosmos_node(ros, name, overrides, tool_at_run_time=False):
     """Return a CosmosNode declaring parameters.model_specs, with parameter overrides."""
     from cosmos_nodes.node import CosmosNode
     from cosmos_nodes.parameters import model_specs
-    return CosmosNode(name, model_specs(tool_at_run_time), parameter_overrides=[
-        Parameter(k, value=v) for k, v in overrides.items()])
+    return CosmosNode(name, lambda robot: model_specs(robot, tool_at_run_time),
+                      parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
+
+
+# ------------------------------------------------------------ the robot (parameters.robot_spec)
+@pytest.mark.parametrize('robot, joints', [('puma560', 6), ('panda', 7), ('ur5', 6)])
+def test_the_robot_parameter_gives_the_robots_facts(ros, robot, joints):
+    """robot:=<name> gives every robot fact its default: the URDF, the joints, the model."""
+    from cosmos_description import load_robot
+    from cosmos_nodes.parameters import model_specs
+    described = load_robot(robot)
+    defaults = {spec.name: spec.default for spec in model_specs(described)}
+    assert defaults['urdf_path'] == described.urdf_path
+    assert defaults['contact_frame'] == described.contact_frame
+    # (this session's rclpy has -p urdf_path:=<the PUMA's> for every node: conftest.ros)
+    overrides = {'robot': robot, 'urdf_path': described.urdf_path}
+    node = make_cosmos_node(ros, f'robot_{robot}', overrides)
+    try:
+        assert node.robot.name == robot and node.params['robot'] == robot
+        model = node.load_model()
+        assert tuple(node.joint_names) == described.arm_joints and model.nv == joints
+        result, = node.set_parameters([Parameter('robot', value='puma560')])
+        assert not result.successful and 'read-only' in result.reason, result.reason
+    finally:
+        node.destroy_node()
+
+
+def test_an_unknown_robot_is_refused_naming_the_robots(ros):
+    from cosmos_nodes.parameters import ParameterError
+    with pytest.raises(ParameterError) as err:
+        make_cosmos_node(ros, 'robot_unknown', {'robot': 'kuka'})
+    text = str(err.value)
+    assert "parameter 'robot' = 'kuka'" in text and "'panda'" in text and "'puma560'" in text
 
 
 def test_the_tool_is_part_of_the_model_and_read_only(ros):

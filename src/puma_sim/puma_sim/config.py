@@ -8,7 +8,8 @@ for the rpy -> rotation convention of the boxes. Units SI (s, m, N, rad).
 
 The robot's own facts are not settings and are not copied here: the defaults that come
 from the robot (the URDF, the home pose q_home, the load cells' k_s) are those of the robot
-description (cosmos_description.load_robot, through default_robot()).
+description the field ``robot`` names (cosmos_description.load_robot, through
+config_robot()).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import os
 from typing import Optional, Union
 
 from cosmos_control.payload import TOOL_COG_MAX_M, TOOL_MASS_MAX_KG
-from cosmos_description import load_robot, Robot
+from cosmos_description import DEFAULT_ROBOT, load_robot, Robot
 import numpy as np
 import pybullet as p
 
@@ -29,9 +30,14 @@ Vector = Union[tuple, list, np.ndarray]
 
 
 @functools.lru_cache(maxsize=None)
-def default_robot() -> Robot:
-    """Return the robot the simulation is of (cosmos_description's default robot, read once)."""
-    return load_robot()
+def robot_named(name: str = DEFAULT_ROBOT) -> Robot:
+    """Return the robot ``name`` of cosmos_description (read once per process)."""
+    return load_robot(name)
+
+
+def config_robot(config: 'SimulationConfig') -> Robot:
+    """Return the robot a SimulationConfig is of (its field ``robot``)."""
+    return robot_named(config.robot)
 
 
 def _fail(name: str, value, requirement: str) -> None:
@@ -205,23 +211,25 @@ class SimulationConfig:
     Every setting of the simulation, with defaults. Units SI (s, m, N, rad).
 
     environment: name -> ObjectSpec (or a plain dict for ObjectSpec.from_dict). The dict
-    names exactly the bodies created: {} gives free space. The robot's defaults (urdf_path
-    '', q_home, k_s) are the robot description's (default_robot()).
+    names exactly the bodies created: {} gives free space. robot: the robot of
+    cosmos_description; its facts are the defaults of urdf_path (''), q_home (None) and
+    k_s (None).
 
     tool_mass (kg) and tool_cog (m, in the contact frame finger_contact: finger axes,
     origin at the tip): a tool mounted between the sensors and the tip, i.e. carried by
     the load cells and beyond the force wrist (puma_sim.simulation: 'Tool'); mass 0: none.
     """
 
-    urdf_path: str = ''                  # '' -> default_robot().urdf_path
+    robot: str = DEFAULT_ROBOT           # cosmos_description's robot (urdf/<robot>.yaml)
+    urdf_path: str = ''                  # '' -> the robot's URDF
     gui: bool = False                    # PyBullet GUI instead of DIRECT
     control_period: float = 0.005        # s, torque held (ZOH) over it; COSMOS servo 200 Hz
     physics_dt: float = 0.0005           # s, control_period must be a whole multiple
     gravity_z: float = -9.81             # m/s^2, = Pinocchio's default model.gravity
-    # rad, initial configuration of the six arm joints (the robot's home pose)
-    q_home: Vector = field(default_factory=lambda: tuple(default_robot().home_q.tolist()))
-    # N/m, stiffness of each load cell (the robot's finger_stiffness)
-    k_s: float = field(default_factory=lambda: default_robot().finger_stiffness)
+    # rad, initial configuration of the n arm joints; None: the robot's home pose
+    q_home: Optional[Vector] = None
+    # N/m, stiffness of each load cell; None: the robot's finger_stiffness
+    k_s: Optional[float] = None
     load_cell_damping_ratio: float = 0.5  # of each cell with its sprung mass (c_s from it)
     load_cell_bias: Vector = (0.0, 0.0, 0.0)  # N, added to the readings
     load_cell_noise_std: float = 0.0     # N, white Gaussian noise per reading and axis
@@ -242,6 +250,16 @@ class SimulationConfig:
     tool_cog: Vector = (0.0, 0.0, 0.0)   # m, the tool's centre of gravity, finger_contact frame
 
     def __post_init__(self):
+        if not isinstance(self.robot, str):
+            _fail('robot', self.robot, 'must be the name of a robot of cosmos_description')
+        try:
+            robot = robot_named(self.robot)
+        except ValueError as err:
+            _fail('robot', self.robot, str(err))
+        if self.q_home is None:
+            self.q_home = tuple(robot.home_q.tolist())
+        if self.k_s is None:
+            self.k_s = robot.finger_stiffness
         if isinstance(self.environment, dict):
             self.environment = {str(k): ObjectSpec.from_dict(v, f'environment.{k}')
                                 for k, v in self.environment.items()}
@@ -282,7 +300,8 @@ class SimulationConfig:
             _fail('control_period', self.control_period,
                   f'must be a whole multiple (>= 1) of physics_dt = {dt} (ratio {ratio:.6g})')
         _check_scalar('gravity_z', self.gravity_z, -100.0, 100.0)
-        _check_vector('q_home', self.q_home, 6)
+        n = len(config_robot(self).arm_joints)
+        _check_vector('q_home', self.q_home, n)
         _check_scalar('k_s', self.k_s, 0.0, strict_lower=True)
         _check_scalar('load_cell_damping_ratio', self.load_cell_damping_ratio, 0.0, 10.0)
         _check_vector('load_cell_bias', self.load_cell_bias, 3)
@@ -295,7 +314,7 @@ class SimulationConfig:
         _check_scalar('friction_stick_velocity', self.friction_stick_velocity, 0.0, 1.0,
                       strict_lower=True)
         if self.rotor_inertia is not None:
-            rotor = _check_vector('rotor_inertia', self.rotor_inertia, 6)
+            rotor = _check_vector('rotor_inertia', self.rotor_inertia, n)
             if np.any(rotor < 0.0):
                 _fail('rotor_inertia', self.rotor_inertia,
                       'must be >= 0 (kg m^2, joint side) for every arm joint')

@@ -99,7 +99,7 @@ import xml.etree.ElementTree as ElementTree
 
 import mujoco
 import numpy as np
-from puma_sim.config import _fail, default_robot, ObjectSpec, SimulationConfig, Vector
+from puma_sim.config import _fail, config_robot, ObjectSpec, SimulationConfig, Vector
 from puma_sim.plant import load_cell_damping, PlantState
 from puma_sim.simulation import _quaternion_from_matrix, _urdf_inertials, Pose, \
     urdf_effort_limits
@@ -174,8 +174,14 @@ class MujocoSimulation(PlantState):
             _fail('tool_mass', cfg.tool_mass, 'MujocoSimulation cannot mount a tool; use 0 '
                   'here, or the PyBullet plant (puma_sim.simulation.PumaSimulation)')
         self.config = cfg
-        self.robot = default_robot()
+        self.robot = config_robot(cfg)
         self.urdf_path = cfg.urdf_path or self.robot.urdf_path
+        self.n = len(self.robot.arm_joints)
+        with open(self.urdf_path) as f:
+            if 'package://' in f.read():
+                _fail('robot', cfg.robot, 'MujocoSimulation loads URDFs without package:// '
+                      'meshes only (the PUMA 560); use the PyBullet plant '
+                      '(puma_sim.simulation.PumaSimulation)')
         self.physics_dt = float(cfg.physics_dt)
         self.control_period = float(cfg.control_period)
         self.substeps = cfg.substeps
@@ -260,7 +266,7 @@ class MujocoSimulation(PlantState):
         self.joint_upper = np.array([model.jnt_range[jid(j)][1] for j in arm_joints])
 
         self.urdf_fixes = self._fix_inertials()
-        rotor = np.zeros(6)
+        rotor = np.zeros(self.n)
         if cfg.rotor_inertia is not None:
             rotor = np.asarray(cfg.rotor_inertia, dtype=float)
         self.rotor_inertia = rotor.copy()
@@ -372,24 +378,24 @@ class MujocoSimulation(PlantState):
         m.dof_frictionloss[:] = 0.0
         self._steps = 0
         self._physics_steps = 0
-        self._applied = np.zeros(6)
+        self._applied = np.zeros(self.n)
         self._ext_force = None
         self._ext_end = 0
         self._contacts_valid = False
-        self._friction_torque = np.zeros(6)
+        self._friction_torque = np.zeros(self.n)
         self._update_state()
 
     # ------------------------------------------------------------------ stepping
     def step(self, tau: Vector) -> np.ndarray:
         """
-        Apply arm torques tau (6,), N m, for one control period; return them saturated.
+        Apply arm torques tau (n,), N m, for one control period; return them saturated.
 
         tau is clipped to +/- torque_limits and held constant over the `substeps` physics
         steps. Non-finite or mis-shaped input raises ValueError (not advanced).
         """
         tau = np.asarray(tau, dtype=float)
-        if tau.shape != (6,) or not np.isfinite(tau).all():
-            _fail('tau', tau.tolist(), 'must be 6 finite joint torques (N m)')
+        if tau.shape != (self.n,) or not np.isfinite(tau).all():
+            _fail('tau', tau.tolist(), f'must be {self.n} finite joint torques (N m)')
         applied = tau.clip(-self.torque_limits, self.torque_limits)
         self._applied = applied
         m, d = self.model, self.data
@@ -433,13 +439,13 @@ class MujocoSimulation(PlantState):
         self._qd = d.qvel[self.arm_dof].copy()
         self._delta = d.qpos[self.cell_qpos].copy()
         self._delta_dot = d.qvel[self.cell_dof].copy()
-        ft = np.zeros(6)
+        ft = np.zeros(self.n)
         if self._contacts_valid and d.nefc:
             types = d.efc_type[:d.nefc]
             rows = np.flatnonzero(types == mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF)
             for r in rows:
                 dof = int(d.efc_id[r])
-                if dof < 6:
+                if dof < self.n:
                     ft[dof] = d.efc_force[r]
         self._friction_torque = ft
         reading = self.k_s * self._delta + self._bias

@@ -70,13 +70,14 @@ class PlantState:
 
     def _start_state(self, q: Optional[Vector], qd: Optional[Vector]) -> tuple:
         """
-        Return the (q, qd) a reset starts from, checked: 6 finite values each, q in limits.
+        Return the (q, qd) a reset starts from, checked: n finite values each, q in limits.
 
         q defaults to the config's q_home (rad), qd to rest (rad/s). ValueError naming the
         joint, the value and the limits for a q outside them (1e-9 rad of rounding).
         """
-        q = _check_vector('q', self.config.q_home if q is None else q, 6)
-        qd = np.zeros(6) if qd is None else _check_vector('qd', qd, 6)
+        n = len(self.robot.arm_joints)
+        q = _check_vector('q', self.config.q_home if q is None else q, n)
+        qd = np.zeros(n) if qd is None else _check_vector('qd', qd, n)
         margin = 1e-9
         bad = np.flatnonzero((q < self.joint_lower - margin) | (q > self.joint_upper + margin))
         if bad.size:
@@ -131,11 +132,11 @@ class PlantState:
         return self._q.copy(), self._qd.copy()
 
     def applied_torque(self) -> np.ndarray:
-        """Arm torque applied over the last control period, after saturation (6,), N m."""
+        """Arm torque applied over the last control period, after saturation (n,), N m."""
         return self._applied.copy()
 
     def friction_torque(self) -> np.ndarray:
-        """Joint friction torque of the last physics step (6,), N m, opposing motion (0: off)."""
+        """Joint friction torque of the last physics step (n,), N m, opposing motion (0: off)."""
         return self._friction_torque.copy()
 
     def load_cell_deflection(self) -> np.ndarray:

@@ -78,13 +78,15 @@ import time
 from cosmos_control import HoldController, load_model
 from cosmos_control.operational_space import attach_payload
 from cosmos_control.payload import tool_cog_check, tool_mass_check, TOOL_MASS_MAX_KG
+from cosmos_description import DEFAULT_ROBOT, Robot
 from cosmos_nodes.conversions import vector3
 from cosmos_nodes.diagnostics import Status
 from cosmos_nodes.lockstep import ns_to_stamp, stamp_to_ns
 from cosmos_nodes.node import CosmosNode
 from cosmos_nodes.parameters import (check_rates, existing_file, finite_list, in_range,
                                      input_safety_spec, non_negative, one_of, ParameterError,
-                                     ParamSpec, positive, rotor_spec, shared_rate_specs)
+                                     ParamSpec, positive, robot_spec, rotor_spec,
+                                     shared_rate_specs)
 from cosmos_nodes.runtime import run_node
 from cosmos_nodes.timing import TickRecorder
 from cosmos_nodes.topics import (CONTROL_QOS, HOLD_REQUEST_TOPIC, SAFETY_RECOVER_SERVICE,
@@ -94,7 +96,7 @@ from cosmos_nodes.wire import JointStateWriter, read_joint_state, WrenchWriter
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
-from puma_sim.config import default_environment, default_robot, SimulationConfig
+from puma_sim.config import default_environment, robot_named, SimulationConfig
 from puma_sim.drive import ArmDynamics, Drive, recovery_speed_problem
 from puma_sim.simulation import PumaSimulation, urdf_effort_limits
 from rosgraph_msgs.msg import Clock
@@ -146,19 +148,18 @@ def environment_specs() -> list:
     return specs
 
 
-def default_torque_rate_limit() -> list:
+def default_torque_rate_limit(robot: Robot) -> list:
     """Return the default torque_rate_limit: each peak torque in 10 ms, N m/s (the URDF's)."""
-    robot = default_robot()
     peak = urdf_effort_limits(robot.urdf_path, robot.arm_joints)
     return [float(t) / TORQUE_RATE_TIME_S for t in peak]
 
 
-def safety_specs() -> list:
-    """Parameters of the drive-side safety (module docstring)."""
+def safety_specs(robot: Robot) -> list:
+    """Parameters of the drive-side safety (module docstring); ``robot``'s defaults."""
     return [
-        ParamSpec('torque_rate_limit', default_torque_rate_limit(), 'Largest change of each '
-                  'applied joint torque, N m/s (default: the peak torque in 10 ms).',
-                  positive_list(6)),
+        ParamSpec('torque_rate_limit', default_torque_rate_limit(robot), 'Largest change of '
+                  'each applied joint torque, N m/s (default: the peak torque in 10 ms).',
+                  positive_list(len(robot.arm_joints))),
         ParamSpec('hold_time_constant_s', 0.05, 'T_d of the safe hold g(q) - M(q) qd / T_d, s '
                   '(at least two control periods).', positive),
         ParamSpec('contribution_timeout_ticks', 4, 'A contribution older than this many ticks '
@@ -170,8 +171,8 @@ def safety_specs() -> list:
         ParamSpec('joint_limit_margin_rad', 0.1, 'Hold when a joint moving outward would stop '
                   'this close to its limit (or past it) under the hold, rad.', non_negative),
         ParamSpec('recovery_speed_rps', 0.2, 'Speed at which /safety/recover moves a joint out '
-                  'of its limit margin, rad/s (at most half the smallest URDF velocity limit, '
-                  '1.51 rad/s of joint2; 0.2 rad/s covers the 0.12 rad in 0.6 s).', positive),
+                  'of its limit margin, rad/s (at most half the smallest URDF velocity limit; '
+                  '0.2 rad/s covers the 0.12 rad in 0.6 s).', positive),
     ]
 
 
@@ -186,14 +187,25 @@ def positive_list(length: int):
     return check
 
 
-def parameter_specs() -> list:
-    """Return every parameter of the simulator, with its default (the one place of it)."""
-    return shared_rate_specs() + node_specs()
+def parameter_specs(robot: str = DEFAULT_ROBOT) -> list:
+    """Return every parameter of the simulator of ``robot``, with its default (the one place)."""
+    return [robot_spec()] + shared_rate_specs() + node_specs(robot_named(robot))
 
 
-def node_specs() -> list:
-    """Return the simulator's own parameters (parameter_specs without the shared rates)."""
-    robot = default_robot()
+def default_contributions(robot: Robot) -> list:
+    """
+    Return the default contributions: the position and orientation servos (eq. 17).
+
+    A redundant arm (n > 6) adds the posture servo's null-space torque (Khatib 1987:
+    Gamma = J0^T F + N^T Gamma_0; cosmos_nodes.posture_servo_node).
+    """
+    topics = ['/position_servo/torque', '/orientation_servo/torque']
+    return topics + (['/posture_servo/torque'] if len(robot.arm_joints) > 6 else [])
+
+
+def node_specs(robot: Robot) -> list:
+    """Return the simulator's own parameters for ``robot`` (the shared ones aside)."""
+    n = len(robot.arm_joints)
     return [
         ParamSpec('urdf_path', robot.urdf_path, 'Robot description (URDF).',
                   existing_file, True),
@@ -205,17 +217,20 @@ def node_specs() -> list:
                   '(backend pybullet only).', one_of(True, False), True),
         ParamSpec('physics_dt', 0.0005, 'Physics step, s (<= 1 ms; the servo period must '
                   'be a whole number of steps).', positive, True),
-        ParamSpec('initial_q', robot.home_q.tolist(), 'Initial joint positions, rad (default: the '
-                  'finger tip 5 cm over the table).', finite_list(6), True),
-        ParamSpec('contributions', ['/position_servo/torque', '/orientation_servo/torque'],
-                  'Topics whose joint torques are summed into the applied torque.',
+        ParamSpec('initial_q', robot.home_q.tolist(), 'Initial joint positions, rad (default: '
+                  "the robot's home pose: the finger tip 5 cm over the table).",
+                  finite_list(n), True),
+        ParamSpec('contributions', default_contributions(robot),
+                  'Topics whose joint torques are summed into the applied torque (default: '
+                  'the two servos, and the posture servo for more than 6 joints).',
                   None, True),
         ParamSpec('lockstep_timeout_s', 2.0, 'Wall time without a complete tick before a '
                   'lockstep fault is reported, s.', positive),
         ParamSpec('resend_period_s', 0.02, 'Wall time after which an unanswered tick is '
                   'published again, s.', positive),
         ParamSpec('joint_friction', False, 'Coulomb, viscous and static breakaway joint '
-                  'friction (urdf/puma560.yaml).', one_of(True, False), True),
+                  "friction (the robot's configuration, urdf/<robot>.yaml).",
+                  one_of(True, False), True),
         ParamSpec('finger_stiffness', robot.finger_stiffness,
                   'k_s of each finger load cell, N/m.', positive, True),
         ParamSpec('tool_mass_kg', 0.0, 'Mass of a tool mounted between the sensors and the '
@@ -227,7 +242,7 @@ def node_specs() -> list:
         ParamSpec('tool_cog_m', [0.0, 0.0, 0.0], "The tool's centre of gravity in the "
                   'contact frame (finger_contact: finger axes, origin at the tip), m.',
                   tool_cog_check, True),
-    ] + safety_specs() + environment_specs()
+    ] + safety_specs(robot) + environment_specs()
 
 
 def make_plant(backend: str, config: SimulationConfig):
@@ -242,12 +257,12 @@ class PumaSimNode(CosmosNode):
     """The simulated PUMA 560: lockstep or real-time torque-controlled plant."""
 
     def __init__(self):
-        super().__init__('puma_sim', node_specs(), cross_check=check_rates)
+        super().__init__('puma_sim', node_specs, cross_check=check_rates)
         self.sim = make_plant(self.params['backend'], self._sim_config())
         self.sim.reset(np.asarray(self.params['initial_q'], dtype=float))
 
         self.sources = list(self.params['contributions'])
-        self.applied = np.zeros(6)
+        self.applied = np.zeros(len(self.robot.arm_joints))
         self.last_progress = time.monotonic()
         self.last_sent = 0.0
         # Drive-side safety (module docstring): the rule is the Drive's; this node feeds it
@@ -340,7 +355,8 @@ class PumaSimNode(CosmosNode):
             raise ParameterError(f"parameter 'rotor_inertia' = True: backend "
                                  f"{p['backend']!r} has no joint armature; use backend:=mujoco")
         return SimulationConfig(
-            urdf_path=p['urdf_path'], gui=p['gui'], control_period=self.period_ns * 1e-9,
+            robot=self.robot.name, urdf_path=p['urdf_path'], gui=p['gui'],
+            control_period=self.period_ns * 1e-9,
             physics_dt=p['physics_dt'], friction_enabled=p['joint_friction'],
             k_s=p['finger_stiffness'], environment=env, tool_mass=p['tool_mass_kg'],
             tool_cog=tuple(float(c) for c in p['tool_cog_m']),

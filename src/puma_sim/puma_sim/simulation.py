@@ -102,8 +102,9 @@ import tempfile
 from typing import Optional, Tuple
 import xml.etree.ElementTree as ElementTree
 
+from cosmos_description import plant_urdf
 import numpy as np
-from puma_sim.config import (_fail, default_robot, ObjectSpec, SimulationConfig,
+from puma_sim.config import (_fail, config_robot, ObjectSpec, SimulationConfig,
                              Vector)
 from puma_sim.plant import load_cell_damping, PlantState
 import pybullet as p
@@ -189,8 +190,11 @@ class PumaSimulation(PlantState):
                   'inertia (PyBullet has no joint armature); use None or zeros here, or the '
                   'MuJoCo plant (puma_sim.mujoco_plant.MujocoSimulation)')
         self.config = cfg
-        self.robot = default_robot()
-        self.urdf_path = cfg.urdf_path or self.robot.urdf_path
+        self.robot = config_robot(cfg)
+        # the robot's own URDF as PyBullet loads it (package:// meshes resolved)
+        self.urdf_path = (plant_urdf(self.robot) if cfg.urdf_path in ('', self.robot.urdf_path)
+                          else cfg.urdf_path)
+        self.n = len(self.robot.arm_joints)
         self.physics_dt = float(cfg.physics_dt)
         self.control_period = float(cfg.control_period)
         self.substeps = cfg.substeps
@@ -431,7 +435,7 @@ class PumaSimulation(PlantState):
         self._steps = 0
         self._physics_steps = 0
         self._friction_fmax = None
-        self._applied = np.zeros(6)
+        self._applied = np.zeros(self.n)
         self._forces = [0.0] * len(self.movable_idx)
         self._ext_force = None
         self._ext_end = 0
@@ -441,7 +445,7 @@ class PumaSimulation(PlantState):
     # ------------------------------------------------------------------ stepping
     def step(self, tau: Vector) -> np.ndarray:
         """
-        Apply arm torques tau (6,), N m, for one control period; return them saturated.
+        Apply arm torques tau (n,), N m, for one control period; return them saturated.
 
         tau is clipped to +/- torque_limits (the PUMA peak torques) and held constant over
         the `substeps` physics steps. Non-finite or mis-shaped input raises ValueError (the
@@ -449,32 +453,34 @@ class PumaSimulation(PlantState):
         """
         tau = np.asarray(tau, dtype=float)
         # ndarray methods, not np.all / np.clip: their wrappers cost ~10 us per tick here
-        if tau.shape != (6,) or not np.isfinite(tau).all():
-            _fail('tau', tau.tolist(), 'must be 6 finite joint torques (N m)')
+        n = self.n
+        if tau.shape != (n,) or not np.isfinite(tau).all():
+            _fail('tau', tau.tolist(), f'must be {n} finite joint torques (N m)')
         applied = tau.clip(-self.torque_limits, self.torque_limits)
         self._applied = applied
         cid, rid = self.client_id, self.robot_id
         movable, arm, tip = self.movable_idx, self.arm_idx, self.tip_idx
         forces = self._forces
-        forces[:6] = applied.tolist()
+        forces[:n] = applied.tolist()
+        ix, iy, iz = n, n + 1, n + 2      # the load cells follow the arm joints
         k_s = self.k_s
         c_x, c_y, c_z = (float(c) for c in self.c_s)
         friction = self.config.friction_enabled
         v_stick = float(self.config.friction_stick_velocity)
-        zeros6 = [0.0] * 6
+        zeros = [0.0] * n
         get_states, set_motors, step_sim = (p.getJointStates, p.setJointMotorControlArray,
                                             p.stepSimulation)
         torque_mode, velocity_mode = p.TORQUE_CONTROL, p.VELOCITY_CONTROL
         for _ in range(self.substeps):
             states = get_states(rid, movable, physicsClientId=cid)
-            sx, sy, sz = states[6], states[7], states[8]
-            forces[6] = -k_s * sx[0] - c_x * sx[1]
-            forces[7] = -k_s * sy[0] - c_y * sy[1]
-            forces[8] = -k_s * sz[0] - c_z * sz[1]
+            sx, sy, sz = states[ix], states[iy], states[iz]
+            forces[ix] = -k_s * sx[0] - c_x * sx[1]
+            forces[iy] = -k_s * sy[0] - c_y * sy[1]
+            forces[iz] = -k_s * sz[0] - c_z * sz[1]
             set_motors(rid, movable, torque_mode, forces=forces, physicsClientId=cid)
             if friction:
                 fmax = []
-                for i in range(6):
+                for i in range(n):
                     v = states[i][1]
                     if -v_stick <= v <= v_stick:
                         fmax.append(self._breakaway[i])
@@ -483,7 +489,7 @@ class PumaSimulation(PlantState):
                     else:
                         fmax.append(self._coulomb_neg[i] - self._viscous[i] * v)
                 if fmax != self._friction_fmax:       # all stuck: nothing changes
-                    set_motors(rid, arm, velocity_mode, targetVelocities=zeros6, forces=fmax,
+                    set_motors(rid, arm, velocity_mode, targetVelocities=zeros, forces=fmax,
                                physicsClientId=cid)
                     self._friction_fmax = fmax
             if self._ext_force is not None:
@@ -508,8 +514,9 @@ class PumaSimulation(PlantState):
         # One array (position, velocity, applied motor torque per movable joint), then
         # columns: five arrays from lists cost twice as much, every tick.
         table = np.array([(s[0], s[1], s[3]) for s in states]).T
-        self._q, self._qd, self._friction_torque = table[0, :6], table[1, :6], table[2, :6]
-        self._delta, self._delta_dot = table[0, 6:9], table[1, 6:9]
+        n = self.n
+        self._q, self._qd, self._friction_torque = table[0, :n], table[1, :n], table[2, :n]
+        self._delta, self._delta_dot = table[0, n:n + 3], table[1, n:n + 3]
         reading = self.k_s * self._delta + self._bias
         if self.config.load_cell_noise_std > 0.0:
             reading = reading + self._rng.normal(0.0, self.config.load_cell_noise_std, 3)

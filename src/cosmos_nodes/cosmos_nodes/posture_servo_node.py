@@ -1,0 +1,194 @@
+"""
+posture_servo: the redundant arm's third low-level processor (Khatib 1987; Fig. 3 plus one box).
+
+For an arm of n > 6 joints the torque of eq. 17 gets a posture term through the dynamically
+consistent null space (O. Khatib, "A unified approach for motion and force control of robot
+manipulators: the operational space formulation", IEEE J. Robotics and Automation, 1987):
+
+    Gamma = J0^T F + N^T Gamma_0,   N^T = I - J0^T Jbar^T,   Jbar = M^-1 J0^T Lambda0
+
+The dynamics node computes N^T and M(q) with the other configuration-dependent coefficients
+(DynamicCoefficients.null_space_t, mass_matrix); this node computes, at servo rate from the
+current q and qd, the joint-space posture servo
+
+    Gamma_0 = M (-k_p (q - q_posture) - k_v qd + a_limit(q))
+
+(cosmos_control.nullspace: an M-weighted PD, with the joint-limit term a_limit near the
+URDF's position limits) and publishes N^T Gamma_0, which the simulator sums with the two
+servos' contributions (its parameter contributions; the default has this topic for n > 6).
+N^T Gamma_0 gives the end effector no acceleration (J0 M^-1 N^T = 0): the posture moves the
+elbow and leaves the task alone. For n = 6 N^T is zero: the node refuses to start.
+
+Parameters: posture_q (rad, the robot's home pose by default; changeable at run time, within
+the URDF's limits), kp_posture (1/s^2), kv_posture (1/s), k_limit (1/s^2),
+limit_margin_rad (rad): defaults cosmos_control.nullspace.DEFAULT_POSTURE_GAINS, refused
+when zero or negative (damping <= 0 pumps energy into the null-space motion).
+
+Lockstep and safety as the servos (servo_node): tick k is answered with the coefficients due
+for it (lockstep.choose_inputs, the joint state the only other input), a re-sent tick with
+the same answer; bad samples are dropped and counted, max_bad_samples in a row or
+coefficients older than coefficient_timeout_s request the safe hold; the contribution is
+saturated at the peak torques.
+
+Subscribes: /joint_states, /dynamics/coefficients.
+Publishes:  /posture_servo/torque (sensor_msgs/JointState, effort N m, stamped with the tick
+            it answers), /diagnostics.
+"""
+
+from __future__ import annotations
+
+from typing import Optional
+
+from cosmos_control import load_model
+from cosmos_control.nullspace import (DEFAULT_POSTURE_GAINS, joint_position_limits,
+                                      null_space_torque, posture_torque, PostureGains)
+from cosmos_description import Robot
+from cosmos_interfaces.msg import DynamicCoefficients
+from cosmos_nodes.conversions import null_space_from_msg
+from cosmos_nodes.diagnostics import Status
+from cosmos_nodes.lockstep import choose_inputs, decimation, stamp_to_ns, tick_of
+from cosmos_nodes.parameters import (check_rates, finite_list, model_specs, ParameterError,
+                                     ParamSpec)
+from cosmos_nodes.runtime import run_node
+from cosmos_nodes.servo_node import input_safety_specs
+from cosmos_nodes.tick_servo import TickServo
+from cosmos_nodes.topics import CONTROL_QOS
+import numpy as np
+from sensor_msgs.msg import JointState
+
+NAME = 'posture_servo'
+#: parameter -> PostureGains field (cosmos_control.nullspace: the defaults, the rule).
+GAIN_PARAMETERS = {'kp_posture': 'k_p', 'kv_posture': 'k_v', 'k_limit': 'k_limit',
+                   'limit_margin_rad': 'limit_margin_rad'}
+GAIN_DESCRIPTIONS = {
+    'kp_posture': 'k_p of the posture servo, 1/s^2 (> 0).',
+    'kv_posture': 'k_v of the posture servo, 1/s (> 0; critically damped at 2 sqrt(k_p)).',
+    'k_limit': 'Joint-limit avoidance gain, 1/s^2 (>= 0; 0: none).',
+    'limit_margin_rad': 'The joint-limit term acts this close to a limit, rad (> 0).',
+}
+#: The servos' input checks that concern this node's inputs (no wrench here).
+INPUT_PARAMETERS = ('max_bad_samples', 'coefficient_timeout_s', 'missing_input_resends')
+
+
+def posture_gains(values) -> PostureGains:
+    """Return the PostureGains of the parameters; ParameterError names the bad one."""
+    try:
+        return PostureGains(**{field: values[name] for name, field in GAIN_PARAMETERS.items()})
+    except (TypeError, ValueError) as err:
+        raise ParameterError(f'posture gains (parameters {", ".join(GAIN_PARAMETERS)}): '
+                             f'{err}') from None
+
+
+def posture_problem(value, lower: np.ndarray, upper: np.ndarray) -> Optional[str]:
+    """Return why ``value`` is not a posture within the joint limits (None: it is)."""
+    problem = finite_list(lower.shape[0])(value)
+    if problem is not None:
+        return problem
+    q = np.asarray(value, dtype=float)
+    outside = np.flatnonzero((q < lower) | (q > upper))
+    if outside.size:
+        i = int(outside[0])
+        return (f'joint {i} at {q[i]:.6g} rad is outside its limits [{lower[i]:.6g}, '
+                f"{upper[i]:.6g}] rad (the URDF's)")
+    return None
+
+
+def specs_of(robot: Robot) -> list:
+    """Return the posture servo's parameters for ``robot`` (defaults: its home pose)."""
+    lower, upper = joint_position_limits(load_model(robot.urdf_path, robot.load_cell_joints))
+    gains = [ParamSpec(name, float(getattr(DEFAULT_POSTURE_GAINS, field)),
+                       GAIN_DESCRIPTIONS[name]) for name, field in GAIN_PARAMETERS.items()]
+    return model_specs(robot) + [
+        ParamSpec('posture_q', robot.home_q.tolist(), 'The posture Gamma_0 servos to, rad, '
+                  "one per arm joint, within the URDF's limits (default: the home pose).",
+                  lambda value: posture_problem(value, lower, upper)),
+    ] + gains + [s for s in input_safety_specs() if s.name in INPUT_PARAMETERS]
+
+
+class PostureServoNode(TickServo):
+    """The null-space posture servo of a redundant arm (module docstring)."""
+
+    def __init__(self, **node_options):
+        super().__init__(NAME, specs_of, on_change=self._on_params,
+                         cross_check=self._cross_check, **node_options)
+        model = self.load_model(self.params['urdf_path'])
+        self.n = model.nv
+        if self.n <= 6:
+            raise ParameterError(
+                f"parameter 'robot' = {self.robot.name!r}: {self.n} joints, no null space "
+                '(N^T = 0): the posture servo is for arms of more than 6 joints')
+        self.lower, self.upper = joint_position_limits(model)
+        self.start_servo(model, f'/{NAME}/torque')     # coeff_history: tick -> (N^T, M)
+        self._on_params({})
+        self.joint_msg = None
+        self.monitors = {k: self.monitor_of(k) for k in ('/joint_states',
+                                                         '/dynamics/coefficients')}
+        for topic in self.monitors:
+            self.declare_input(topic)
+        self.create_subscription(JointState, '/joint_states', self.guard(self.on_joint_state),
+                                 CONTROL_QOS, raw=True)
+        self.create_subscription(DynamicCoefficients, '/dynamics/coefficients',
+                                 self.guard(self.on_coefficients), CONTROL_QOS, raw=True)
+        self.watch_safety()
+        self.status.report(Status.OK, 'waiting for coefficients')
+
+    def _cross_check(self, values) -> None:
+        check_rates(values)
+        posture_gains(values)
+
+    def _on_params(self, changed) -> None:
+        self.decimation = decimation(self.params)
+        self.gains = posture_gains(self.params)
+        self.q_posture = np.asarray(self.params['posture_q'], dtype=float)
+
+    def on_shutdown(self) -> None:
+        self.holds.request('shutting down')
+
+    # ------------------------------------------------------------------ inputs
+    def on_coefficients(self, msg) -> None:
+        """Take N^T and M of a DynamicCoefficients (serialized bytes or a message)."""
+        if self.take_coefficients(msg, self.decode_coefficients) is not None:
+            self.try_answer()
+
+    def decode_coefficients(self, msg):
+        """Return (N^T, M) of the message; ValueError names the field."""
+        if int(msg.n) != self.n:
+            raise ValueError(f'coefficients.n = {int(msg.n)}: expected {self.n} (the joints '
+                             'of this robot)')
+        return null_space_from_msg(msg, self.n)
+
+    # ------------------------------------------------------------------ servo
+    def try_answer(self, trigger: bool = False) -> None:
+        """Answer the pending joint state once its coefficients are there (choose_inputs)."""
+        if self.joint_msg is None or not self.coeff_history:
+            return
+        tick = tick_of(self.joint_msg.header.stamp, self.period_ns)
+        if self.answered(tick, trigger):
+            return
+        resends = self.ticks.resends if self.ticks.seen == tick else 0
+        # the joint state is the tick's only other input: it is there (wrench_tick = tick)
+        coeff_tick = choose_inputs(tick, tick, self.coeff_history, self.decimation,
+                                   self.params['lockstep'], resends,
+                                   self.params['missing_input_resends'])
+        if coeff_tick is None or not self.coefficients_fresh(tick, coeff_tick):
+            return
+        self.answer(tick, self.compute(tick, *self.coeff_history[coeff_tick]))
+
+    def compute(self, tick: int, N_T: np.ndarray, M: np.ndarray) -> bytes:
+        """Return N^T Gamma_0 for ``tick`` (serialized JointState, effort N m)."""
+        js = self.joint_msg
+        q = np.asarray(js.position, dtype=float)      # checked on arrival
+        qd = np.asarray(js.velocity, dtype=float)
+        Gamma_0 = posture_torque(q, qd, self.q_posture, M, self.gains, self.lower, self.upper)
+        tau = self.saturate(tick, null_space_torque(N_T, Gamma_0))
+        if not self.saturated and self.status.message != 'posture':
+            self.status.report(Status.OK, 'posture', tick=tick)
+        return self.writer.write(stamp_to_ns(js.header.stamp), effort=tau.tolist())
+
+
+def main(args=None):
+    run_node(PostureServoNode, args)
+
+
+if __name__ == '__main__':
+    main()
