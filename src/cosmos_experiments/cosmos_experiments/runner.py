@@ -132,6 +132,21 @@ class SafeHold(RuntimeError):
     """The simulator latched the safe hold during a session (docs/safety.md)."""
 
 
+def update_period_ns(params_files: Sequence[str], overrides: Dict[str, Dict[str, Any]],
+                     robot: str) -> int:
+    """
+    Return the dynamics node's update period (ns) in a graph of these files and overrides.
+
+    The shared rates (servo_rate_hz, dynamics_rate_hz) as config/cosmos.yaml, then the
+    files, then the overrides' '/**' section set them (cosmos_nodes.lockstep).
+    """
+    from cosmos_bringup.graph import default_params_file, simulator_parameters
+    from cosmos_nodes.lockstep import decimation, period_ns
+    values = simulator_parameters([default_params_file(), *params_files], robot=robot)
+    values.update(overrides.get('/**', {}))
+    return period_ns(values) * decimation(values)
+
+
 class Session:
     """One graph run: processes, Observer, TopicRecorder; always stopped on exit."""
 
@@ -159,7 +174,10 @@ class Session:
         self._paced_stamp = None
         self._pace_held: Optional[Callable[[], bool]] = None   # while true: no pace answer
         self._acted_t = None              # sim time of the last tick run_until acted on
-        self._update_period_ns: Optional[int] = None   # the dynamics node's, learnt
+        # the dynamics node's update period, from the rates this graph is started with: known
+        # before the first message (learnt from the first updates, whether tick d counted as
+        # complete would depend on whether its coefficients had arrived yet)
+        self._update_period_ns = update_period_ns(self.params_files, overrides, ctx.robot)
         if pace:
             sim = overrides.setdefault('puma_sim', {})
             from cosmos_description import load_robot
@@ -189,9 +207,9 @@ class Session:
                 'overrides': json.dumps(_plain(self.overrides)),
                 'params_files': json.dumps([os.path.basename(f) for f in self.params_files]),
                 'started_wall_ns': time.time_ns()})
-            # paced: until two updates, which give the dynamics node's update period
+            # paced: from the dynamics node's second update on (a tick the run fixes)
             self.run_until(lambda: bool(self.obs.joint_states and self.obs.coefficients) and (
-                not self.pace or self._update_period_ns is not None),
+                not self.pace or self._second_update()),
                 'first joint state and coefficients')
         except BaseException:
             self._stop()
@@ -274,6 +292,13 @@ class Session:
             self.recorder.discover(min_interval_s=1.0)
             self.ctx.tick()
 
+    def _second_update(self) -> bool:
+        """Return True once the newest tick is at or after the dynamics node's second update."""
+        from cosmos_nodes.lockstep import stamp_to_ns
+        joint_states = self.obs.joint_states
+        return bool(joint_states) and (stamp_to_ns(joint_states[-1].header.stamp)
+                                       >= self._update_period_ns)
+
     def _tick_complete(self) -> bool:
         """
         Return True when every message of the newest tick k is in (paced, run_until).
@@ -291,11 +316,7 @@ class Session:
         for stream in (obs.contact, obs.wrench):
             if stream and stamp_to_ns(stream[-1].header.stamp) != ns:
                 return False
-        if self._update_period_ns is None and obs.coefficients:
-            stamps = sorted({stamp_to_ns(c.header.stamp) for c in obs.coefficients})
-            if len(stamps) >= 2:
-                self._update_period_ns = stamps[1] - stamps[0]
-        if self._update_period_ns and ns % self._update_period_ns == 0:
+        if ns % self._update_period_ns == 0:
             return bool(obs.coefficients) and stamp_to_ns(obs.coefficients[-1].header.stamp) == ns
         return True
 
