@@ -87,8 +87,11 @@ def test_bad_posture_gains_are_refused_and_the_servo_goes_on(panda):
     outside[3] = 0.5                          # panda_joint4's upper limit is -0.0698 rad
     [(ok, reason)] = set_parameters(obs, graph, 'posture_servo', posture_q=outside.tolist())
     assert not ok and 'joint 3' in reason and 'outside its limits' in reason, reason
+    refused_ns = stamp_to_ns(obs.joint_states[-1].header.stamp)
     obs.run_for(0.2, graph)
     graph.check_alive()
-    # still answering: the newest torque answers one of the two newest ticks (lockstep)
-    stamps = [stamp_to_ns(m.header.stamp) for m in obs.joint_states[-2:]]
-    assert stamp_to_ns(obs.torques['/posture_servo/torque'][-1].header.stamp) >= stamps[0]
+    # still answering: torques of the ticks after the refusals come (in lockstep the graph
+    # would not have moved on without them; each topic reaches the observer on its own)
+    torques = obs.torques['/posture_servo/torque']
+    obs.spin_until(lambda: stamp_to_ns(torques[-1].header.stamp) >= refused_ns + 10**8, 10.0,
+                   'posture torques after the refusals', graph)
