@@ -33,11 +33,12 @@ _RUNNING: List[CosmosGraph] = []
 
 
 def start_graph(log_dir: str, overrides=None, order=None, wait: bool = True, name='observer',
-                remaps=None, params_files=(), compose=(), robot=None):
+                remaps=None, params_files=(), compose=(), robot=None, commander=False):
     """
     Start a graph and an Observer; the caller stops both (see the fixtures).
 
     robot: cosmos_description's robot of every node (None: the default, the PUMA).
+    commander: the task commander too, as scripts/bringup starts it.
 
     Two graphs on one ROS domain would hear each other's topics: refuse a second one.
     """
@@ -47,7 +48,7 @@ def start_graph(log_dir: str, overrides=None, order=None, wait: bool = True, nam
                                            name=f'graph_test_{name}',
                                            urdf=URDF if robot is None else None,
                                            remaps=remaps, params_files=params_files,
-                                           compose=compose, robot=robot)
+                                           compose=compose, robot=robot, commander=commander)
     _RUNNING.append(graph)
     return graph, observer
 
@@ -120,3 +121,28 @@ def incline_start():
 def pytest_collection_modifyitems(config, items):
     """Run the lint tests first (cosmos_nodes.runtime.lint_tests_first says why)."""
     lint_tests_first(items)
+
+
+TASK_SPEC = os.path.join(REPO, 'scripts', 'task_spec')
+
+
+def run_task_spec(graph, obs, *args: str, expect: int = 0, wall_s: float = 120.0) -> str:
+    """
+    Run scripts/task_spec (a process of its own) while the Observer records; return its output.
+
+    Asserts its exit status is ``expect`` and that it ends within ``wall_s`` of wall time.
+    """
+    import subprocess
+    import time
+    proc = subprocess.Popen([TASK_SPEC, *args, '--timeout', '60'], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    deadline = time.monotonic() + wall_s
+    while proc.poll() is None:
+        assert time.monotonic() < deadline, f'task_spec {args} did not end'
+        graph.check_alive()
+        obs.executor.spin_once(timeout_sec=0.01)
+        for _ in range(50):
+            obs.executor.spin_once(timeout_sec=0.0)
+    out = proc.stdout.read()
+    assert proc.returncode == expect, (args, proc.returncode, out)
+    return out

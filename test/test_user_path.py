@@ -30,11 +30,9 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import subprocess
-import time
 from typing import Optional, Tuple
 
-from conftest import REPO, start_graph
+from conftest import REPO, run_task_spec, start_graph
 from cosmos_commander.coefficients import gains_in_force, lambda0_inverse, latest_at
 from cosmos_commander.metrics import bounces, step_metrics
 from cosmos_control import coupled_force_error
@@ -43,7 +41,6 @@ from cosmos_nodes.lockstep import stamp_to_ns
 import numpy as np
 import pytest
 
-TASK_SPEC = os.path.join(REPO, 'scripts', 'task_spec')
 CONFIG = os.path.join(REPO, 'config', 'cosmos.yaml')
 MUJOCO = os.path.join(REPO, 'config', 'cosmos_mujoco.yaml')
 DOWN = np.array([0.0, 0.0, -1.0])
@@ -52,19 +49,8 @@ CONTACT_LOST_N = 0.01            # a thousandth of the 10 N command
 
 
 def task_spec(graph, obs, *args: str, expect: int = 0) -> str:
-    """Run scripts/task_spec while the Observer records; return its output."""
-    proc = subprocess.Popen([TASK_SPEC, *args, '--timeout', '60'], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
-    deadline = time.monotonic() + 120.0
-    while proc.poll() is None:
-        assert time.monotonic() < deadline, f'task_spec {args} did not end'
-        graph.check_alive()
-        obs.executor.spin_once(timeout_sec=0.01)
-        for _ in range(50):
-            obs.executor.spin_once(timeout_sec=0.0)
-    out = proc.stdout.read()
-    assert proc.returncode == expect, (args, proc.returncode, out)
-    return out
+    """Run scripts/task_spec while the Observer records (conftest.run_task_spec)."""
+    return run_task_spec(graph, obs, *args, expect=expect)
 
 
 def contact_series(obs, t0: float, t1: float = np.inf):

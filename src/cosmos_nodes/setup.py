@@ -24,6 +24,7 @@ setup(
             'orientation_servo = cosmos_nodes.servo_node:main_orientation',
             'force_sensor = cosmos_nodes.force_sensor_node:main',
             'posture_servo = cosmos_nodes.posture_servo_node:main',
+            'task_commander = cosmos_nodes.commander_node:main',
         ],
     },
 )

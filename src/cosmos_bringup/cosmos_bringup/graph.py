@@ -32,12 +32,19 @@ NODES = (
 )
 #: The redundant arm's third low-level processor (cosmos_nodes.posture_servo_node).
 POSTURE_NODE = ('cosmos_nodes', 'posture_servo', '/posture_servo/torque')
+#: The user-level program: standard messages to task specifications (commander_node).
+COMMANDER_NODE = ('cosmos_nodes', 'task_commander', '/task_commander/status')
 
 
-def graph_nodes(robot: str) -> Tuple[Tuple[str, str, str], ...]:
-    """Return the nodes of ``robot``'s graph: NODES, and POSTURE_NODE for n > 6."""
+def graph_nodes(robot: str, commander: bool = False) -> Tuple[Tuple[str, str, str], ...]:
+    """
+    Return the nodes of ``robot``'s graph: NODES, POSTURE_NODE for n > 6.
+
+    ``commander``: and the task commander (COMMANDER_NODE), which bringup starts.
+    """
     from cosmos_description import load_robot
-    return NODES + ((POSTURE_NODE,) if len(load_robot(robot).arm_joints) > 6 else ())
+    return (NODES + ((POSTURE_NODE,) if len(load_robot(robot).arm_joints) > 6 else ())
+            + ((COMMANDER_NODE,) if commander else ()))
 
 
 #: --compose of scripts/bringup and scripts/demo.
@@ -178,7 +185,7 @@ class CosmosGraph:
     robot: the robot of every node, given as a user gives it (`-p robot:=<robot>` after the
     params files); None: the params files' (or the default robot), nothing added.
     ``nodes``: the graph's nodes (graph_nodes: the posture servo too for more than 6
-    joints).
+    joints). commander: the task commander too (bringup's default).
     """
 
     params_files: Sequence[str] = ()
@@ -192,6 +199,7 @@ class CosmosGraph:
     extra_arguments: Dict[str, List[str]] = field(default_factory=dict)
     compose: Sequence[Sequence[str]] = ()
     robot: Optional[str] = None
+    commander: bool = False
 
     def __post_init__(self):
         if not self.params_files:
@@ -200,7 +208,7 @@ class CosmosGraph:
         if self.robot is None:
             self.robot = str((self.overrides.get('/**') or {}).get(
                 'robot', simulator_parameters(self.params_files)['robot']))
-        self.nodes = graph_nodes(self.robot)
+        self.nodes = graph_nodes(self.robot, self.commander)
         self.compose = compose_groups(self.compose, self.nodes)
         if self.log_dir is None:
             self.log_dir = tempfile.mkdtemp(prefix='cosmos_graph_')
@@ -435,7 +443,7 @@ class CosmosGraph:
 def start_observed_graph(log_dir: str, overrides=None, order=None, wait: bool = True,
                          name: str = 'cosmos_observer', urdf: Optional[str] = None,
                          remaps=None, params_files=(), compose=(),
-                         robot: Optional[str] = None):
+                         robot: Optional[str] = None, commander: bool = False):
     """
     Start the graph and an Observer; wait until every node publishes and coefficients flow.
 
@@ -445,13 +453,15 @@ def start_observed_graph(log_dir: str, overrides=None, order=None, wait: bool = 
     `wait` can see it publish (start with wait=False, add the relay, then wait).
     params_files: more params files after config/cosmos.yaml (e.g. config/cosmos_1khz.yaml).
     compose: CosmosGraph.compose (default: one process per node). robot: CosmosGraph.robot.
+    commander: CosmosGraph.commander (the task commander too).
     The Observer's model has the rotor inertias when the simulator has them (its parameter
     rotor_inertia from these files and overrides; every node carries the same).
     """
     from cosmos_commander.observer import Observer
     graph = CosmosGraph(params_files=[default_params_file(), *params_files],
                         overrides=overrides or {}, order=order, log_dir=log_dir,
-                        remaps=remaps or {}, compose=compose, robot=robot)
+                        remaps=remaps or {}, compose=compose, robot=robot,
+                        commander=commander)
     observer = None
     try:
         graph.start()
@@ -498,6 +508,9 @@ def main(argv=None) -> int:
                         help='seconds to wait for every node to publish (default 60)')
     parser.add_argument('--compose', action='append', default=[], metavar='GROUP',
                         help=COMPOSE_HELP)
+    parser.add_argument('--no-commander', action='store_true',
+                        help='without the task commander (the user-level program that '
+                        'scripts/task_spec pose, wrench and path drive)')
     args = parser.parse_args(argv)
     for path in args.params_file:
         if not os.path.isfile(path):
@@ -513,7 +526,8 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     try:
         graph = CosmosGraph(params_files=args.params_file or (), log_dir=args.log_dir,
-                            compose=args.compose, robot=args.robot)
+                            compose=args.compose, robot=args.robot,
+                            commander=not args.no_commander)
     except ValueError as err:
         parser.error(str(err))
     # Without rclpy's signal handlers: theirs chain to the Python one through pybind11,

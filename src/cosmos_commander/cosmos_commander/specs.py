@@ -76,7 +76,10 @@ def with_gains(spec: TaskSpec, gains) -> TaskSpec:
 # --------------------------------------------------------------- publishing and the decision
 def find_decision(statuses: Iterable, stamp_ns: int):
     """
-    Return the dynamics node's decision on the specification stamped stamp_ns, or None.
+    Return the decision on the message stamped stamp_ns, or None.
+
+    The dynamics node's on a specification, or the task commander's on a command
+    (/task_commander/command_status: the same values).
 
     statuses: the /dynamics/task_status messages received (diagnostic_msgs/DiagnosticStatus;
     level OK = accepted, values 'revision' and 'stamp'). Found by stamp: a restarted

@@ -7,6 +7,9 @@ task_spec: publish a task specification (cosmos_interfaces/TaskSpec) from the co
     task_spec mode impact_transition|contact|free_motion [--approach-speed 0.05]
     task_spec show
     task_spec reset | tare | status
+    task_spec pose --position X Y Z [--rpy R P Y] [--frame F]          (the task commander)
+    task_spec wrench --newtons 5 [--direction 0 0 -1] [--torque MX MY MZ] [--frame F]
+    task_spec path --file path.yaml [--newtons 5 [--direction 0 0 -1]] [--wait]
 
 Frames: R0 (base_link), metres, radians, newtons, seconds. Every field of the specification
 is set on purpose: what an option does not give is zero (velocity, acceleration, wrench) or
@@ -25,6 +28,15 @@ second and prints the safety state and its reason, the task in force, the sensed
 desired force along each force direction, the tip's position error and each stream's rate
 and the age of its last message (cosmos_commander.graph_status).
 
+'pose', 'wrench' and 'path' go to the task commander (cosmos_nodes.commander_node, which
+bringup starts): a target pose reached in free motion on a straight line, a contact wrench
+(force control along the force, approached at the commander's approach_speed_mps), a path
+followed within the speed and acceleration limits keeping the wrench in force. 'path
+--newtons N' applies N along --direction first (waits for contact), then follows the path;
+--wait waits for the end of the motion and prints its tracking and force errors. Path files:
+cosmos_commander.commander_client.load_path_file. The commander checks every message
+(frames, finite values, reach, limits) and answers with its decision.
+
 Exit status: 0 accepted by the dynamics node (its decision on /dynamics/task_status is
 printed), or the service's success; 2 refused here, rejected by the node or refused by the
 service (the reason is printed); 1 no graph or no decision within --timeout.
@@ -34,6 +46,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 from typing import Dict, List, Optional, Sequence
@@ -154,6 +167,28 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument('--environment-stiffness', type=float, default=None,
                        help='design the force gains for a surface of this stiffness k_e, N/m '
                        "(default: the dynamics node's environment_stiffness)")
+    pose = sub.add_parser('pose', help='task commander: move to a pose (free motion)')
+    pose.add_argument('--position', nargs=3, type=float, required=True,
+                      metavar=('X', 'Y', 'Z'), help='contact-point position, m (--frame)')
+    pose.add_argument('--rpy', nargs=3, type=float, default=None, metavar=('R', 'P', 'Y'),
+                      help='orientation as roll, pitch, yaw, rad (default: the current tip '
+                      'orientation; needed with --frame)')
+    wrench = sub.add_parser('wrench', help='task commander: apply a contact wrench')
+    wrench.add_argument('--torque', nargs=3, type=float, default=[0.0, 0.0, 0.0],
+                        metavar=('MX', 'MY', 'MZ'), help='moment the finger applies, N m')
+    path = sub.add_parser('path', help='task commander: follow a path keeping the wrench')
+    path.add_argument('--file', required=True, help='YAML path file (frame_id, poses)')
+    path.add_argument('--wait', action='store_true',
+                      help='wait for the end of the motion and print its errors')
+    for p in (wrench, path):
+        p.add_argument('--newtons', type=float, default=None if p is path else None,
+                       required=p is wrench, help='force the finger applies, N (path: '
+                       'applied first, until contact)')
+        p.add_argument('--direction', nargs=3, type=float, default=[0.0, 0.0, -1.0],
+                       metavar=('DX', 'DY', 'DZ'), help='its direction (default 0 0 -1)')
+    for p in (pose, wrench):
+        p.add_argument('--frame', default='base_link',
+                       help="frame of the values: base_link or a frame of the robot's model")
     show = sub.add_parser('show', help='print the specification and the gains in force')
     reset = sub.add_parser('reset', help='leave the safe hold (/safety/reset)')
     tare = sub.add_parser('tare', help='zero the force sensor (/force_sensor/tare)')
@@ -161,7 +196,7 @@ def build_parser() -> argparse.ArgumentParser:
                             'to for --listen seconds')
     status.add_argument('--listen', type=float, default=1.0,
                         help='seconds to listen to the graph (default 1)')
-    for p in (move, force, mode, show, reset, tare, status):
+    for p in (move, force, mode, show, reset, tare, status, pose, wrench, path):
         p.add_argument('--timeout', type=float, default=10.0,
                        help='seconds to wait for the graph (default 10)')
     return parser
@@ -176,6 +211,8 @@ def check_options(args) -> None:
         values = getattr(args, option, None)
         if values is not None:
             _finite(f'--{option.replace("_", "-")}', values)
+    if args.command in COMMANDER_COMMANDS:
+        return check_commander_options(args)
     if args.command in ('show', 'reset', 'tare', 'status'):
         return
     gains = parse_gains(args.gains)
@@ -209,6 +246,93 @@ def check_options(args) -> None:
             raise OptionError(f'--velocity {args.velocity}: has {along:g} m/s along '
                               '--direction (limit 0); the speed towards the surface is '
                               '--approach-speed')
+
+
+#: The commands the task commander carries out (cosmos_commander.commander_client).
+COMMANDER_COMMANDS = ('pose', 'wrench', 'path')
+
+
+def check_commander_options(args) -> None:
+    """Raise OptionError for a commander command's value outside its limits."""
+    if args.command == 'pose' and args.frame != 'base_link' and args.rpy is None:
+        raise OptionError(f'--frame {args.frame}: give --rpy too (the default orientation is '
+                          'that of the tip in base_link)')
+    if args.command in ('wrench', 'path'):
+        _finite('--direction', args.direction)
+        if np.linalg.norm(args.direction) < 1e-9:
+            raise OptionError(f'--direction {args.direction}: must not be zero')
+        if args.newtons is not None and not (math.isfinite(args.newtons)
+                                             and args.newtons >= 0.0):
+            raise OptionError(f'--newtons {args.newtons}: must be a finite number >= 0')
+    if args.command == 'wrench':
+        _finite('--torque', args.torque)
+    if args.command == 'path' and not os.path.isfile(args.file):
+        raise OptionError(f'--file {args.file}: no such file')
+
+
+def run_commander(node, args) -> int:
+    """Carry out pose, wrench or path with the task commander; the exit status (main)."""
+    from cosmos_commander.commander_client import CommanderClient, load_path_file
+    import rclpy
+    client = CommanderClient(node, lambda s: rclpy.spin_once(node, timeout_sec=s))
+    if args.command == 'path':
+        coeffs, _ = in_force(node, args.timeout)
+        positions, rotations, times, frame = load_path_file(args.file, tip_rotation(coeffs))
+    if args.command == 'pose':
+        rpy = args.rpy
+        rotation = _rotation(rpy, tip_rotation(in_force(node, args.timeout)[0]))
+        answers = [('pose', lambda: client.pose(args.position, rotation, args.frame,
+                                                args.timeout))]
+    else:
+        direction = np.asarray(args.direction, dtype=float)
+        force = (args.newtons or 0.0) * direction / np.linalg.norm(direction)
+        answers = []
+        if args.newtons is not None:
+            torque = getattr(args, 'torque', (0.0, 0.0, 0.0))
+            answers.append(('wrench', lambda: client.wrench(
+                force, torque, getattr(args, 'frame', 'base_link'), args.timeout)))
+        if args.command == 'path':
+            answers.append(('path', lambda: client.path(positions, rotations, times, frame,
+                                                        args.timeout)))
+    for i, (name, call) in enumerate(answers):
+        if i > 0:
+            # the path waits for the wrench's approach to end (one command at a time)
+            ended = client.wait_idle(APPROACH_WAIT_S)
+            if ended is None or not ended.get('last_result', '').endswith('done'):
+                why = 'no answer' if ended is None else ended.get('last_result')
+                print(f'task_spec: the wrench did not end in contact ({why}); the path is '
+                      'not sent', file=sys.stderr)
+                return 2 if ended is not None else 1
+        answer = call()
+        if answer is None:
+            print(f'task_spec: no decision from /task_commander within {args.timeout} s: is '
+                  'the task commander up? (scripts/bringup starts it; or ros2 run '
+                  'cosmos_nodes task_commander)', file=sys.stderr)
+            return 1
+        accepted, message = answer
+        print(f'task_spec: {name}: {message}', file=sys.stderr if not accepted else sys.stdout)
+        if not accepted:
+            return 2
+    if getattr(args, 'wait', False):
+        ended = client.wait_idle(3600.0)
+        print('task_spec: ' + ', '.join(f'{k} {v}' for k, v in ended.items()
+                                        if k in ENDED_KEYS))
+    return 0
+
+
+#: The end-of-motion status values 'path --wait' prints.
+ENDED_KEYS = ('last_result', 'start_time_s', 'length_m', 'duration_s', 'tracking_rms_m',
+              'tracking_max_m', 'force_rms_n')
+#: Wall time 'path --newtons' waits for the approach to end, s.
+APPROACH_WAIT_S = 120.0
+
+
+def tip_rotation(coeffs) -> np.ndarray:
+    """Return the tip's rotation (3, 3, R0) of a DynamicCoefficients."""
+    import pinocchio as pin
+    from cosmos_nodes.conversions import quaternion_xyzw
+    x, y, z, w = quaternion_xyzw(coeffs.tip_pose.orientation)
+    return pin.Quaternion(w, x, y, z).toRotationMatrix()
 
 
 def _rotation(rpy, default: np.ndarray) -> np.ndarray:
@@ -436,6 +560,8 @@ def main(argv: Optional[List[str]] = None) -> int:
                     rclpy.spin_once(node, timeout_sec=0.05)
             print('\n'.join(describe_status(collect(node, args.listen, spin))))
             return 0
+        if args.command in COMMANDER_COMMANDS:
+            return run_commander(node, args)
         coeffs, spec_in_force = in_force(node, args.timeout)
         if args.command == 'show':
             print(describe(coeffs, spec_in_force))

@@ -122,6 +122,15 @@ def test_gains_and_the_design_of_the_task():
                                                                       '--gains']),
     (['mode', 'contact', '--rise-time', '-0.02'], ['--rise-time', '-0.02', '> 0']),
     (['show', '--timeout', '0'], ['--timeout', '0.0', '> 0']),
+    # the task commander's commands
+    (['pose', '--position', '0.5', 'inf', '0.3'], ['--position', 'inf', 'finite']),
+    (['pose', '--position', '0.5', '0', '0.3', '--frame', 'link6'], ['--frame link6',
+                                                                     '--rpy']),
+    (['wrench', '--newtons', '-5'], ['--newtons', '-5.0', '>= 0']),
+    (['wrench', '--newtons', '5', '--direction', '0', '0', '0'], ['--direction', 'zero']),
+    (['wrench', '--newtons', '5', '--torque', '0', 'nan', '0'], ['--torque', 'nan']),
+    (['path', '--file', '/nonexistent/path.yaml'], ['--file', 'no such file']),
+    (['path', '--file', __file__, '--newtons', 'nan'], ['--newtons', 'nan']),
 ])
 def test_bad_options_are_refused_naming_option_value_and_limit(argv, names, capsys):
     with pytest.raises(OptionError) as err:
@@ -156,3 +165,41 @@ def test_show_prints_the_task_and_the_designed_gains():
     assert 'k_vf 198 1/s' in text and 'm_eff 6.2 kg' in text, text
     msg.force_gains = msg.FORCE_GAINS_FIXED
     assert 'force gains fixed' in describe(msg, approach())
+
+
+@pytest.mark.parametrize('text, names', [
+    ('poses: []\n', ['non-empty list', 'poses']),
+    ('poses:\n  - [0.5, 0.1]\n', ['poses[0].position', '3 finite numbers']),
+    ('poses:\n  - {position: [0.5, 0.1, 0.2], speed: 3}\n', ['poses[0]', 'speed']),
+    ('poses:\n  - {position: [0.5, 0.1, 0.2], rpy: [0, .inf, 0]}\n', ['poses[0].rpy']),
+    ('poses:\n  - {position: [0.5, 0.1, 0.2], t: 0}\n  - [0.6, 0.1, 0.2]\n',
+     ['t is given on 1 of 2']),
+])
+def test_bad_path_files_are_refused_naming_the_entry(tmp_path, text, names):
+    from cosmos_commander.commander_client import load_path_file
+    path = tmp_path / 'path.yaml'
+    path.write_text(text)
+    with pytest.raises(ValueError) as err:
+        load_path_file(str(path), R_DOWN)
+    assert str(path) in str(err.value)
+    assert all(n in str(err.value) for n in names), str(err.value)
+
+
+def test_a_path_file_and_its_message():
+    import tempfile
+    from cosmos_commander.commander_client import load_path_file, path_msg
+    from cosmos_nodes.lockstep import stamp_to_ns
+    with tempfile.NamedTemporaryFile('w', suffix='.yaml') as f:
+        f.write('frame_id: link1\nposes:\n  - {position: [0.5, 0.1, 0.2], t: 0.5}\n'
+                '  - {position: [0.6, 0.1, 0.2], rpy: [3.14159265, 0, 0], t: 2.0}\n')
+        f.flush()
+        positions, rotations, times, frame = load_path_file(f.name, R_DOWN)
+    assert frame == 'link1' and times == [0.5, 2.0]
+    assert np.allclose(rotations[0], R_DOWN) and np.allclose(rotations[1], R_DOWN, atol=1e-8)
+    msg = path_msg(positions, rotations, times, frame)
+    assert [p.header.frame_id for p in msg.poses] == ['link1', 'link1']
+    stamps = [stamp_to_ns(p.header.stamp) * 1e-9 for p in msg.poses]
+    # no stamp is 0 (0 means untimed); the spacing is the file's
+    assert stamps[0] > 0.0 and math.isclose(stamps[1] - stamps[0], 1.5, abs_tol=1e-9)
+    untimed = path_msg(positions, rotations)
+    assert all(stamp_to_ns(p.header.stamp) == 0 for p in untimed.poses)

@@ -18,12 +18,14 @@ Pure numpy + Pinocchio (no ROS). Modules follow the paper:
 - ``integral``: integral action on the motion and force errors in contact (IntegralAction).
 - ``oscillation``: the sustained-oscillation monitor of the force error (OscillationMonitor).
 - ``trajectory``: the desired pose moving with a specification's constant twist.
+- ``path``: a reference motion through waypoints within speed and acceleration limits
+  (corner blends, time scaling), sampled by the task commander.
 - ``kinematics``: inverse kinematics of the operational frame within the joint limits.
 - ``nullspace``: the dynamically consistent inverse and null-space projector of a redundant
   arm and the joint-space posture servo with joint-limit avoidance (Khatib 1987).
 - ``servo_analysis``: the eq. 9 servo's peak speed on a step and its stability when sampled.
 - ``task_validation``: whole-specification checks of a task (fields, limits, reachability
-  and the eq. 9 servo's peak speed), DecodedTask.
+  and the eq. 9 servo's peak speed), DecodedTask; continues_task (a streamed reference).
 - ``safety``: the safe hold, drive-side torque and torque-rate limits, input monitors.
 
 Robot facts (URDF, load-cell joints, contact frame, home pose) are not here: they come from
@@ -135,6 +137,7 @@ from .task_specification import (
     validate_rotation,
 )
 from .task_validation import (
+    continues_task,
     DecodedTask,
     FIELD_PATHS,
     GAIN_FIELDS,
@@ -150,7 +153,8 @@ __all__ = [
     'active_force_command', 'applied_wrench_bound', 'b_tilde', 'b_tilde_from_coefficients',
     'BiasEstimator', 'block_gains', 'BLOCK_ROWS', 'block_torque', 'BlockGains',
     'check_sampled_gains', 'closed_loop_parameters', 'CoefficientBounds', 'Coefficients',
-    'commanded_force', 'commanded_torque', 'coupled_force_error', 'damping_command',
+    'commanded_force', 'commanded_torque', 'continues_task', 'coupled_force_error',
+    'damping_command',
     'DecodedTask', 'default_block_gains', 'DEFAULT_FORCE_DESIGN', 'DEFAULT_GAINS',
     'DEFAULT_SIGMA_MIN', 'design_force_gains', 'design_omega_n', 'E_xr_quaternion',
     'effective_mass', 'EndEffectorState', 'FIELD_PATHS', 'fixed_gains',

@@ -435,7 +435,29 @@ def validate_task(fields: Mapping, limits: Optional[TaskLimits] = None,
     return task
 
 
+def continues_task(previous: Optional[DecodedTask], task: DecodedTask) -> bool:
+    """
+    Return True when ``task`` changes only the motion reference of ``previous``.
+
+    A commander streaming a moving reference (a path) sends a specification per segment:
+    the same mode, force and moment frames and flags (Omega, Omega_tilde of eq. 3, 4),
+    desired wrench (eq. 22), gains and force design, with a new x_d, xdot_d, xddot_d (eq. 9)
+    and duration. Such a specification continues the one in force: the servos keep their
+    contact phase (eq. 17/18), integrals and oscillation monitor instead of starting them
+    afresh as for a new task. Not in the paper (docs/beyond_paper.md).
+    """
+    if previous is None or previous.mode is not task.mode:
+        return False
+    a, b = previous.spec, task.spec
+    same = all(np.array_equal(x, y) for x, y in (
+        (a.R_f, b.R_f), (a.sigma_f, b.sigma_f), (a.R_r, b.R_r), (a.sigma_r, b.sigma_r),
+        (previous.wrench_d, task.wrench_d)))
+    return (same and previous.gains == task.gains
+            and previous.environment_stiffness == task.environment_stiffness
+            and previous.force_rise_time_s == task.force_rise_time_s)
+
+
 __all__ = [
-    'DecodedTask', 'FIELD_PATHS', 'GAIN_FIELDS', 'OPTIONAL_FIELDS', 'POSITIVE_GAINS',
-    'TaskLimits', 'validate_task',
+    'continues_task', 'DecodedTask', 'FIELD_PATHS', 'GAIN_FIELDS', 'OPTIONAL_FIELDS',
+    'POSITIVE_GAINS', 'TaskLimits', 'validate_task',
 ]

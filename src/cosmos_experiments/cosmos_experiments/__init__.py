@@ -11,7 +11,7 @@ import importlib
 
 #: Run order of `scripts/demo` (cheap and paper-first).
 NAMES = ('zero_force', 'impact', 'sliding', 'step_response', 'task_frame', 'stiffness_sweep',
-         'dynamics_rate', 'contact_loss', 'gain_change', 'oscillation')
+         'dynamics_rate', 'contact_loss', 'gain_change', 'oscillation', 'surface_scan')
 
 
 def load(name: str):

@@ -152,7 +152,7 @@ class Session:
 
     def __init__(self, ctx: 'ExperimentContext', label: str,
                  overrides: Optional[Dict[str, Dict[str, Any]]] = None, pace: bool = False,
-                 params_files: Sequence[str] = ()):
+                 params_files: Sequence[str] = (), commander: bool = False):
         """
         Prepare a session; the graph starts on entering the context.
 
@@ -164,12 +164,14 @@ class Session:
         PACE_TOPIC), answered only after its action has seen the tick, so a specification
         it streams (time-varying Omega) is in step with simulated time however slowly this
         process runs. Without it, lockstep does not wait for the experiment.
+        commander: the graph has the task commander (CosmosGraph.commander).
         """
         self.ctx = ctx
         self.label = label
         self.params_files = tuple(params_files) + tuple(ctx.params_files)
         overrides = {k: dict(v) for k, v in (overrides or {}).items()}
         self.pace = pace
+        self.commander = commander
         self._pace_pub = None
         self._paced_stamp = None
         self._pace_held: Optional[Callable[[], bool]] = None   # while true: no pace answer
@@ -198,7 +200,8 @@ class Session:
         self.ctx.progress(f'{self.label}: starting the graph')
         self.graph, self.obs = start_observed_graph(
             log_dir, self.overrides, name=f'experiment_{self.ctx.name}',
-            params_files=self.params_files, compose=self.ctx.compose, robot=self.ctx.robot)
+            params_files=self.params_files, compose=self.ctx.compose, robot=self.ctx.robot,
+            commander=self.commander)
         try:
             self.recorder = TopicRecorder(self.obs.node, self.ctx.bag)
             self.recorder.discover()
@@ -574,13 +577,15 @@ class ExperimentContext:
         return self._bag
 
     def session(self, label: str, overrides: Optional[Dict[str, Dict[str, Any]]] = None,
-                pace: bool = False, params_files: Sequence[str] = ()) -> Session:
+                pace: bool = False, params_files: Sequence[str] = (),
+                commander: bool = False) -> Session:
         """Return a Session of this experiment (in real time: lockstep off, not paced)."""
         if self.realtime:
             overrides = {k: dict(v) for k, v in (overrides or {}).items()}
             overrides.setdefault('/**', {})['lockstep'] = False
             pace = False
-        return Session(self, label, overrides, pace=pace, params_files=params_files)
+        return Session(self, label, overrides, pace=pace, params_files=params_files,
+                       commander=commander)
 
     def add_late_ticks(self, session: Session, prefix: str) -> None:
         """In real time, add the run's late ticks (Session.late_ticks_pct) as a metric."""

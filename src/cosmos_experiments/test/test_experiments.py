@@ -162,6 +162,23 @@ def test_sliding_friction_and_the_coupled_force_error(run_quick):
     assert r.metrics[f'{label}_distance_travelled_m'] > QUICK.distance_m - 0.04
 
 
+def test_surface_scan_follows_the_zigzag_pressing_5_n(run_quick):
+    from cosmos_experiments.surface_scan import QUICK, SPEED_MPS
+    r = run_quick('surface_scan')
+    # the README's targets (the issue's, at 1 kHz lockstep) on the quick zig-zag
+    for check in r.checks:
+        assert check.passed is not False, check
+    assert r.metrics['zigzag_path_rms_error_mm'] <= 1.0
+    assert r.metrics['zigzag_force_rms_error_n'] <= 0.3
+    s = r.series['zigzag']
+    # the whole path was followed at the commander's speed: its length over the speed, plus
+    # the time the start and the corners' blends take (at most a few tenths of a second)
+    assert QUICK.zigzag_length_m <= s['reference'].length
+    assert s['reference'].length / SPEED_MPS <= s['duration_s'] <= (
+        s['reference'].length / SPEED_MPS + 0.5)
+    assert np.linalg.norm((s['positions'][-1] - s['points'][-1])[:2]) < 1e-3
+
+
 def test_contact_loss_at_the_edge_is_caught_and_the_table_touched_again(run_quick):
     from cosmos_experiments.contact_loss import DROP_LIMIT_M, FORCE_N
     r = run_quick('contact_loss')

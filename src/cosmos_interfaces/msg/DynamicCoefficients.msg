@@ -14,6 +14,10 @@ geometry_msgs/Pose tip_pose   # contact frame pose in R0
 float64[] omega               # 6 x 6 Omega of eq. 3
 float64[] omega_tilde         # 6 x 6 Omega_tilde of eq. 4
 uint32 task_revision          # increments each time a new specification is accepted
+uint32 phase_revision         # the revision this one continues (TaskSpec.reference_stamp);
+                              # its own revision when it continues none: a servo starts its
+                              # contact phase, integrals and oscillation monitor afresh
+                              # only when this changes
 
 # The task in force, decoded (eq. 9, 22); the whole specification is on /dynamics/task.
 uint8 mode                    # TaskSpec.MODE_*
@@ -21,6 +25,8 @@ float64[] position_d          # 3, m: x_d when the specification took effect
 float64[] rotation_d          # 3 x 3: its orientation (R0 <- desired frame)
 float64[] twist_d             # 6, [v; omega] (m/s, rad/s): the reference moves on with it
 float64 twist_duration_s      # s the twist lasts, then the reference holds (0: for ever)
+builtin_interfaces/Time reference_stamp  # x_d, twist_d are the reference at this time
+                              # (0: at the stamp of the first coefficients carrying it)
 float64[] accel_d             # 6, xddot_d of eq. 9 (m/s^2, rad/s^2)
 float64[] wrench_d            # 6, F_d of eq. 22 [f; m] (N, N m), applied to the environment
 

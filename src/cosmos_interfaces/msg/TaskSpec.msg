@@ -31,6 +31,14 @@ geometry_msgs/Twist twist_d
 geometry_msgs/Accel accel_d
 float64 twist_duration_s        # s: pose_d moves with twist_d this long, then holds (0: always)
 
+# A moving reference streamed by a commander (cosmos_nodes.commander_node). 0: pose_d is the
+# desired pose when the specification takes effect. Otherwise pose_d and twist_d are the
+# reference at this time (the graph's clock), from which it moves on with twist_d; and a
+# specification that changes only the motion reference of the one in force (pose_d,
+# twist_d, accel_d, twist_duration_s, this stamp) continues it: the servos' contact phase,
+# integrals and oscillation monitor go on (cosmos_control.continues_task).
+builtin_interfaces/Time reference_stamp
+
 # Desired contact wrench F_d of eq. 22 in R0 (only its part along Omega_tilde acts).
 geometry_msgs/Wrench wrench_d
 

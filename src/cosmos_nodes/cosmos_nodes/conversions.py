@@ -113,13 +113,17 @@ def _doubles(values) -> array.array:
 def coefficients_to_msg(coeffs, task: DecodedTask, Omega, Omega_tilde, revision: int,
                         stamp, gains: GainsInForce,
                         out: Optional[DynamicCoefficients] = None,
-                        null_space_t: Optional[np.ndarray] = None) -> DynamicCoefficients:
+                        null_space_t: Optional[np.ndarray] = None,
+                        phase_revision: Optional[int] = None,
+                        reference_stamp=None) -> DynamicCoefficients:
     """
     Fill a DynamicCoefficients (``out``, refilled in place, or a new one) and return it.
 
     ``task``: the specification in force, decoded (validate_task); ``gains``: the gains in
     force (cosmos_control.resolve_gains), with their design. ``null_space_t``: N^T of a
     redundant arm (cosmos_control.nullspace), sent with M(q); None: both fields empty.
+    ``phase_revision``: the revision the task continues (None: ``revision``, it continues
+    none); ``reference_stamp``: its TaskSpec.reference_stamp (None: 0, not streamed).
 
     Refilling one message saves building its nested messages (TaskSpec, Pose, Header) at
     every update, which cost more than the rest of the conversion (scripts/benchmark).
@@ -141,11 +145,14 @@ def coefficients_to_msg(coeffs, task: DecodedTask, Omega, Omega_tilde, revision:
     msg.omega = _doubles(Omega)
     msg.omega_tilde = _doubles(Omega_tilde)
     msg.task_revision = int(revision)
+    msg.phase_revision = int(revision if phase_revision is None else phase_revision)
     msg.mode = int(task.mode)
     msg.position_d = _doubles(task.position_d)
     msg.rotation_d = _doubles(task.rotation_d)
     msg.twist_d = _doubles(task.twist_d)
     msg.twist_duration_s = float(task.twist_duration_s)
+    msg.reference_stamp.sec, msg.reference_stamp.nanosec = (
+        (0, 0) if reference_stamp is None else (reference_stamp.sec, reference_stamp.nanosec))
     msg.accel_d = _doubles(task.accel_d)
     msg.wrench_d = _doubles(task.wrench_d)
     for name in SCALAR_GAINS:
@@ -199,20 +206,24 @@ class SerializedCoefficients:
     ARRAYS = ('q', 'j0', 'lambda0', 'b_tilde', 'c_tilde', 'g', 'omega', 'omega_tilde',
               'position_d', 'rotation_d', 'twist_d', 'accel_d', 'wrench_d',
               'k_f', 'k_vf', 'k_m', 'k_vm', 'null_space_t', 'mass_matrix')
-    SCALARS = ('n', 'task_revision', 'mode', 'twist_duration_s', 'force_gains') + SCALAR_GAINS
+    SCALARS = ('n', 'task_revision', 'phase_revision', 'mode', 'twist_duration_s',
+               'force_gains') + SCALAR_GAINS
     _layout = None
 
     def __init__(self, data: bytes) -> None:
         if SerializedCoefficients._layout is None:
             from cosmos_nodes.cdr import Layout
             SerializedCoefficients._layout = Layout(
-                DynamicCoefficients, ('header.stamp.sec', 'header.stamp.nanosec')
+                DynamicCoefficients, ('header.stamp.sec', 'header.stamp.nanosec',
+                                      'reference_stamp.sec', 'reference_stamp.nanosec')
                 + self.SCALARS + self.ARRAYS)
         fields = self._layout.read(data)
         self.data = data
         from cosmos_nodes.wire import Header, Stamp
         self.header = Header(Stamp(fields['header.stamp.sec'],
                                    fields['header.stamp.nanosec']))
+        self.reference_stamp = Stamp(fields['reference_stamp.sec'],
+                                     fields['reference_stamp.nanosec'])
         for name in self.SCALARS + self.ARRAYS:
             setattr(self, name, fields[name])
 
@@ -244,6 +255,8 @@ class ServoTask:
     twist_duration_s: float      # s (0: for ever)
     accel_d: np.ndarray          # (6,)
     wrench_d: np.ndarray         # (6,) F_d, N and N m
+    phase_revision: int = 0      # the revision it continues (DynamicCoefficients)
+    reference_ns: int = 0        # ns: x_d, twist_d are the reference then (0: not streamed)
 
 
 def task_from_msg(msg) -> ServoTask:
@@ -264,7 +277,11 @@ def task_from_msg(msg) -> ServoTask:
     duration = float(msg.twist_duration_s)
     if not (np.isfinite(duration) and duration >= 0.0):
         raise ValueError(f'coefficients.twist_duration_s = {duration}: must be finite, >= 0')
-    return ServoTask(int(msg.task_revision), Mode(mode), twist_duration_s=duration, **arrays)
+    stamp = msg.reference_stamp
+    return ServoTask(int(msg.task_revision), Mode(mode), twist_duration_s=duration,
+                     phase_revision=int(msg.phase_revision),
+                     reference_ns=int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec),
+                     **arrays)
 
 
 #: Message field -> the CoefficientBounds field that bounds it (the others: finite only).

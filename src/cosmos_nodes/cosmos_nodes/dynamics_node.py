@@ -19,6 +19,10 @@ max_angular_speed_rps, the first target reachable within the joint limits and no
 for the speed limits) against the latest joint state before any part takes effect; every
 decision is published on /dynamics/task_status (accepted or rejected, with the reason naming
 field, value and limit) and a rejected one leaves the previous specification in force.
+A streamed specification (TaskSpec.reference_stamp: a commander's moving reference) must be
+stamped within max_reference_age_s of the latest joint state; one that changes only the
+motion reference of the task in force continues it (cosmos_control.continues_task): the
+coefficients keep its phase_revision, so the servos go on with their contact phase.
 
 The gains travel with the coefficients (cosmos_control.resolve_gains), the integral rates of
 contact (ki_position, ki_orientation, k_if, k_im; not in the paper, docs/beyond_paper.md)
@@ -51,7 +55,8 @@ from __future__ import annotations
 
 from collections import OrderedDict
 
-from cosmos_control import (check_sampled_gains, commanded_force, DEFAULT_FORCE_DESIGN,
+from cosmos_control import (check_sampled_gains, commanded_force, continues_task,
+                            DEFAULT_FORCE_DESIGN,
                             DEFAULT_GAINS, design_omega_n, FORCE_GAIN_MODES, Mode,
                             OperationalSpaceModel, resolve_gains, TaskLimits)
 from cosmos_control.nullspace import projector_of
@@ -167,6 +172,10 @@ class DynamicsNode(CosmosNode):
             ParamSpec('max_speed_mps', 1.0, 'Largest |twist_d| linear and predicted peak speed '
                       'of the servo (eq. 9) towards the first target, m/s.', positive),
             ParamSpec('max_angular_speed_rps', 3.0, 'The same for rotation, rad/s.', positive),
+            ParamSpec('max_reference_age_s', 0.5, 'A streamed specification '
+                      '(TaskSpec.reference_stamp) is refused when its reference time is '
+                      'further than this from the latest joint state, s (sim time).',
+                      positive),
             ParamSpec('singularity_warning', 0.02, 'The status warns of a singularity while '
                       'the smallest singular value of J0 is below this.', positive),
         ]
@@ -180,6 +189,8 @@ class DynamicsNode(CosmosNode):
         self.task = None              # its DecodedTask
         self.force_before = np.zeros(3)   # N, R0: what the task before it commanded
         self.revision = 0
+        self.phase_revision = 0       # the revision the task in force continues (its own)
+        self.reference_stamp = None   # its TaskSpec.reference_stamp (None: not streamed)
         self.decided = OrderedDict()  # stamp (ns, not 0) -> its decision (DiagnosticStatus)
         self.last_tick = None         # tick of the latest coefficients
         self.ticks = TickAnswers()    # the answer to a re-sent tick: the latest coefficients
@@ -250,7 +261,27 @@ class DynamicsNode(CosmosNode):
             task = decode_task(msg, limits, self.osm if q is not None else None, q)
         except ValueError as err:
             return self.reject(msg, str(err))
+        problem = self.reference_problem(msg)
+        if problem is not None:
+            return self.reject(msg, problem)
         self.accept(msg, task)
+
+    def reference_problem(self, msg: TaskSpec):
+        """Return why a streamed reference's stamp is unusable (too far from now), or None."""
+        reference = stamp_to_ns(msg.reference_stamp)
+        if reference == 0:
+            return None
+        if self.joint_msg is None:
+            return ('task_spec.reference_stamp: a streamed reference needs the clock of the graph '
+                    '(no joint state yet)')
+        now = stamp_to_ns(self.joint_msg.header.stamp)
+        age = (now - reference) * 1e-9
+        limit = self.params['max_reference_age_s']
+        if abs(age) > limit:
+            return (f'task_spec.reference_stamp = {reference * 1e-9:.6f} s: {abs(age):.4g} s '
+                    f'{"before" if age > 0 else "after"} the latest joint state (limit '
+                    f'max_reference_age_s = {limit:g} s)')
+        return None
 
     def reject(self, msg: TaskSpec, problem: str) -> None:
         reason = f'task specification rejected: {problem}; the previous one stays in force'
@@ -260,14 +291,23 @@ class DynamicsNode(CosmosNode):
 
     def accept(self, msg: TaskSpec, task, log: bool = True) -> None:
         """Put ``task`` in force; ``log``: a user's (decided and logged)."""
-        # the force step this task asks for starts from what the one before commanded
-        self.force_before = commanded_force(self.task)
+        streamed = log and stamp_to_ns(msg.reference_stamp) != 0
+        continues = streamed and continues_task(self.task, task)
+        if not continues:
+            # the force step this task asks for starts from what the one before commanded
+            self.force_before = commanded_force(self.task)
         self.task_msg, self.task = msg, task
         self.revision += 1
+        if not continues:
+            self.phase_revision = self.revision
+        self.reference_stamp = msg.reference_stamp if streamed else None
         if log or not self.holding:
             self.pub_task.publish(msg)      # the hold's renewals during a hold are not sent
         text = f'task specification {self.revision} accepted: {task.mode}'
-        if log:
+        if continues:
+            # a streamed reference's next segment (continues_task): decided, not logged
+            self.task_decision(msg, True, f'{text} (continues {self.phase_revision})')
+        elif log:
             self.gains_to_log = self.revision     # at its first update (gains_in_force)
             self.get_logger().info(text)
             self.status.report(Status.OK, f'task specification {self.revision} accepted',
@@ -324,7 +364,8 @@ class DynamicsNode(CosmosNode):
         # a redundant arm: the null-space projector of its posture servo (Khatib 1987)
         N_T = projector_of(coeffs) if self.osm.n > 6 else None
         out = coefficients_to_msg(coeffs, self.task, Omega, Omega_tilde, self.revision,
-                                  msg.header.stamp, gains, self.out_msg, N_T)
+                                  msg.header.stamp, gains, self.out_msg, N_T,
+                                  self.phase_revision, self.reference_stamp)
         self.ticks.record(tick, out)
         self.pub.publish(out)
         if not self.ready.done:

@@ -39,7 +39,11 @@ Beyond the paper (docs/beyond_paper.md; each rule a pure module of cosmos_contro
 The desired pose moves with the specification's twist_d from the tick it took effect (the
 stamp of the first coefficients that carry it): x_d(t) = pose_d + twist_d t
 (cosmos_control.moving_reference), for twist_duration_s when it is given, so one
-specification describes a constant-velocity motion (and where it stops).
+specification describes a constant-velocity motion (and where it stops). A streamed
+specification (a commander's moving reference) gives the time t counts from
+(reference_stamp); one that continues the task in force (the coefficients' phase_revision
+unchanged: cosmos_control.continues_task) changes the reference only, the contact phase,
+integrals, oscillation monitor and force-gain scale go on.
 
 Safety (docs/safety.md): every input is checked on arrival (names, sizes, finite values
 within what the arm, the sensor and the model can give: JointStateCheck,
@@ -406,15 +410,19 @@ class ServoNode(TickServo):
         dt = self.period_ns * 1e-9
         if self.task is None or coeff_msg.task_revision != self.task.revision:
             # Decoded first: a task that fails to decode changes nothing.
-            self.task = task_from_msg(coeff_msg)
-            self.transition.reset(Mode.CONTACT if self.task.mode is Mode.CONTACT
-                                  else Mode.APPROACH)
-            self.integral.reset()
-            self.oscillation.reset()
-            self.force_scale = 1.0
-            self.lowerings = 0
-            # the tick the specification took effect: x_d moves on with twist_d from there
-            self.task_start_ns = stamp_to_ns(coeff_msg.header.stamp)
+            task = task_from_msg(coeff_msg)
+            if self.task is None or task.phase_revision != self.task.phase_revision:
+                self.transition.reset(Mode.CONTACT if task.mode is Mode.CONTACT
+                                      else Mode.APPROACH)
+                self.integral.reset()
+                self.oscillation.reset()
+                self.force_scale = 1.0
+                self.lowerings = 0
+            # else the next segment of a streamed reference (continues_task): the phase goes on
+            self.task = task
+            # x_d moves on with twist_d from the tick the specification took effect, or from
+            # its reference time when it is streamed
+            self.task_start_ns = task.reference_ns or stamp_to_ns(coeff_msg.header.stamp)
         t = self.task
         elapsed = max(0.0, (tick * self.period_ns - self.task_start_ns) * 1e-9)
         position_d, rotation_d, twist_d = moving_reference(t.position_d, t.rotation_d,

@@ -7,7 +7,8 @@ tests take them from here (docs/design.md, 'Lockstep and QoS').
 
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from nav_msgs.msg import Path
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -96,4 +97,10 @@ TOPIC_TYPES = {
     '/diagnostics': DiagnosticArray,
     HOLD_REQUEST_TOPIC: DiagnosticStatus,
     SAFETY_STATE_TOPIC: DiagnosticStatus,
+    # the task commander (commander_node), its inputs and its answers
+    '/task_commander/target_pose': PoseStamped,
+    '/task_commander/target_wrench': WrenchStamped,
+    '/task_commander/path': Path,
+    '/task_commander/status': DiagnosticStatus,
+    '/task_commander/command_status': DiagnosticStatus,
 }

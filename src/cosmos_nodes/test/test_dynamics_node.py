@@ -305,3 +305,65 @@ def test_an_update_tick_is_computed_when_the_next_tick_follows_it_at_once(harnes
                                    for m in coefficients), what='coefficients of tick 2')
     harness.spin_for(0.2)
     assert 3 * TICK_NS not in {stamp_to_ns(m.header.stamp) for m in coefficients}
+
+
+def test_a_streamed_segment_continues_the_task_and_a_stale_one_is_refused(harness):
+    """TaskSpec.reference_stamp: the commander's segments keep the phase (continues_task)."""
+    harness.add(DynamicsNode())
+    coefficients = harness.record(DynamicCoefficients, '/dynamics/coefficients', CONTROL_QOS)
+    statuses = harness.record(DiagnosticStatus, '/dynamics/task_status', STATUS_QOS)
+    joints = harness.node.create_publisher(JointState, '/joint_states', CONTROL_QOS)
+    tasks = harness.node.create_publisher(TaskSpec, '/task_spec', TASK_QOS)
+
+    def coefficients_for(t_ns) -> DynamicCoefficients:
+        def at():
+            return [m for m in coefficients if stamp_to_ns(m.header.stamp) == t_ns]
+        harness.spin_until(at, action=lambda: joints.publish(joint_state(t_ns, Q0)),
+                           what=f'coefficients stamped {t_ns} ns')
+        return at()[0]
+
+    def decide(spec: TaskSpec) -> DiagnosticStatus:
+        stamp = str(stamp_to_ns(spec.header.stamp))
+
+        def found():
+            return [s for s in statuses if any(kv.key == 'stamp' and kv.value == stamp
+                                               for kv in s.values)]
+        tasks.publish(spec)
+        harness.spin_until(found, what=f'the decision on {stamp}')
+        return found()[0]
+
+    tip = coefficients_for(0).tip_pose
+    t = 200 * TICK_NS            # 1 s: a stale stamp 0.6 s before it is still positive
+    first = contact_spec(tip, 1_000)
+    ns_to_stamp(t, first.reference_stamp)
+    coefficients_for(t)
+    assert decide(first).level == DiagnosticStatus.OK
+    msg = coefficients_for(t + 2 * TICK_NS)
+    phase = msg.phase_revision
+    assert phase == msg.task_revision and stamp_to_ns(msg.reference_stamp) == t
+    # the next segment: only the motion reference changes -> it continues the task
+    segment = contact_spec(tip, 2_000)
+    segment.pose_d.position.x += 0.001
+    segment.twist_d.linear.x = 0.05
+    ns_to_stamp(t + 2 * TICK_NS, segment.reference_stamp)
+    status = decide(segment)
+    assert status.level == DiagnosticStatus.OK and f'continues {phase}' in status.message
+    msg = coefficients_for(t + 4 * TICK_NS)
+    assert msg.task_revision == phase + 1 and msg.phase_revision == phase
+    assert task_from_msg(msg).reference_ns == t + 2 * TICK_NS
+    # a new wrench is a new task: a new phase
+    pressing = contact_spec(tip, 3_000)
+    pressing.wrench_d.force.z = -12.0
+    ns_to_stamp(t + 4 * TICK_NS, pressing.reference_stamp)
+    assert decide(pressing).level == DiagnosticStatus.OK
+    msg = coefficients_for(t + 6 * TICK_NS)
+    assert msg.phase_revision == msg.task_revision == phase + 2
+    # a reference stamped further from the latest joint state than max_reference_age_s
+    stale = contact_spec(tip, 4_000)
+    stale.wrench_d.force.z = -12.0
+    ns_to_stamp(t + 6 * TICK_NS - 600_000_000, stale.reference_stamp)
+    status = decide(stale)
+    assert status.level == DiagnosticStatus.WARN
+    assert 'task_spec.reference_stamp' in status.message and 'max_reference_age_s = 0.5' in \
+        status.message, status.message
+    assert coefficients_for(t + 8 * TICK_NS).task_revision == phase + 2

@@ -1,0 +1,198 @@
+"""
+The task commander on the graph, driven as the README says.
+
+`scripts/task_spec` pose, wrench and path (a process of its own per command), the graph
+started as scripts/bringup starts it (the five nodes and the task commander) with the
+README's files for surface scanning: config/cosmos.yaml and config/cosmos_1khz.yaml (the
+paper's 200 Hz servo lags the path by millimetres: the table's friction against
+k_p = 400 1/s^2 on the light effective mass across the table, docs/commander.md).
+
+- `task_spec path --file config/paths/zigzag.yaml --newtons 5 --wait` from the home pose
+  (5 cm above the table): the commander approaches at its approach_speed_mps, presses 5 N
+  and follows the 10 cm zig-zag at 5 cm/s (the demo's, from 5 cm away); the tip stays
+  within the issue's 1 mm RMS of the path in the plane and the TRUE normal force within its
+  0.3 N RMS of 5 N (the README's surface-scan targets); the commander's own force figure
+  agrees with the true force.
+- While a path is followed, every malformed message kind is refused on
+  ~/command_status naming its field, the value and the limit, and the path goes on to its
+  end and keeps the same 1 mm.
+- `task_spec pose` lifts the tip off in free motion to its target.
+- The command line refuses a path file with a bad value and an unknown frame, naming them.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+from conftest import REPO, run_task_spec, start_graph
+from cosmos_commander.commander_client import (CommanderClient, load_path_file, path_msg,
+                                               pose_msg, wrench_msg)
+from cosmos_commander.metrics import rms
+from cosmos_control.path import PathLimits, plan_path
+from cosmos_nodes.conversions import wrench_to_array
+from cosmos_nodes.lockstep import stamp_to_ns
+import numpy as np
+import pytest
+
+FAST = os.path.join(REPO, 'config', 'cosmos_1khz.yaml')
+ZIGZAG = os.path.join(REPO, 'config', 'paths', 'zigzag.yaml')    # the README's
+DOWN = np.array([0.0, 0.0, -1.0])
+TABLE_TOP = 0.25                 # m, config/cosmos.yaml's table
+FORCE_N = 5.0
+SPEED_MPS = 0.05                 # the commander's speed_mps
+BLEND_RADIUS_M = 0.005           # its blend_radius_m
+
+
+def task_spec(graph, obs, *args: str, expect: int = 0) -> str:
+    """Run scripts/task_spec while the Observer records (conftest.run_task_spec)."""
+    return run_task_spec(graph, obs, *args, expect=expect, wall_s=300.0)
+
+
+@pytest.fixture(scope='module')
+def commander_graph(ros, tmp_path_factory):
+    graph, obs = start_graph(str(tmp_path_factory.mktemp('commander_graph')),
+                             name='commander', commander=True, params_files=(FAST,))
+    yield graph, obs
+    obs.destroy()
+    graph.stop()
+
+
+def tip_series(obs, t0: float, t1: float):
+    """Return the tip positions (N, 3) of the joint states between t0 and t1 (sim s)."""
+    out = []
+    for js in obs.joint_states:
+        t = stamp_to_ns(js.header.stamp) * 1e-9
+        if t0 <= t <= t1:
+            out.append(obs.tip_pose(js)[0])
+    return np.array(out)
+
+
+def contact_force(obs, t0: float, t1: float) -> np.ndarray:
+    """Return the true normal force (N) of /puma_sim/contact between t0 and t1 (sim s)."""
+    return np.array([float(wrench_to_array(m.wrench)[:3] @ DOWN) for m in obs.contact
+                     if t0 <= stamp_to_ns(m.header.stamp) * 1e-9 <= t1])
+
+
+def ended_figures(out: str) -> dict:
+    """Return the figures `task_spec path --wait` prints at the end (key value, ...)."""
+    line = [ln for ln in out.splitlines() if 'last_result' in ln][-1]
+    items = line.split('task_spec: ', 1)[1].split(', ')
+    return dict(item.split(' ', 1) for item in items)
+
+
+def path_errors(obs, start, points, rotation, figures):
+    """
+    In-plane distance of the tip to the path (m) and the normal force (N) along it.
+
+    The path the commander follows: from where the tip is (``start``) through ``points``.
+    """
+    t0 = float(figures['start_time_s'])
+    t1 = t0 + float(figures['duration_s'])
+    points = np.vstack((start, points))
+    reference = plan_path(points, [rotation] * len(points), PathLimits(), SPEED_MPS,
+                          BLEND_RADIUS_M)
+    error = reference.distance_to_path(tip_series(obs, t0, t1), normal=DOWN)
+    return error, contact_force(obs, t0, t1), reference
+
+
+def test_path_with_force_from_the_command_line(commander_graph):
+    graph, obs = commander_graph
+    obs.run_for(0.2, graph)
+    p_tip, R_tip = obs.tip_pose()
+    points, _, _, _ = load_path_file(ZIGZAG, R_tip)
+    out = task_spec(graph, obs, 'path', '--file', ZIGZAG, '--newtons', f'{FORCE_N:g}', '--wait')
+    assert 'wrench: accepted' in out and 'path: accepted' in out, out
+    figures = ended_figures(out)
+    assert figures['last_result'] == 'path: done', out
+    start = np.array([p_tip[0], p_tip[1], TABLE_TOP])
+    error, force, reference = path_errors(obs, start, points, R_tip, figures)
+    # from the tip to the zig-zag's start and along it, its corners blended
+    assert math.isclose(float(figures['length_m']), reference.length, rel_tol=1e-3), figures
+    assert error.size > 0.9 * float(figures['duration_s']) * 1000, error.size
+    assert rms(error) <= 1e-3, (rms(error), error.max())
+    assert rms(force - FORCE_N) <= 0.3, (rms(force - FORCE_N), force.min(), force.max())
+    # one specification per update, each continuing the wrench's task (continues_task): the
+    # servos' contact phase and integrals go on through the whole path
+    t0 = float(figures['start_time_s'])
+    during = [c for c in obs.coefficients
+              if t0 <= stamp_to_ns(c.header.stamp) * 1e-9 <= t0 + float(figures['duration_s'])]
+    assert len({c.task_revision for c in during}) > 0.5 * len(during) > 50, len(during)
+    assert len({c.phase_revision for c in during}) == 1, {c.phase_revision for c in during}
+    # the commander's own force figure, from the sensed wrench, agrees with the true force
+    # to the sensor's bias (the load-cell carriers' weight, 0.2 N at most: test_contact.py)
+    assert abs(float(figures['force_rms_n']) - rms(force - FORCE_N)) <= 0.2, figures
+
+
+def refused(client, command: str, msg) -> str:
+    answer = client.send(command, msg, timeout=30.0)
+    assert answer is not None, f'no decision on {command}'
+    accepted, text = answer
+    assert not accepted, text
+    return text
+
+
+def test_malformed_messages_are_refused_and_the_path_goes_on(commander_graph):
+    graph, obs = commander_graph
+    client = CommanderClient(obs.node, lambda s: obs.executor.spin_once(timeout_sec=s))
+    p_tip, R_tip = obs.tip_pose()
+    start = np.array([p_tip[0], p_tip[1], TABLE_TOP])
+    # a 5 cm square, 20 cm: about 4 s of simulated time for the refusals to be sent in
+    points = start + 0.05 * np.array([[-1.0, 0.0, 0.0], [-1.0, -1.0, 0.0], [0.0, -1.0, 0.0],
+                                      [0.0, 0.0, 0.0]])
+    answer = client.path(points, [R_tip] * len(points), timeout=30.0)
+    assert answer is not None and answer[0], answer
+    assert client.spin_until(lambda: client.latest_status().get('state') == 'moving', 30.0)
+    bad_quaternion = pose_msg(p_tip, R_tip)
+    bad_quaternion.pose.orientation.w = bad_quaternion.pose.orientation.x = 0.0
+    bad_quaternion.pose.orientation.y = bad_quaternion.pose.orientation.z = 0.0
+    nan_path = path_msg(points, [R_tip] * len(points))
+    nan_path.poses[1].pose.position.y = float('nan')
+    mixed = path_msg(points, [R_tip] * len(points))
+    mixed.poses[2].header.frame_id = 'link1'
+    # 2 cm in 10 ms: 2 m/s, beyond max_speed_mps
+    fast = path_msg(points[:2], [R_tip] * 2, times=[0.0, 0.01])
+    cases = [
+        ('target_pose', pose_msg(p_tip + np.array([0.0, 0.0, 0.02]), R_tip), 'in progress'),
+        ('target_pose', pose_msg(p_tip, R_tip, frame='nowhere'), 'header.frame_id'),
+        ('target_pose', pose_msg([float('nan'), 0.0, 0.3], R_tip), 'pose.position'),
+        ('target_pose', bad_quaternion, 'pose.orientation'),
+        ('target_pose', pose_msg([1.5, 0.0, 0.3], R_tip), 'out of reach'),
+        ('target_wrench', wrench_msg([0.0, float('inf'), -5.0]), 'wrench.force'),
+        ('target_wrench', wrench_msg([0.0, 0.0, -5.0], frame='nowhere'), 'header.frame_id'),
+        ('path', path_msg([], []), 'path.poses'),
+        ('path', nan_path, 'path.poses[1].pose.position'),
+        ('path', mixed, 'path.poses[2].header.frame_id'),
+        ('path', fast, 'header.stamp'),
+    ]
+    for command, msg, field in cases:
+        text = refused(client, command, msg)
+        assert field in text, (command, field, text)
+        assert client.latest_status().get('state') == 'moving', (field, client.latest_status())
+    ended = client.wait_idle(300.0)
+    assert ended is not None and ended['last_result'] == 'path: done', ended
+    error, force, _ = path_errors(obs, start, points, R_tip, ended)
+    assert rms(error) <= 1e-3, (rms(error), error.max())
+    assert rms(force - FORCE_N) <= 0.3, rms(force - FORCE_N)
+
+
+def test_pose_lifts_off_in_free_motion_and_bad_commands_are_refused(
+        commander_graph, tmp_path):
+    graph, obs = commander_graph
+    p_tip, _ = obs.tip_pose()
+    target = p_tip + np.array([0.0, 0.0, 0.03])
+    out = task_spec(graph, obs, 'pose', '--position', *(f'{v:.5f}' for v in target))
+    assert 'pose: accepted' in out, out
+    client = CommanderClient(obs.node, lambda s: obs.executor.spin_once(timeout_sec=s))
+    ended = client.wait_idle(120.0)
+    assert ended is not None and ended['last_result'] == 'pose: done', ended
+    obs.run_for(0.3, graph)
+    assert np.linalg.norm(obs.tip_pose()[0] - target) < 1e-3, obs.tip_pose()[0] - target
+    assert float(wrench_to_array(obs.contact[-1].wrench)[:3] @ DOWN) < 0.01
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('poses:\n  - [0.5, .nan, 0.25]\n')
+    out = task_spec(graph, obs, 'path', '--file', str(bad), expect=2)
+    assert 'poses[0].position' in out, out
+    out = task_spec(graph, obs, 'pose', '--position', '0.5', '0', '0.3', '--frame', 'nowhere',
+                    '--rpy', '0', '0', '0', expect=2)
+    assert "header.frame_id = 'nowhere'" in out, out
