@@ -92,6 +92,7 @@ from .nullspace import (
     joint_position_limits,
     null_space_projector,
     null_space_torque,
+    posture_acceleration,
     posture_torque,
     PostureGains,
     projector_of,
@@ -174,6 +175,7 @@ __all__ = [
     'TaskReference', 'TaskSpecification', 'TorqueGuard', 'unified_torque', 'validate_rotation',
     'validate_task', 'wrench_to_base',
     'DEFAULT_POSTURE_GAINS', 'dynamically_consistent_inverse', 'joint_limit_acceleration',
-    'joint_position_limits', 'null_space_projector', 'null_space_torque', 'posture_torque',
+    'joint_position_limits', 'null_space_projector', 'null_space_torque', 'posture_acceleration',
+    'posture_torque',
     'PostureGains', 'projector_of',
 ]

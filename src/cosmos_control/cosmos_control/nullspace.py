@@ -317,10 +317,29 @@ def joint_limit_acceleration(q: np.ndarray, lower: np.ndarray, upper: np.ndarray
         raise ValueError(f'gains = {gains!r}: expected a PostureGains')
     q = _configuration(q)
     lower, upper = _check_limits(lower, upper, q.shape[0])
+    return _limit_acceleration(q, lower, upper, gains)
+
+
+def _limit_acceleration(q, lower, upper, gains: PostureGains) -> np.ndarray:
+    """a_limit(q) of joint_limit_acceleration, on inputs already checked."""
     margin = gains.limit_margin_rad
     push_up = np.maximum(0.0, margin - (q - lower))     # q finite: an infinite limit gives 0
     push_down = np.maximum(0.0, margin - (upper - q))
     return gains.k_limit * (push_up - push_down)
+
+
+def posture_acceleration(q: np.ndarray, qd: np.ndarray, q_posture: np.ndarray,
+                         gains: PostureGains, lower: np.ndarray,
+                         upper: np.ndarray) -> np.ndarray:
+    """
+    Return a = -k_p (q - q_posture) - k_v qd + a_limit(q) (n,), rad/s^2, without checks.
+
+    Gamma_0 = M a (``posture_torque``). For a caller that has checked every input once (a
+    node: q, qd on arrival, q_posture and the limits when set; ``posture_torque`` checks them
+    at every call): float (n,) arrays, lower <= upper.
+    """
+    return (-gains.k_p * (q - q_posture) - gains.k_v * qd
+            + _limit_acceleration(q, lower, upper, gains))
 
 
 def posture_torque(q: np.ndarray, qd: np.ndarray, q_posture: np.ndarray, M: np.ndarray,
@@ -346,5 +365,5 @@ def posture_torque(q: np.ndarray, qd: np.ndarray, q_posture: np.ndarray, M: np.n
     qd = _vector('qd', qd, n, 'rad/s')
     q_posture = _vector('q_posture', q_posture, n, 'rad')
     M = _square('M', M, n)
-    a = -gains.k_p * (q - q_posture) - gains.k_v * qd
-    return M @ (a + joint_limit_acceleration(q, lower, upper, gains))
+    lower, upper = _check_limits(lower, upper, n)
+    return M @ posture_acceleration(q, qd, q_posture, gains, lower, upper)

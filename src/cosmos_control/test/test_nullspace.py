@@ -19,6 +19,7 @@ from cosmos_control import (
     null_space_projector,
     null_space_torque,
     OperationalSpaceModel,
+    posture_acceleration,
     posture_torque,
     PostureGains,
     projector_of,
@@ -232,6 +233,26 @@ def test_posture_torque_far_from_limits_is_the_m_weighted_pd(panda_osm, panda_li
         expected = M @ (-gains.k_p * (q - q_posture) - gains.k_v * qd)
         np.testing.assert_allclose(posture_torque(q, qd, q_posture, M, gains, lower, upper),
                                    expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
+
+
+def test_the_nodes_product_form_is_the_projected_posture_torque(panda_osm, panda_limits, rng):
+    # the posture servo node forms N^T M once per update and applies it to a each tick:
+    # (N^T M) a = N^T (M a) = N^T Gamma_0, to the rounding of two 7 x 7 products
+    lower, upper = panda_limits
+    gains = DEFAULT_POSTURE_GAINS
+    for _ in range(COUNT):
+        q = rng.uniform(lower, upper)          # near limits too: a_limit acts
+        q_posture = rng.uniform(lower, upper)
+        qd = rng.normal(size=7)
+        coeffs = panda_osm.compute(q)
+        N_T = projector_of(coeffs)
+        a = posture_acceleration(q, qd, q_posture, gains, lower, upper)
+        Gamma_0 = posture_torque(q, qd, q_posture, coeffs.M, gains, lower, upper)
+        np.testing.assert_allclose(coeffs.M @ a, Gamma_0, rtol=0,
+                                   atol=1e-13 * np.abs(Gamma_0).max())
+        expected = null_space_torque(N_T, Gamma_0)
+        np.testing.assert_allclose((N_T @ coeffs.M) @ a, expected, rtol=0,
+                                   atol=1e-12 * np.abs(Gamma_0).max())
 
 
 @pytest.mark.parametrize('side', ['lower', 'upper'])

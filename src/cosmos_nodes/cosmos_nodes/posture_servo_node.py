@@ -41,7 +41,7 @@ from typing import Optional
 
 from cosmos_control import load_model
 from cosmos_control.nullspace import (DEFAULT_POSTURE_GAINS, joint_position_limits,
-                                      null_space_torque, posture_torque, PostureGains)
+                                      posture_acceleration, PostureGains)
 from cosmos_description import Robot
 from cosmos_interfaces.msg import DynamicCoefficients
 from cosmos_nodes.conversions import null_space_from_msg
@@ -118,7 +118,7 @@ class PostureServoNode(TickServo):
                 f"parameter 'robot' = {self.robot.name!r}: {self.n} joints, no null space "
                 '(N^T = 0): the posture servo is for arms of more than 6 joints')
         self.lower, self.upper = joint_position_limits(model)
-        self.start_servo(model, f'/{NAME}/torque')     # coeff_history: tick -> (N^T, M)
+        self.start_servo(model, f'/{NAME}/torque')     # coeff_history: tick -> (N^T M,)
         self._on_params({})
         self.joint_msg = None
         self.monitors = {k: self.monitor_of(k) for k in ('/joint_states',
@@ -151,11 +151,17 @@ class PostureServoNode(TickServo):
             self.try_answer()
 
     def decode_coefficients(self, msg):
-        """Return (N^T, M) of the message; ValueError names the field."""
+        """
+        Return (N^T M,) of the message, (n, n); ValueError names the field.
+
+        Both change only per update: their product is formed once, here, and each tick's
+        torque is N^T M a (``compute``).
+        """
         if int(msg.n) != self.n:
             raise ValueError(f'coefficients.n = {int(msg.n)}: expected {self.n} (the joints '
                              'of this robot)')
-        return null_space_from_msg(msg, self.n)
+        N_T, M = null_space_from_msg(msg, self.n)
+        return (N_T @ M,)
 
     # ------------------------------------------------------------------ servo
     def try_answer(self, trigger: bool = False) -> None:
@@ -174,13 +180,19 @@ class PostureServoNode(TickServo):
             return
         self.answer(tick, self.compute(tick, *self.coeff_history[coeff_tick]))
 
-    def compute(self, tick: int, N_T: np.ndarray, M: np.ndarray) -> bytes:
-        """Return N^T Gamma_0 for ``tick`` (serialized JointState, effort N m)."""
+    def compute(self, tick: int, N_T_M: np.ndarray) -> bytes:
+        """
+        Return N^T Gamma_0 = (N^T M) a for ``tick`` (serialized JointState, effort N m).
+
+        a is the posture acceleration of cosmos_control.nullspace (Gamma_0 = M a). Its inputs
+        were checked once: q and qd on arrival, q_posture and the gains when set, the limits
+        from the URDF, N^T and M with their coefficients.
+        """
         js = self.joint_msg
-        q = np.asarray(js.position, dtype=float)      # checked on arrival
+        q = np.asarray(js.position, dtype=float)
         qd = np.asarray(js.velocity, dtype=float)
-        Gamma_0 = posture_torque(q, qd, self.q_posture, M, self.gains, self.lower, self.upper)
-        tau = self.saturate(tick, null_space_torque(N_T, Gamma_0))
+        a = posture_acceleration(q, qd, self.q_posture, self.gains, self.lower, self.upper)
+        tau = self.saturate(tick, N_T_M @ a)
         if not self.saturated and self.status.message != 'posture':
             self.status.report(Status.OK, 'posture', tick=tick)
         return self.writer.write(stamp_to_ns(js.header.stamp), effort=tau.tolist())
