@@ -42,6 +42,9 @@ FORCE_N = 5.0
 #: The commander's defaults (cosmos_nodes.commander_node parameters).
 SPEED_MPS = 0.05
 BLEND_RADIUS_M = 0.005
+#: Wall time a command's decision may take, s: this process also records every topic of the
+#: graph, and on a slow graph (the Panda's) its executor reaches the decision late.
+WALL_TIMEOUT_S = 300.0
 
 
 @dataclass(frozen=True)
@@ -105,7 +108,7 @@ def scan(ctx, cfg: Config, name: str) -> Dict[str, object]:
         client = CommanderClient(session.obs.node,
                                  lambda s: session.obs.executor.spin_once(timeout_sec=s))
         ctx.progress(f'{name}: press {FORCE_N:g} N through the commander')
-        answer = client.wrench(FORCE_N * direction, timeout=60.0)
+        answer = client.wrench(FORCE_N * direction, timeout=WALL_TIMEOUT_S)
         if answer is None or not answer[0]:
             raise RuntimeError(f'{name}: the commander did not take the wrench: {answer}')
         ended = client.wait_idle(120.0)
@@ -113,7 +116,7 @@ def scan(ctx, cfg: Config, name: str) -> Dict[str, object]:
             raise RuntimeError(f'{name}: no contact: {ended}')
         rotations = [rotation] * len(points)
         ctx.progress(f'{name}: follow {len(points)} poses at {SPEED_MPS:g} m/s')
-        answer = client.path(points, rotations, timeout=60.0)
+        answer = client.path(points, rotations, timeout=WALL_TIMEOUT_S)
         if answer is None or not answer[0]:
             raise RuntimeError(f'{name}: the commander refused the path: {answer}')
         ended = client.wait_idle(600.0)
