@@ -30,6 +30,7 @@ from cosmos_commander.commander_client import (CommanderClient, load_path_file, 
                                                pose_msg, wrench_msg)
 from cosmos_commander.metrics import rms
 from cosmos_control.path import PathLimits, plan_path
+from cosmos_nodes.commander_node import BLEND_RADIUS_M, SPEED_MPS    # its defaults
 from cosmos_nodes.conversions import wrench_to_array
 from cosmos_nodes.lockstep import stamp_to_ns
 import numpy as np
@@ -40,8 +41,6 @@ ZIGZAG = os.path.join(REPO, 'config', 'paths', 'zigzag.yaml')    # the README's
 DOWN = np.array([0.0, 0.0, -1.0])
 TABLE_TOP = 0.25                 # m, config/cosmos.yaml's table
 FORCE_N = 5.0
-SPEED_MPS = 0.05                 # the commander's speed_mps
-BLEND_RADIUS_M = 0.005           # its blend_radius_m
 
 
 def task_spec(graph, obs, *args: str, expect: int = 0) -> str:

@@ -181,9 +181,9 @@ def build_parser() -> argparse.ArgumentParser:
     path.add_argument('--wait', action='store_true',
                       help='wait for the end of the motion and print its errors')
     for p in (wrench, path):
-        p.add_argument('--newtons', type=float, default=None if p is path else None,
-                       required=p is wrench, help='force the finger applies, N (path: '
-                       'applied first, until contact)')
+        p.add_argument('--newtons', type=float, default=None, required=p is wrench,
+                       help='force the finger applies, N (path: applied first, until '
+                       'contact)')
         p.add_argument('--direction', nargs=3, type=float, default=[0.0, 0.0, -1.0],
                        metavar=('DX', 'DY', 'DZ'), help='its direction (default 0 0 -1)')
     for p in (pose, wrench):

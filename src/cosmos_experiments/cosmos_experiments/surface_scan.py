@@ -34,14 +34,13 @@ from cosmos_control.path import PathLimits, plan_path
 from cosmos_experiments import tasks
 from cosmos_experiments.design import FAST_SETUP
 from cosmos_experiments.report import pyplot, save
+# the commander's defaults (its parameters speed_mps, blend_radius_m)
+from cosmos_nodes.commander_node import BLEND_RADIUS_M, SPEED_MPS
 import numpy as np
 
 NAME = 'surface_scan'
 TITLE = 'Surface scanning: a circle, a zig-zag and a path across the incline at 5 N'
 FORCE_N = 5.0
-#: The commander's defaults (cosmos_nodes.commander_node parameters).
-SPEED_MPS = 0.05
-BLEND_RADIUS_M = 0.005
 #: Wall time a command's decision may take, s: this process also records every topic of the
 #: graph, and on a slow graph (the Panda's) its executor reaches the decision late.
 WALL_TIMEOUT_S = 300.0

@@ -63,6 +63,7 @@ from cosmos_nodes.lockstep import decimation, stamp_to_ns
 from cosmos_nodes.node import CosmosNode
 from cosmos_nodes.parameters import in_range, model_specs, ParamSpec, positive
 from cosmos_nodes.runtime import run_node
+from cosmos_nodes.servo_node import CONTACT_THRESHOLD_N
 from cosmos_nodes.topics import CONTROL_QOS, STATUS_QOS, TASK_QOS
 from cosmos_nodes.wire import read_wrench
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
@@ -82,6 +83,9 @@ WRENCH_SETTLE_BAND = 0.1
 WRENCH_SETTLE_S = 0.1
 WRENCH_SETTLE_TIMEOUT_S = 1.0
 _LIMITS = PathLimits()
+#: The defaults of speed_mps (m/s) and blend_radius_m (m).
+SPEED_MPS = 0.05
+BLEND_RADIUS_M = 0.005
 #: send(): this segment is free motion, whatever the motion's wrench.
 FREE = object()
 
@@ -96,16 +100,17 @@ def commander_specs(robot) -> list:
                   positive),
         ParamSpec('max_angular_speed_rps', _LIMITS.max_angular_speed_rps,
                   'Fastest rotation of a motion, rad/s.', positive),
-        ParamSpec('speed_mps', 0.05, 'Speed of a target pose and of a path without stamps, '
-                  'm/s (at most max_speed_mps).', positive),
-        ParamSpec('blend_radius_m', 0.005, "Largest radius of a path's corner blends, m (0: "
-                  'stop at every corner).', in_range(0.0, 1.0)),
+        ParamSpec('speed_mps', SPEED_MPS, 'Speed of a target pose and of a path without '
+                  'stamps, m/s (at most max_speed_mps).', positive),
+        ParamSpec('blend_radius_m', BLEND_RADIUS_M, "Largest radius of a path's corner "
+                  'blends, m (0: stop at every corner).', in_range(0.0, 1.0)),
         ParamSpec('approach_speed_mps', 0.02, 'Speed towards the surface before contact '
                   '(eq. 18), m/s.', in_range(1e-4, 0.5)),
         ParamSpec('approach_travel_m', 0.1, 'Farthest approach along the force before the '
                   'commander gives up and holds, m.', positive),
-        ParamSpec('contact_threshold_n', 1.0, 'Sensed force along the force direction that '
-                  'counts as contact, N (the servos have a parameter of that name).', positive),
+        ParamSpec('contact_threshold_n', CONTACT_THRESHOLD_N, 'Sensed force along the force '
+                  'direction that counts as contact, N (the servos have a parameter of that '
+                  'name).', positive),
         ParamSpec('extrapolate_s', 0.05, 'A segment moves the reference on at most this long '
                   'after its update, s (a late next segment then finds it still).',
                   in_range(1e-3, 1.0)),
@@ -488,8 +493,6 @@ class TaskCommanderNode(CosmosNode):
         u = None if m.force is None else m.force.direction
         position, _, _ = streamed_reference(sample.position, np.zeros(6), np.zeros(6), u,
                                             m.along)
-        if failed:
-            position = sample.position + m.along * u
         self.send(m, position, sample.rotation, np.zeros(6), np.zeros(6), 0.0,
                   FREE if failed else None)
         if failed:

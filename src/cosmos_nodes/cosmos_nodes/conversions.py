@@ -277,11 +277,10 @@ def task_from_msg(msg) -> ServoTask:
     duration = float(msg.twist_duration_s)
     if not (np.isfinite(duration) and duration >= 0.0):
         raise ValueError(f'coefficients.twist_duration_s = {duration}: must be finite, >= 0')
-    stamp = msg.reference_stamp
+    from cosmos_nodes.lockstep import stamp_to_ns
     return ServoTask(int(msg.task_revision), Mode(mode), twist_duration_s=duration,
                      phase_revision=int(msg.phase_revision),
-                     reference_ns=int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec),
-                     **arrays)
+                     reference_ns=stamp_to_ns(msg.reference_stamp), **arrays)
 
 
 #: Message field -> the CoefficientBounds field that bounds it (the others: finite only).

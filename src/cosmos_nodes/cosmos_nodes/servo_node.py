@@ -99,6 +99,10 @@ from sensor_msgs.msg import JointState
 BLOCKS = {'translation': 'position_servo', 'rotation': 'orientation_servo'}
 
 
+#: N: the sensed force along the force directions that counts as contact (default of the
+#: parameter contact_threshold_n, which the task commander has too).
+CONTACT_THRESHOLD_N = 1.0
+
 #: block -> the units of its integral clamps (cosmos_control.integral): motion, force.
 INTEGRAL_UNITS = {'translation': ('m', 'n'), 'rotation': ('rad', 'nm')}
 
@@ -177,7 +181,7 @@ class ServoNode(TickServo):
                       'Impact transition (eq. 18) lasts this long after contact is sensed, '
                       'then eq. 17 takes over; 0 keeps eq. 18 until the task changes.',
                       non_negative),
-            ParamSpec('contact_threshold_n', 1.0,
+            ParamSpec('contact_threshold_n', CONTACT_THRESHOLD_N,
                       'Sensed force along the force directions that counts as contact, N.',
                       positive),
             ParamSpec('impact_transition_control', True,
