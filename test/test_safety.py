@@ -82,6 +82,30 @@ def assert_torques_safe(obs) -> int:
     return len(ticks)
 
 
+def control_figures(obs, graph, seconds: float = 0.5) -> dict:
+    """
+    Measure what assert_under_control checks: the pose held, then a 1 cm step taken.
+
+    Returns the drift over ``seconds`` (m), whether the tip moved towards the task's x_d
+    instead (the motion integral in contact), the step's revision and final error (m), and
+    whether the simulator holds after it.
+    """
+    obs.run_for(0.1, graph)
+    p0, R0 = obs.tip_pose()
+    obs.run_for(seconds, graph)
+    p1, _ = obs.tip_pose()
+    p_d = np.array(next(c for c in reversed(obs.coefficients)
+                        if c.header.frame_id == 'base_link').position_d)
+    target = p1 + np.array([0.0, 0.0, 0.01])
+    revision = obs.send_task(motion_spec(target, R0), graph)
+    obs.run_for(1.0, graph)
+    p2, _ = obs.tip_pose()
+    return {'drift_m': float(np.linalg.norm(p1 - p0)),
+            'towards_reference': bool(np.linalg.norm(p1 - p_d) < np.linalg.norm(p0 - p_d)),
+            'step_revision': int(revision), 'step_error_m': float(np.linalg.norm(p2 - target)),
+            'holding_after_step': bool(obs.holding)}
+
+
 def assert_under_control(obs, graph, seconds: float = 0.5) -> None:
     """
     Check that the arm holds its pose (to 1 mm) and answers a 1 cm step (to 1 mm).
@@ -90,19 +114,9 @@ def assert_under_control(obs, graph, seconds: float = 0.5) -> None:
     (cosmos_control.integral) against the table's friction: the tip may then move further,
     but only towards the task's reference x_d (the dynamics node's latest coefficients).
     """
-    obs.run_for(0.1, graph)
-    p0, R0 = obs.tip_pose()
-    obs.run_for(seconds, graph)
-    p1, _ = obs.tip_pose()
-    p_d = np.array(next(c for c in reversed(obs.coefficients)
-                        if c.header.frame_id == 'base_link').position_d)
-    assert (np.linalg.norm(p1 - p0) < 1e-3
-            or np.linalg.norm(p1 - p_d) < np.linalg.norm(p0 - p_d)), (p1 - p0, p0 - p_d)
-    target = p1 + np.array([0.0, 0.0, 0.01])
-    obs.send_task(motion_spec(target, R0), graph)
-    obs.run_for(1.0, graph)
-    p2, _ = obs.tip_pose()
-    assert np.linalg.norm(p2 - target) < 1e-3, p2 - target
+    figures = control_figures(obs, graph, seconds)
+    assert figures['drift_m'] < 1e-3 or figures['towards_reference'], figures
+    assert figures['step_error_m'] < 1e-3, figures
 
 
 def inject_until(obs, graph, pub, make_bad, seen, tries: int = 40) -> None:

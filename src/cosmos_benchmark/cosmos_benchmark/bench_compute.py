@@ -64,8 +64,9 @@ def run(rate_hz: float, decimation: int, ticks: int, warmup: int, ros_args) -> d
     import rclpy
     from rclpy.serialization import deserialize_message, serialize_message
 
-    from cosmos_bringup.container import factories, FACTORIES
-    names = list(FACTORIES)
+    from cosmos_bringup.container import factories
+    from cosmos_bringup.graph import NODES
+    names = [n[1] for n in NODES]      # the PUMA's five (FACTORIES has the posture servo too)
     rclpy.init(args=['bench_compute'] + list(ros_args))
     nodes = []
     try:

@@ -270,8 +270,14 @@ def graph_overrides(rate_hz: float, dynamics_hz: float, lockstep: bool,
 
 def run_graph(rate_hz: float, dynamics_hz: float, lockstep: bool, warmup: float,
               seconds: float, executor: str, log_dir: str,
-              priority: Tuple[int, int] = (0, 0), layout: str = 'split') -> dict:
-    """Start the five nodes in ``layout``, measure a window unobserved, stop, analyse."""
+              priority: Tuple[int, int] = (0, 0), layout: str = 'split',
+              hosts: Optional[Dict[str, Tuple[str, ...]]] = None, network=None) -> dict:
+    """
+    Start the five nodes in ``layout``, measure a window unobserved, stop, analyse.
+
+    hosts, network: CosmosGraph's (each node on its host of a HostNetwork); this process's
+    rclpy must then use the operator's profile (bench_hosts.run_graph_on_hosts does that).
+    """
     import rclpy
 
     from cosmos_bringup.graph import CosmosGraph
@@ -279,7 +285,7 @@ def run_graph(rate_hz: float, dynamics_hz: float, lockstep: bool, warmup: float,
     env = dict(os.environ, COSMOS_EXECUTOR=executor, **{ENV_VAR: timing_dir})
     graph = CosmosGraph(overrides=graph_overrides(rate_hz, dynamics_hz, lockstep, priority),
                         log_dir=os.path.join(log_dir, os.path.basename(timing_dir)), env=env,
-                        compose=layout_groups(layout))
+                        compose=layout_groups(layout), hosts=hosts, network=network)
     node = rclpy.create_node('cosmos_benchmark')
     try:
         graph.start()
@@ -299,18 +305,31 @@ def run_graph(rate_hz: float, dynamics_hz: float, lockstep: bool, warmup: float,
     decimation = int(round(rate_hz / dynamics_hz))
     result = analyse(records, window, rate_hz, decimation, lockstep)
     result.update(mode='lockstep' if lockstep else 'real time', servo_rate_hz=rate_hz,
-                  layout=layout,
+                  layout=layout, **({'hosts': dict(hosts)} if hosts else {}),
                   dynamics_rate_hz=dynamics_hz, executor=executor, records_dir=timing_dir)
     return result
 
 
 def run_limit(rate_hz: float, decimation: int, warmup: float, seconds: float,
               executor: str, log_dir: str, priority: Tuple[int, int] = (0, 0),
-              layout: str = 'split') -> dict:
-    """Run the bare rclpy ping-pong (bench_limit) in lockstep in ``layout``, measured alike."""
+              layout: str = 'split', hosts: Optional[Dict[str, Tuple[str, ...]]] = None,
+              network=None, ready_timeout: Optional[float] = None) -> dict:
+    """
+    Run the bare rclpy ping-pong (bench_limit) in lockstep in ``layout``, measured alike.
+
+    hosts, network: each stand-in runs on the host of the node it stands in for
+    (cosmos_bringup.hosts: {host: executables}, a created HostNetwork), with its profile.
+    ready_timeout: the warm-up starts when the stand-ins' first ticks went round (up to
+    this long; discovery over hosts and start-up on a loaded machine took longer than the
+    warm-up); None: when they are started.
+    """
+    from cosmos_benchmark.bench_limit import READY_ENV
     timing_dir = tempfile.mkdtemp(prefix='limit_', dir=log_dir)
+    ready = os.path.join(timing_dir, 'ready')
     env = dict(os.environ, COSMOS_EXECUTOR=executor, PYTHONUNBUFFERED='1',
                **{ENV_VAR: timing_dir})
+    if ready_timeout is not None:
+        env[READY_ENV] = ready
     procs: List[subprocess.Popen] = []
     names = []
     try:
@@ -320,11 +339,16 @@ def run_limit(rate_hz: float, decimation: int, warmup: float, seconds: float,
             role = '+'.join(roles)
             prio = max(priority_of(r, priority) for r in roles)
             log = open(os.path.join(timing_dir, f'{role}.log'), 'w')
+            prefix, proc_env = [], env
+            if hosts is not None:
+                from cosmos_bringup.hosts import host_of
+                host = host_of(hosts, members[0])
+                prefix, proc_env = network.exec_prefix(host), network.environment(host, env)
             procs.append(subprocess.Popen(
-                [sys.executable, '-m', 'cosmos_benchmark.bench_limit', *roles, '--rate',
-                 str(rate_hz), '--decimation', str(decimation),
-                 '--realtime-priority', str(prio)],
-                stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env,
+                prefix + [sys.executable, '-m', 'cosmos_benchmark.bench_limit', *roles,
+                          '--rate', str(rate_hz), '--decimation', str(decimation),
+                          '--realtime-priority', str(prio)],
+                stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=proc_env,
                 start_new_session=True))
             log.close()
             names.append(role)
@@ -333,6 +357,14 @@ def run_limit(rate_hz: float, decimation: int, warmup: float, seconds: float,
             for name, proc in zip(names, procs):
                 if proc.poll() is not None:
                     raise RuntimeError(f'bench_limit {name} exited with {proc.returncode}')
+        if ready_timeout is not None:
+            deadline = time.monotonic() + ready_timeout
+            while not os.path.exists(ready):
+                check()
+                if time.monotonic() > deadline:
+                    raise RuntimeError(f'bench_limit: no tick went round in {ready_timeout:g} s '
+                                       f'(logs in {timing_dir})')
+                time.sleep(0.05)
         window = measure_window({n: p.pid for n, p in zip(names, procs)}, warmup, seconds,
                                 check)
     finally:
@@ -343,7 +375,8 @@ def run_limit(rate_hz: float, decimation: int, warmup: float, seconds: float,
     result = analyse(records, window, rate_hz, decimation, True, sim='sim',
                      sensor='sensor', dynamics='dynamics')
     result.update(mode='lockstep', servo_rate_hz=rate_hz, executor=executor,
-                  records_dir=timing_dir, layout=layout)
+                  records_dir=timing_dir, layout=layout,
+                  **({'hosts': dict(hosts)} if hosts else {}))
     return result
 
 

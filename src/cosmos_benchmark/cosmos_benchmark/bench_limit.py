@@ -27,6 +27,7 @@ Run one role, or several in one process (a composed layout):
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 
@@ -52,6 +53,9 @@ ROLES = ('sim', 'sensor', 'dynamics', 'position_servo', 'orientation_servo')
 SIM_WRENCHES = (('/finger_sensor/raw', 'finger'), ('/wrist_sensor/raw', 'wrist_ft_sensor'),
                 ('/puma_sim/contact', 'base_link'))
 CONTRIBUTIONS = ('/position_servo/torque', '/orientation_servo/torque')
+#: Environment variable: a file the sim stand-in creates when READY_TICKS ticks went round.
+READY_ENV = 'COSMOS_LIMIT_READY'
+READY_TICKS = 50
 JOINT_NAMES = load_robot().arm_joints
 N_JOINTS = len(JOINT_NAMES)
 ZERO_WRENCH = (0.0,) * 6
@@ -111,6 +115,9 @@ class LimitNode(Node):
                                      lambda m, t=topic: self.on_torque(t, m), CONTROL_QOS,
                                      raw=True)
         self.create_timer(0.01, self.watchdog)
+        # READY_ENV: a file to create once READY_TICKS ticks went round (run_limit waits).
+        self.ready_path = os.environ.get(READY_ENV)
+        self.ready_tick = READY_TICKS if self.ready_path else -1
         self.q = np.zeros(N_JOINTS)
         self.last_sent = 0.0
         self.publish_state()
@@ -141,6 +148,8 @@ class LimitNode(Node):
                 self.timing.mark(TickRecorder.STEP, self.tick, 0)
             self.tick += 1
             self.publish_state()
+            if self.tick == self.ready_tick:
+                open(self.ready_path, 'w').close()
 
     def watchdog(self) -> None:
         if time.monotonic() - self.last_sent > self.resend_s:

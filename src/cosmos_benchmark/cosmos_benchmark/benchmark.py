@@ -20,6 +20,10 @@ that they share the machine's state (machines here are shared and noisy; read ra
    COSMOS's 200 Hz; dynamics at half), in each layout: rates, jitter, missed cycles,
    sensor-to-torque latency, CPU per process (bench_graph's definitions).
 5. optional (--profile): the lockstep graph under py-spy, where each node spends its time.
+6. optional (--hosts): the graph split over hosts, network namespaces (bench_hosts): one
+   hop across them against one on loopback, the bare limit and the lockstep graph over
+   them against the one-host split ones, pair by pair, and the graph over them in real
+   time at each of --realtime-rates.
 
 Every graph and limit run starts its processes afresh and stops them all; nothing observes
 the graph while it is measured. Before each run the benchmark waits (up to --wait-quiet
@@ -33,11 +37,12 @@ import datetime
 import json
 import os
 import platform
+import signal
 import statistics
 import sys
 import tempfile
 import time
-from typing import List, Optional
+from typing import Callable, List, Optional
 
 TARGETS = {
     'lockstep_ticks_per_s': 1000.0,
@@ -78,16 +83,21 @@ def _cpu(run: dict) -> str:
                      for n, s in run['nodes'].items() if 'cpu_pct' in s)
 
 
-def paired_ratios(first_runs: List[dict], second_runs: List[dict]) -> Optional[dict]:
+def _ticks_per_s(run: dict) -> float:
+    return run['sim_ticks_per_s']
+
+
+def paired_ratios(first_runs: List[dict], second_runs: List[dict],
+                  value: Callable[[dict], float] = _ticks_per_s) -> Optional[dict]:
     """
     Return second's lockstep rate over first's for each pair of neighbouring runs.
 
     Run i of both follow each other and share the machine's state, which changes between
     pairs by more than the code's effect (the limit made 710 to 1667 ticks/s in one hour):
-    a pair's ratio is steadier than best over best. None without a pair.
+    a pair's ratio is steadier than best over best. None without a pair. ``value``: what
+    is compared (default the lockstep rate; the hop rows: its delivery time).
     """
-    each = [b['sim_ticks_per_s'] / a['sim_ticks_per_s']
-            for a, b in zip(first_runs, second_runs) if a['sim_ticks_per_s'] > 0]
+    each = [value(b) / value(a) for a, b in zip(first_runs, second_runs) if value(a) > 0]
     if not each:
         return None
     return {'each': [round(f, 3) for f in each], 'median': round(statistics.median(each), 3),
@@ -151,10 +161,11 @@ def _lockstep_rows(rows: List[List[str]], where: str, lay: dict,
                      '', '', ''])
 
 
-def _realtime_rows(rows: List[List[str]], rt: dict, compute_us: Optional[float]) -> None:
+def _realtime_rows(rows: List[List[str]], rt: dict, compute_us: Optional[float],
+                   label: Optional[str] = None) -> None:
     """Rows of one real-time run: rates, jitter, missed ticks, latency, CPU."""
     rate = rt['servo_rate_hz']
-    where = f'real time {rate:g} Hz, {LAYOUT_LABEL[rt.get("layout", "split")]}'
+    where = f'real time {rate:g} Hz, {label or LAYOUT_LABEL[rt.get("layout", "split")]}'
     if compute_us:
         period_us = 1e6 / rate
         room = compute_us < period_us
@@ -190,6 +201,113 @@ def _realtime_rows(rows: List[List[str]], rt: dict, compute_us: Optional[float])
 
 #: How the table names a layout (bench_graph.LAYOUTS).
 LAYOUT_LABEL = {'split': 'split', 'chain': 'chain composed', 'all': 'all composed'}
+
+
+def _best(runs: List[dict], value: Callable[[dict], float] = _ticks_per_s,
+          lowest: bool = False) -> Optional[dict]:
+    if not runs:
+        return None
+    return (min if lowest else max)(runs, key=value)
+
+
+def _hop_p50(run: dict) -> float:
+    return run['hop_ms']['p50']
+
+
+def _pairs_row(rows: List[List[str]], where: str, quantity: str,
+               paired: Optional[dict]) -> None:
+    if paired and len(paired['each']) > 1:
+        rows.append([where, f'{quantity} in each pair of runs (median; min - max)',
+                     ', '.join(_fmt(f) for f in paired['each']), '',
+                     f'{_fmt(paired["median"])}; {_fmt(paired["min"])} - '
+                     f'{_fmt(paired["max"])}', '', ''])
+
+
+def hosts_label(hosts: dict) -> str:
+    """How the table names the graph over hosts: 'split over robot, control, planning'."""
+    return f'split over hosts {"/".join(hosts["assignment"])}'
+
+
+def _hosts_rows(rows: List[List[str]], hosts: dict, compute_us: Optional[float],
+                one_host_realtime: List[dict]) -> None:
+    """Rows of --hosts: the hop, the limit, the lockstep graph, real time (bench_hosts)."""
+    label = hosts_label(hosts)
+    where = f'hosts, {label}'
+    rows.append([where, 'assignment (network namespaces on a bridge, UDPv4, peer list)',
+                 '; '.join(f'{h}: {", ".join(_SHORT.get(m, m) for m in members)}'
+                           for h, members in hosts['assignment'].items()),
+                 '', '', '', ''])
+    hop, hop_ref = hosts.get('hop_runs', []), hosts.get('hop_loopback_runs', [])
+    if hop and hop_ref:
+        best, ref = _best(hop, _hop_p50, True), _best(hop_ref, _hop_p50, True)
+        paired = hosts.get('hop_paired') or {}
+        rows.append([f'hop, {hop[0]["where"]}', 'one delivery (half a ping-pong round trip) '
+                     'p50 / p99, us (hosts vs loopback, best of '
+                     f'{len(hop)}; ratio: p50, median of the pairs)',
+                     f'{best["hop_ms"]["p50"] * 1e3:.0f} / {best["hop_ms"]["p99"] * 1e3:.0f}',
+                     f'{ref["hop_ms"]["p50"] * 1e3:.0f} / {ref["hop_ms"]["p99"] * 1e3:.0f} '
+                     '(loopback)', _fmt(paired.get('median')), '', ''])
+        _pairs_row(rows, f'hop, {hop[0]["where"]}', 'hosts / loopback p50', paired)
+    limit, limit_ref = hosts.get('limit_runs', []), hosts.get('limit_loopback_runs', [])
+    if limit and limit_ref:
+        paired = hosts.get('limit_paired') or {}
+        rows.append([f'limit, {label}', 'bare rclpy ticks/s (hosts vs one host, split; best '
+                     f'of {len(limit)}; ratio: median of the pairs)',
+                     _fmt(_best(limit)['sim_ticks_per_s'], 0),
+                     f'{_fmt(_best(limit_ref)["sim_ticks_per_s"], 0)} (one host)',
+                     _fmt(paired.get('median')), '', ''])
+        _pairs_row(rows, f'limit, {label}', 'hosts / one host', paired)
+    lock, lock_ref = hosts.get('lockstep_runs', []), hosts.get('lockstep_loopback_runs', [])
+    if lock and lock_ref:
+        paired = hosts.get('lockstep_paired') or {}
+        best, ref = _best(lock), _best(lock_ref)
+        where = f'lockstep, {label}'
+        rows.append([where, 'ticks per wall second (graph over hosts vs one-host split; best '
+                     f'of {len(lock)}; ratio: median of the pairs)',
+                     _fmt(best['sim_ticks_per_s'], 0),
+                     f'{_fmt(ref["sim_ticks_per_s"], 0)} (one host)',
+                     _fmt(paired.get('median')), '', ''])
+        _pairs_row(rows, where, 'hosts / one host', paired)
+        fraction = hosts.get('lockstep_fraction_paired')
+        if fraction:
+            rows.append([where, 'graph over hosts / limit over hosts (median of the pairs)',
+                         ', '.join(_fmt(f) for f in fraction['each']), '',
+                         _fmt(fraction['median']), '', ''])
+        rows.append([where, 'CPU per tick, ms (all processes)', _fmt(_cpu_per_tick(best)),
+                     f'{_fmt(_cpu_per_tick(ref))} (one host)',
+                     _fmt(_cpu_per_tick(best) / _cpu_per_tick(ref)), '', ''])
+        lat, lat_ref = best['sensor_to_torque_both_ms'], ref['sensor_to_torque_both_ms']
+        rows.append([where, 'sensor-to-torque p50 / p99, ms',
+                     f'{_fmt(lat["p50"])} / {_fmt(lat["p99"])}',
+                     f'{_fmt(lat_ref["p50"])} / {_fmt(lat_ref["p99"])} (one host)', '', '',
+                     ''])
+        rows.append([where, 'CPU per process, %', _cpu(best), f'{_cpu(ref)} (one host)', '',
+                     '', ''])
+        rows.append([where, 'machine busy (of it steal), % of 200',
+                     f'{_fmt(best["machine_busy_pct"], 0)} ({_fmt(best.get("steal_pct"), 0)})',
+                     f'{_fmt(ref["machine_busy_pct"], 0)} ({_fmt(ref.get("steal_pct"), 0)}) '
+                     '(one host)', '', '', ''])
+    for rt in hosts.get('realtime', []):
+        _realtime_rows(rows, rt, compute_us, label)
+        ref = next((r for r in one_host_realtime if r.get('layout', 'split') == 'split'
+                    and r['servo_rate_hz'] == rt['servo_rate_hz']), None)
+        if ref is None:
+            continue
+        lat, lat_ref = rt['sensor_to_torque_both_ms']['p99'], ref[
+            'sensor_to_torque_both_ms']['p99']
+        missed = [rt['nodes'].get(s, {}).get('missed_pct') for s in SERVOS]
+        missed_ref = [ref['nodes'].get(s, {}).get('missed_pct') for s in SERVOS]
+        rows.append([f'real time {rt["servo_rate_hz"]:g} Hz, {label}',
+                     'servos missed % (position, orientation); sensor-to-torque p99, ms: '
+                     'hosts vs one host',
+                     f'{_fmt(missed[0], 3)}, {_fmt(missed[1], 3)}; {_fmt(lat, 3)}',
+                     f'{_fmt(missed_ref[0], 3)}, {_fmt(missed_ref[1], 3)}; '
+                     f'{_fmt(lat_ref, 3)} (one host, split, this run)',
+                     _fmt(lat / lat_ref) if lat and lat_ref else '', '', ''])
+
+
+#: The servos, as the real-time runs name them.
+SERVOS = ('position_servo', 'orientation_servo')
 
 
 def table(results: dict) -> str:
@@ -237,8 +355,10 @@ def table(results: dict) -> str:
         _lockstep_rows(rows, f'lockstep, split, {executor} executor', lay, None, False)
     for rt in results.get('realtime', []):
         _realtime_rows(rows, rt, limits.get(rt.get('layout', 'split')))
+    if results.get('hosts'):
+        _hosts_rows(rows, results['hosts'], limits.get('split'), results.get('realtime', []))
     prio = results.get('realtime_priority') or {}
-    if layouts or results.get('realtime'):
+    if layouts or results.get('realtime') or results.get('hosts'):
         fifo = prio.get('critical_path') or prio.get('dynamics')
         rows.insert(0, ['graph and limit', 'scheduling (realtime_priority)',
                         f'SCHED_FIFO {prio["critical_path"]}, dynamics {prio["dynamics"]}'
@@ -253,8 +373,15 @@ def table(results: dict) -> str:
     return '\n'.join(lines)
 
 
-def main(argv=None) -> int:
-    """Run the benchmark; the table goes to stdout, the JSON path to stderr."""
+def parse_args(argv=None) -> argparse.Namespace:
+    """
+    Return the benchmark's arguments, checked; a bad one exits (status 2) naming it.
+
+    --hosts: args.assignment is its assignment (cosmos_bringup.hosts.load_assignment), and
+    the namespaces must be possible here (hosts.unavailable_reason), checked before anything
+    runs. Without --hosts, args.assignment is None.
+    """
+    from cosmos_bringup.hosts import DEFAULT_HOSTS, HOSTS_HELP
     parser = argparse.ArgumentParser(
         prog='benchmark', description='COSMOS performance: library costs, the graph in '
         'lockstep and real time, and the bare rclpy limit (one table, one JSON file).')
@@ -283,8 +410,10 @@ def main(argv=None) -> int:
                         help='also run the lockstep graph under py-spy and print where each '
                         'node spends its time (needs py-spy; not timed)')
     parser.add_argument('--skip', action='append', default=[],
-                        choices=('library', 'compute', 'limit', 'lockstep', 'realtime'),
-                        help='leave a section out (may be repeated)')
+                        choices=('library', 'compute', 'limit', 'lockstep', 'realtime', 'hop'),
+                        help='leave a section out (may be repeated; hop: the one-hop '
+                        'ping-pong of --hosts; limit, lockstep, realtime: also those over '
+                        'the hosts)')
     parser.add_argument('--layouts', nargs='+', default=['split', 'chain', 'all'],
                         choices=('split', 'chain', 'all'),
                         help='process layouts to measure: split (one process per node), chain '
@@ -299,6 +428,11 @@ def main(argv=None) -> int:
                         'tick (default: one below --realtime-priority)')
     parser.add_argument('--output-dir', default=os.path.join('results', 'benchmark'),
                         help='where the JSON goes (default results/benchmark)')
+    parser.add_argument('--hosts', nargs='?', const=DEFAULT_HOSTS, default=None,
+                        metavar='HOSTS', help='also the graph split over hosts, each node '
+                        'one process on its host, against one host in the same run: one hop '
+                        'across them against one on loopback, the bare limit, the lockstep '
+                        'graph and the graph in real time over them. ' + HOSTS_HELP)
     args = parser.parse_args(argv)
     if (args.seconds <= 0 or args.warmup < 0 or args.rate <= 0 or args.wait_quiet < 0
             or min(args.realtime_rates) <= 0 or args.repeat < 1):
@@ -310,7 +444,23 @@ def main(argv=None) -> int:
                         ('--dynamics-priority', args.dynamics_priority)):
         if not 0 <= value <= 98:
             parser.error(f'{flag} = {value}: must be in [0, 98]')
+    args.assignment = None
+    if args.hosts is not None:
+        from cosmos_benchmark.bench_hosts import assignment_of
+        from cosmos_bringup.hosts import unavailable_reason
+        try:
+            args.assignment = assignment_of(args.hosts)
+        except ValueError as err:
+            parser.error(str(err))
+        reason = unavailable_reason()
+        if reason:
+            parser.error(f'--hosts: cannot make the hosts here: {reason}')
+    return args
 
+
+def main(argv=None) -> int:
+    """Run the benchmark; the table goes to stdout, the JSON path to stderr."""
+    args = parse_args(argv)
     import rclpy
 
     from cosmos_benchmark import bench_compute, bench_graph, bench_library
@@ -340,10 +490,21 @@ def main(argv=None) -> int:
         if waited > 1.0:
             say(f'waited {waited:.0f} s for other load to end')
 
+    if args.hosts is not None:
+        # Ctrl-C and SIGTERM raise KeyboardInterrupt here, whatever runs: the finally
+        # below then removes the network and what runs on it (rclpy's handlers would only
+        # shut its context down).
+        from rclpy.signals import SignalHandlerOptions
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.signal(signal.SIGTERM, signal.default_int_handler)
+        init_options = {'signal_handler_options': SignalHandlerOptions.NO}
+    else:
+        init_options = {}
+    network = None
     if 'library' not in args.skip:
         say('library: PUMA 560 and Panda, library against reference')
         results['library'] = bench_library.run(load_robot())
-    rclpy.init()
+    rclpy.init(**init_options)
     try:
         window = {'warmup': args.warmup, 'seconds': args.seconds, 'log_dir': log_dir,
                   'priority': (args.realtime_priority, args.dynamics_priority)}
@@ -415,8 +576,16 @@ def main(argv=None) -> int:
                     results['realtime'].append(bench_graph.run_graph(
                         rate, rate / decimation, False, executor=args.executor, layout=layout,
                         **window))
+        if args.hosts is not None:
+            from cosmos_bringup.hosts import HostNetwork
+            network = HostNetwork(list(args.assignment), os.path.join(log_dir, 'hosts'))
+            network.create()
+            results['hosts'] = run_hosts(args, network, window, decimation, quiet, say)
     finally:
         rclpy.try_shutdown()
+        if network is not None:
+            for error in network.remove():
+                say(f'hosts: {error}')
     with open('/proc/loadavg') as f:
         results['machine']['loadavg_after'] = f.read().split()[:3]
     results['duration_s'] = round(time.monotonic() - started, 1)
@@ -434,6 +603,76 @@ def main(argv=None) -> int:
     say(f'done in {results["duration_s"]:.0f} s; JSON: {path}; load average before '
         f'{" ".join(load_before)}, after {" ".join(results["machine"]["loadavg_after"])}')
     return 0
+
+
+def run_hosts(args: argparse.Namespace, network, window: dict, decimation: int,
+              quiet: Callable[[], None], say: Callable[[str], None]) -> dict:
+    """
+    Run the --hosts section (bench_hosts) over a created ``network``; return its results.
+
+    --repeat times in turn, each pair next to each other: the hop on loopback and across
+    two hosts, the bare limit on one host and over the hosts, the lockstep graph split on
+    one host and over the hosts; then the graph over the hosts in real time at each of
+    --realtime-rates. Every run's processes are stopped by the run; what might be left in
+    the namespaces goes with the network (the caller's finally).
+    """
+    from cosmos_benchmark import bench_graph, bench_hosts
+    assignment = args.assignment
+    ends = bench_hosts.hop_hosts(assignment)
+    out = {'spec': args.hosts, 'assignment': {h: list(m) for h, m in assignment.items()},
+           'network': {'index': network.index, 'bridge': network.bridge,
+                       'addresses': {h: network.address(h) for h in network.hosts},
+                       'operator': network.address()}}
+    label = ', '.join(f'{h} {"+".join(_SHORT.get(m, m) for m in members)}'
+                      for h, members in assignment.items())
+    say(f'hosts: {label} (namespaces {network.namespace("*")}, bridge {network.bridge})')
+    over = {'hosts': assignment, 'network': network}
+    for attempt in range(args.repeat):
+        of = f'({attempt + 1}/{args.repeat})'
+        if 'hop' not in args.skip:
+            quiet()
+            say(f'hosts: one hop, ping-pong on loopback {of}')
+            out.setdefault('hop_loopback_runs', []).append(bench_hosts.run_hop(
+                window['warmup'], window['seconds'], window['log_dir']))
+            quiet()
+            say(f'hosts: one hop, ping-pong {ends[0]} -> {ends[1]} {of}')
+            out.setdefault('hop_runs', []).append(bench_hosts.run_hop(
+                window['warmup'], window['seconds'], window['log_dir'], network, ends))
+        if 'limit' not in args.skip:
+            for key, extra, where in (('limit_loopback_runs', {}, 'one host'),
+                                      ('limit_runs', over, 'over the hosts')):
+                quiet()
+                say(f'hosts: limit, bare rclpy ping-pong, split, {where} {of}')
+                out.setdefault(key, []).append(bench_graph.run_limit(
+                    args.rate, decimation, executor=args.executor, ready_timeout=90.0,
+                    **window, **extra))
+        if 'lockstep' not in args.skip:
+            quiet()
+            say(f'hosts: graph, lockstep, split, one host {of}')
+            out.setdefault('lockstep_loopback_runs', []).append(bench_graph.run_graph(
+                args.rate, args.rate / decimation, True, executor=args.executor, **window))
+            quiet()
+            say(f'hosts: graph, lockstep, split, over the hosts {of}')
+            out.setdefault('lockstep_runs', []).append(bench_hosts.run_graph_on_hosts(
+                network, assignment, args.rate, args.rate / decimation, True,
+                executor=args.executor, **window))
+    for key, first, second, value in (
+            ('hop_paired', 'hop_loopback_runs', 'hop_runs', _hop_p50),
+            ('limit_paired', 'limit_loopback_runs', 'limit_runs', _ticks_per_s),
+            ('lockstep_paired', 'lockstep_loopback_runs', 'lockstep_runs', _ticks_per_s),
+            ('lockstep_fraction_paired', 'limit_runs', 'lockstep_runs', _ticks_per_s)):
+        paired = paired_ratios(out.get(first, []), out.get(second, []), value)
+        if paired:
+            out[key] = paired
+    if 'realtime' not in args.skip:
+        out['realtime'] = []
+        for rate in args.realtime_rates:
+            quiet()
+            say(f'hosts: graph, real time at {rate:g} Hz, split, over the hosts')
+            out['realtime'].append(bench_hosts.run_graph_on_hosts(
+                network, assignment, rate, rate / decimation, False, executor=args.executor,
+                **window))
+    return out
 
 
 if __name__ == '__main__':

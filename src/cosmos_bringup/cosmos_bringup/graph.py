@@ -186,6 +186,11 @@ class CosmosGraph:
     params files); None: the params files' (or the default robot), nothing added.
     ``nodes``: the graph's nodes (graph_nodes: the posture servo too for more than 6
     joints). commander: the task commander too (bringup's default).
+    hosts: {host: executables} (cosmos_bringup.hosts.parse_assignment: every node on one
+    host; a composed group within one host): each process runs on its host of ``network``
+    (a HostNetwork, created by the caller, which removes it), with that host's Fast DDS
+    profile. The caller (the operator) must use ``network.environment()`` before its rclpy
+    starts. None: every process on this host, the default.
     """
 
     params_files: Sequence[str] = ()
@@ -200,6 +205,8 @@ class CosmosGraph:
     compose: Sequence[Sequence[str]] = ()
     robot: Optional[str] = None
     commander: bool = False
+    hosts: Optional[Dict[str, Sequence[str]]] = None
+    network: Optional[object] = None
 
     def __post_init__(self):
         if not self.params_files:
@@ -210,6 +217,20 @@ class CosmosGraph:
                 'robot', simulator_parameters(self.params_files)['robot']))
         self.nodes = graph_nodes(self.robot, self.commander)
         self.compose = compose_groups(self.compose, self.nodes)
+        if self.hosts is not None:
+            from cosmos_bringup.hosts import host_of, parse_assignment
+            self.hosts = parse_assignment(self.hosts, [n[1] for n in self.nodes])
+            if self.network is None:
+                raise ValueError('hosts: a HostNetwork (network=) runs them')
+            missing = [h for h in self.hosts if h not in self.network.hosts]
+            if missing:
+                raise ValueError(f'hosts: {", ".join(missing)} not a host of the network '
+                                 f'({", ".join(self.network.hosts)})')
+            for group in self.compose:
+                on = {host_of(self.hosts, exe) for exe in group}
+                if len(on) > 1:
+                    raise ValueError(f'compose: {"+".join(group)} is on {len(on)} hosts '
+                                     f'({", ".join(sorted(on))}); a process runs on one')
         if self.log_dir is None:
             self.log_dir = tempfile.mkdtemp(prefix='cosmos_graph_')
         os.makedirs(self.log_dir, exist_ok=True)
@@ -286,12 +307,28 @@ class CosmosGraph:
             if banner is not None:
                 log.write(f'\n{banner}\n')
                 log.flush()
-            popen = subprocess.Popen(self.command(package, executable, nodes), stdout=log,
-                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                     start_new_session=True, env=node_environment(self.env))
+            cmd, env = self.command(package, executable, nodes), node_environment(self.env)
+            host = self.host_of(executable)
+            if host is not None:
+                cmd = self.network.exec_prefix(host) + cmd
+                env = self.network.environment(host, env)
+            popen = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT,
+                                     stdin=subprocess.DEVNULL, start_new_session=True,
+                                     env=env)
         finally:
             log.close()
         return GraphProcess(executable, popen, log_path, tuple(nodes or ()))
+
+    def host_of(self, name: str) -> Optional[str]:
+        """Return the host of a process (an executable, or a composed '+' name); None: here."""
+        if self.hosts is None:
+            return None
+        from cosmos_bringup.hosts import host_of
+        return host_of(self.hosts, name.split('+')[0])
+
+    def processes_on(self, host: str) -> List[str]:
+        """Return the names of the processes running on ``host``."""
+        return [p.name for p in self.processes if self.host_of(p.name) == host]
 
     def check_alive(self) -> None:
         for proc in self.processes:
@@ -443,7 +480,8 @@ class CosmosGraph:
 def start_observed_graph(log_dir: str, overrides=None, order=None, wait: bool = True,
                          name: str = 'cosmos_observer', urdf: Optional[str] = None,
                          remaps=None, params_files=(), compose=(),
-                         robot: Optional[str] = None, commander: bool = False):
+                         robot: Optional[str] = None, commander: bool = False,
+                         hosts=None, network=None):
     """
     Start the graph and an Observer; wait until every node publishes and coefficients flow.
 
@@ -453,7 +491,8 @@ def start_observed_graph(log_dir: str, overrides=None, order=None, wait: bool = 
     `wait` can see it publish (start with wait=False, add the relay, then wait).
     params_files: more params files after config/cosmos.yaml (e.g. config/cosmos_1khz.yaml).
     compose: CosmosGraph.compose (default: one process per node). robot: CosmosGraph.robot.
-    commander: CosmosGraph.commander (the task commander too).
+    commander: CosmosGraph.commander (the task commander too). hosts, network:
+    CosmosGraph.hosts and .network (this process must already use network.environment()).
     The Observer's model has the rotor inertias when the simulator has them (its parameter
     rotor_inertia from these files and overrides; every node carries the same).
     """
@@ -461,7 +500,7 @@ def start_observed_graph(log_dir: str, overrides=None, order=None, wait: bool = 
     graph = CosmosGraph(params_files=[default_params_file(), *params_files],
                         overrides=overrides or {}, order=order, log_dir=log_dir,
                         remaps=remaps or {}, compose=compose, robot=robot,
-                        commander=commander)
+                        commander=commander, hosts=hosts, network=network)
     observer = None
     try:
         graph.start()
@@ -493,6 +532,7 @@ def main(argv=None) -> int:
     """bringup: start the graph, wait until it publishes, run until Ctrl-C, stop everything."""
     import argparse
 
+    from cosmos_bringup.hosts import DEFAULT_HOSTS, HOSTS_HELP
     import rclpy
     parser = argparse.ArgumentParser(
         prog='bringup', description='Start the COSMOS nodes as separate processes, wait '
@@ -508,6 +548,8 @@ def main(argv=None) -> int:
                         help='seconds to wait for every node to publish (default 60)')
     parser.add_argument('--compose', action='append', default=[], metavar='GROUP',
                         help=COMPOSE_HELP)
+    parser.add_argument('--hosts', nargs='?', const=DEFAULT_HOSTS, default=None,
+                        metavar='HOSTS', help=HOSTS_HELP)
     parser.add_argument('--no-commander', action='store_true',
                         help='without the task commander (the user-level program that '
                         'scripts/task_spec pose, wrench and path drive)')
@@ -524,22 +566,50 @@ def main(argv=None) -> int:
     # starts background jobs with it ignored.
     signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, signal.default_int_handler)
+    network = None
     try:
         graph = CosmosGraph(params_files=args.params_file or (), log_dir=args.log_dir,
                             compose=args.compose, robot=args.robot,
                             commander=not args.no_commander)
+        if args.hosts is not None:
+            from cosmos_bringup.hosts import HostNetwork, load_assignment
+            hosts = load_assignment(args.hosts, [n[1] for n in graph.nodes])
+            network = HostNetwork(list(hosts), os.path.join(graph.log_dir, 'hosts'))
+            graph = CosmosGraph(params_files=args.params_file or (), log_dir=graph.log_dir,
+                                compose=args.compose, robot=args.robot,
+                                commander=not args.no_commander, hosts=hosts,
+                                network=network)
     except ValueError as err:
         parser.error(str(err))
+    if network is not None:
+        from cosmos_bringup.hosts import unavailable_reason
+        try:
+            reason = unavailable_reason()
+            if reason:
+                raise RuntimeError(reason)
+            network.create()
+        except RuntimeError as err:     # the namespaces could not be made (removed again)
+            print(f'bringup: --hosts: {err}', file=sys.stderr, flush=True)
+            return 1
     # Without rclpy's signal handlers: theirs chain to the Python one through pybind11,
     # which failed ('Unable to convert call argument') when Ctrl-C came during the wait.
     from rclpy.signals import SignalHandlerOptions
+    if network is not None:     # before rclpy starts: Fast DDS reads the profile once
+        os.environ.update(network.environment())
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    node = rclpy.create_node('cosmos_bringup')
     status = 0
     try:
+        node = rclpy.create_node('cosmos_bringup')
         graph.start()
         print(f'bringup: started {sum(len(p.nodes) for p in graph.processes)} nodes in '
               f'{len(graph.processes)} processes; logs in {graph.log_dir}', flush=True)
+        if network is not None:
+            for host, members in graph.hosts.items():
+                print(f'bringup: host {host} ({network.namespace(host)}, '
+                      f'{network.address(host)}): {", ".join(members)}', flush=True)
+            print('bringup: to reach the graph from another shell of this machine: export '
+                  f'FASTRTPS_DEFAULT_PROFILES_FILE={network.profile()} '
+                  'ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET', flush=True)
         graph.wait_until_publishing(node, timeout=args.timeout)
         print('bringup: every node is up and publishing; Ctrl-C stops them all', flush=True)
         while True:
@@ -552,7 +622,9 @@ def main(argv=None) -> int:
         status = 1
     finally:
         graph.stop()
-        node.destroy_node()
+        if network is not None:
+            for error in network.remove():
+                print(f'bringup: {error}', file=sys.stderr, flush=True)
         rclpy.try_shutdown()
     return status
 

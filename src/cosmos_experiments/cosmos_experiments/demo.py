@@ -8,6 +8,7 @@ scripts/demo: the paper's experiments on the simulated PUMA through the real fiv
     scripts/demo --compose all        the five nodes in one process (or 'chain', ...)
     scripts/demo --realtime           step response and sliding at 1 kHz in real time,
                                       the chain composed (what a real robot would see)
+    scripts/demo --hosts              the nodes on three hosts (network namespaces, root)
     scripts/demo --list               what there is
 
 Each experiment starts its own graph (fresh processes, lockstep), drives it with task
@@ -30,6 +31,7 @@ from typing import List, Optional
 
 def build_parser() -> argparse.ArgumentParser:
     from cosmos_bringup.graph import COMPOSE_HELP, robots
+    from cosmos_bringup.hosts import DEFAULT_HOSTS, HOSTS_HELP
     from cosmos_description import DEFAULT_ROBOT
     from cosmos_experiments import NAMES
     parser = argparse.ArgumentParser(
@@ -50,6 +52,8 @@ def build_parser() -> argparse.ArgumentParser:
                         'or mujoco (the PUMA with its rotor inertias, config/cosmos_mujoco.yaml)')
     parser.add_argument('--compose', action='append', default=[], metavar='GROUP',
                         help=COMPOSE_HELP)
+    parser.add_argument('--hosts', nargs='?', const=DEFAULT_HOSTS, default=None,
+                        metavar='HOSTS', help=HOSTS_HELP)
     parser.add_argument('--robot', default=DEFAULT_ROBOT, choices=robots(),
                         help='the simulated arm (cosmos_description; default: '
                         f"{DEFAULT_ROBOT}, the paper's)")
@@ -64,6 +68,25 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _raise_interrupt(signum, frame):
     raise KeyboardInterrupt(f'signal {signum}')
+
+
+def start_hosts(hosts, run_dir: str):
+    """
+    Create the hosts of ``hosts`` ({host: executables}) and use the operator's profile.
+
+    Before rclpy starts: Fast DDS reads its profile once per process. RuntimeError when
+    the namespaces cannot be made here.
+    """
+    from cosmos_bringup.hosts import HostNetwork, unavailable_reason
+    reason = unavailable_reason()
+    if reason:
+        raise RuntimeError(f'--hosts: {reason}')
+    network = HostNetwork(list(hosts), run_dir).create()
+    os.environ.update(network.environment())
+    for host, members in hosts.items():
+        print(f'demo: host {host} ({network.address(host)}): {", ".join(members)}',
+              flush=True)
+    return network
 
 
 def main(argv: Optional[List[str]] = None) -> int:
@@ -88,8 +111,17 @@ def main(argv: Optional[List[str]] = None) -> int:
     else:
         names = args.names or list(NAMES)
     from cosmos_bringup.graph import compose_groups, graph_nodes
+    hosts = None
     try:
-        compose = compose_groups(args.compose, graph_nodes(args.robot))
+        nodes = graph_nodes(args.robot, commander=True)
+        compose = compose_groups(args.compose, nodes)
+        if args.hosts is not None:
+            from cosmos_bringup.hosts import host_of, load_assignment
+            hosts = load_assignment(args.hosts, [n[1] for n in nodes])
+            for group in compose:
+                if len({host_of(hosts, exe) for exe in group}) > 1:
+                    raise ValueError(f'--compose {"+".join(group)}: its nodes are on '
+                                     'different hosts; a process runs on one')
     except ValueError as err:
         parser.error(str(err))
 
@@ -110,16 +142,19 @@ def main(argv: Optional[List[str]] = None) -> int:
 
     # Ctrl-C and SIGTERM become KeyboardInterrupt here: every graph is stopped on the way out.
     signal.signal(signal.SIGTERM, _raise_interrupt)
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     started = time.monotonic()
     results = []
     interrupted = False
+    network = None
     try:
+        if hosts is not None:
+            network = start_hosts(hosts, os.path.join(out_dir, 'hosts'))
+        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         for index, name in enumerate(names, start=1):
             result = run_experiment(load(name), out_dir, quick=args.quick, index=index,
                                     total=len(names), log=log, backend=args.backend,
                                     compose=compose, realtime=args.realtime,
-                                    robot=args.robot)
+                                    robot=args.robot, hosts=hosts, network=network)
             results.append(result)
             report.write_summary(summary_path, report.summary(
                 results, run, time.monotonic() - started, vars(args)))
@@ -129,8 +164,14 @@ def main(argv: Optional[List[str]] = None) -> int:
                 break
     except KeyboardInterrupt:      # between experiments
         interrupted = True
+    except RuntimeError as err:    # the hosts could not be made (start_hosts removed them)
+        print(f'demo: {err}', file=sys.stderr, flush=True)
+        return 1
     finally:
         rclpy.try_shutdown()
+        if network is not None:
+            for error in network.remove():
+                print(f'demo: {error}', file=sys.stderr, flush=True)
     wall = time.monotonic() - started
     content = report.summary(results, run, wall, vars(args))
     report.write_summary(summary_path, content)

@@ -201,7 +201,7 @@ class Session:
         self.graph, self.obs = start_observed_graph(
             log_dir, self.overrides, name=f'experiment_{self.ctx.name}',
             params_files=self.params_files, compose=self.ctx.compose, robot=self.ctx.robot,
-            commander=self.commander)
+            commander=self.commander, hosts=self.ctx.hosts, network=self.ctx.network)
         try:
             self.recorder = TopicRecorder(self.obs.node, self.ctx.bag)
             self.recorder.discover()
@@ -537,9 +537,13 @@ class ExperimentContext:
     def __init__(self, name: str, title: str, out_dir: str, quick: bool = False,
                  index: int = 1, total: int = 1, log: Callable[[str], None] = print,
                  params_files: Sequence[str] = (), compose: Sequence = (),
-                 realtime: bool = False, robot: str = DEFAULT_ROBOT):
+                 realtime: bool = False, robot: str = DEFAULT_ROBOT, hosts=None,
+                 network=None):
         """
         Set up the context of one experiment.
+
+        hosts, network: every session's nodes on these hosts (CosmosGraph.hosts, .network;
+        this process already uses network.environment()).
 
         robot: the robot of every session's graph (cosmos_description), made the
         experiments' robot (tasks.select_robot: poses and scene).
@@ -556,6 +560,7 @@ class ExperimentContext:
         select_robot(robot)
         self.params_files = tuple(params_files)
         self.compose = tuple(compose)
+        self.hosts, self.network = hosts, network
         self.realtime = bool(realtime)
         self.out_dir = out_dir
         self.quick = quick
@@ -630,14 +635,16 @@ def backend_paths(backend: str) -> Tuple[str, ...]:
 def run_experiment(module, out_dir: str, quick: bool = False, index: int = 1,
                    total: int = 1, log: Callable[[str], None] = print,
                    backend: str = 'pybullet', compose: Sequence = (),
-                   realtime: bool = False, robot: str = DEFAULT_ROBOT) -> Result:
+                   realtime: bool = False, robot: str = DEFAULT_ROBOT, hosts=None,
+                   network=None) -> Result:
     """
     Run one experiment module; return its Result (status 'error' with the traceback if it failed).
 
     ``backend``: the simulator's plant for every session (BACKEND_FILES); ``compose``: its
     processes (CosmosGraph.compose); ``realtime``: its graphs in real time
     (ExperimentContext; only modules with REALTIME = True have real-time runs); ``robot``:
-    cosmos_description's robot of every session.
+    cosmos_description's robot of every session; ``hosts``, ``network``: its nodes on these
+    hosts (ExperimentContext).
 
     Ctrl-C (KeyboardInterrupt) stops the experiment: its graph is stopped and its MCAP
     file closed, and the Result comes back with status 'interrupted' (the caller stops).
@@ -646,7 +653,7 @@ def run_experiment(module, out_dir: str, quick: bool = False, index: int = 1,
         raise ValueError(f'experiment {module.NAME!r} has no real-time run')
     ctx = ExperimentContext(module.NAME, module.TITLE, out_dir, quick, index, total, log,
                             params_files=backend_paths(backend), compose=compose,
-                            realtime=realtime, robot=robot)
+                            realtime=realtime, robot=robot, hosts=hosts, network=network)
     ctx.progress(f'{module.TITLE}{" (quick)" if quick else ""}')
     try:
         module.run(ctx)

@@ -11,9 +11,20 @@ The recorded output of the simulator and the servos must then be the same to the
 digit (every joint state: stamp, position, velocity, effort; every true contact wrench;
 every torque contribution), and so must every metric: where a node runs changes nothing it
 computes.
+
+It runs a fourth time with the nodes on three hosts (`scripts/demo --hosts`: network
+namespaces on a bridge, Fast DDS over UDP between them, cosmos_bringup.hosts), in a process
+of its own (Fast DDS reads its profile once per process): the same records, to the last
+digit, and the same metrics. Skipped where network namespaces cannot be made (not root).
 """
 
 from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
 
 from cosmos_experiments import load
 from cosmos_experiments.runner import run_experiment
@@ -49,6 +60,31 @@ def recorded(path: str) -> dict:
             for t, samples in out.items()}
 
 
+def run_over_hosts(out: str):
+    """Run `scripts/demo --hosts --quick step_response`; return (metrics, its bag's path)."""
+    from cosmos_bringup.hosts import unavailable_reason
+    reason = unavailable_reason()
+    if reason:
+        pytest.skip(f'the graph over hosts needs network namespaces: {reason}')
+    proc = subprocess.Popen(
+        [sys.executable, '-m', 'cosmos_experiments.demo', '--hosts', '--quick', '--out', out,
+         '--run', 'hosts', 'step_response'], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+        text=True, start_new_session=True)
+    try:
+        output = proc.communicate(timeout=600)[0]
+    finally:
+        if proc.poll() is None:     # too long: its Ctrl-C stops the graph, removes the hosts
+            os.killpg(proc.pid, signal.SIGINT)
+            output = proc.communicate(timeout=60)[0]
+    assert proc.returncode == 0, output[-6000:]
+    for host in ('robot', 'control', 'planning'):     # each host had its own address
+        assert f'demo: host {host} (10.' in output, output[:2000]
+    with open(os.path.join(out, 'hosts', 'summary.json')) as f:
+        experiment = json.load(f)['experiments']['step_response']
+    assert experiment['status'] == 'ok', experiment['error']
+    return experiment['metrics'], os.path.join(out, 'hosts', 'bags', 'step_response.mcap')
+
+
 @pytest.fixture(scope='module')
 def runs(ros, tmp_path_factory):
     results = {}
@@ -68,12 +104,10 @@ def only_at_session_starts(missing, common) -> bool:
     return all(session not in first or ns < first[session] for session, ns in missing)
 
 
-@pytest.mark.parametrize('layout', ['chain', 'all'])
-def test_composed_lockstep_records_the_same_trajectories(runs, layout):
-    split_result, split = runs['split']
-    result, composed = runs[layout]
+def assert_same_records(split: dict, other: dict) -> None:
+    """Every (session, stamp) both recorded is the same to the last digit; the rest at starts."""
     for topic in TOPICS:
-        a, b = split[topic], composed[topic]
+        a, b = split[topic], other[topic]
         common = sorted(set(a) & set(b))
         assert len(common) > 100, (topic, len(common))
         # sample by sample, to name the first that differs
@@ -83,4 +117,19 @@ def test_composed_lockstep_records_the_same_trajectories(runs, layout):
         # in the other; from there on every tick is recorded in both
         missing = set(a) ^ set(b)
         assert only_at_session_starts(missing, common), (topic, sorted(missing)[:5])
+
+
+@pytest.mark.parametrize('layout', ['chain', 'all'])
+def test_composed_lockstep_records_the_same_trajectories(runs, layout):
+    split_result, split = runs['split']
+    result, composed = runs[layout]
+    assert_same_records(split, composed)
     assert result.metrics == split_result.metrics
+
+
+def test_lockstep_over_hosts_records_the_same_trajectories(runs, tmp_path):
+    split_result, split = runs['split']
+    metrics, bag = run_over_hosts(str(tmp_path))
+    assert_same_records(split, recorded(bag))
+    # as summary.json writes them (a float's repr is exact in JSON)
+    assert metrics == json.loads(json.dumps(split_result.metrics))

@@ -18,6 +18,9 @@ uint32 phase_revision         # the revision this one continues (TaskSpec.refere
                               # its own revision when it continues none: a servo starts its
                               # contact phase, integrals and oscillation monitor afresh
                               # only when this changes
+uint32 holds                  # the simulator's hold count (/safety/state 'holds') the
+                              # dynamics node knew of when it computed these: a servo uses
+                              # none computed before the latest hold (inputs.SafetyFollower)
 
 # The task in force, decoded (eq. 9, 22); the whole specification is on /dynamics/task.
 uint8 mode                    # TaskSpec.MODE_*

@@ -115,7 +115,7 @@ def coefficients_to_msg(coeffs, task: DecodedTask, Omega, Omega_tilde, revision:
                         out: Optional[DynamicCoefficients] = None,
                         null_space_t: Optional[np.ndarray] = None,
                         phase_revision: Optional[int] = None,
-                        reference_stamp=None) -> DynamicCoefficients:
+                        reference_stamp=None, holds: int = 0) -> DynamicCoefficients:
     """
     Fill a DynamicCoefficients (``out``, refilled in place, or a new one) and return it.
 
@@ -124,6 +124,7 @@ def coefficients_to_msg(coeffs, task: DecodedTask, Omega, Omega_tilde, revision:
     redundant arm (cosmos_control.nullspace), sent with M(q); None: both fields empty.
     ``phase_revision``: the revision the task continues (None: ``revision``, it continues
     none); ``reference_stamp``: its TaskSpec.reference_stamp (None: 0, not streamed).
+    ``holds``: the simulator's hold count the dynamics node knows of (SafetyFollower.count).
 
     Refilling one message saves building its nested messages (TaskSpec, Pose, Header) at
     every update, which cost more than the rest of the conversion (scripts/benchmark).
@@ -146,6 +147,7 @@ def coefficients_to_msg(coeffs, task: DecodedTask, Omega, Omega_tilde, revision:
     msg.omega_tilde = _doubles(Omega_tilde)
     msg.task_revision = int(revision)
     msg.phase_revision = int(revision if phase_revision is None else phase_revision)
+    msg.holds = int(holds)
     msg.mode = int(task.mode)
     msg.position_d = _doubles(task.position_d)
     msg.rotation_d = _doubles(task.rotation_d)
@@ -206,7 +208,7 @@ class SerializedCoefficients:
     ARRAYS = ('q', 'j0', 'lambda0', 'b_tilde', 'c_tilde', 'g', 'omega', 'omega_tilde',
               'position_d', 'rotation_d', 'twist_d', 'accel_d', 'wrench_d',
               'k_f', 'k_vf', 'k_m', 'k_vm', 'null_space_t', 'mass_matrix')
-    SCALARS = ('n', 'task_revision', 'phase_revision', 'mode', 'twist_duration_s',
+    SCALARS = ('n', 'task_revision', 'phase_revision', 'holds', 'mode', 'twist_duration_s',
                'force_gains') + SCALAR_GAINS
     _layout = None
 

@@ -186,6 +186,8 @@ class DynamicsNode(CosmosNode):
         self._on_params({})
 
         self.task_msg = None          # TaskSpec in force (validated)
+        self.hold_pending = False     # a hold began (or went by unseen): hold the pose
+        self.update_msg = None        # the joint state of the latest update
         self.task = None              # its DecodedTask
         self.force_before = np.zeros(3)   # N, R0: what the task before it commanded
         self.revision = 0
@@ -223,10 +225,17 @@ class DynamicsNode(CosmosNode):
             self.inputs['/joint_states'].stamps.lead = self.decimation + 1
 
     def on_safety_change(self, holding: bool, reason: str) -> None:
-        """Say that the task in force is now a hold of the current pose."""
+        """Make the task in force a hold of the current pose (from the next update on)."""
         if holding:
+            # also for a hold not seen until it had ended (SafetyFollower): the task it
+            # stopped does not come back with the reset
+            self.hold_pending = True
             self.get_logger().warning(f'the simulator holds ({reason}): the task in force is '
                                       'a hold of the current pose')
+        elif self.hold_pending and self.update_msg is not None:
+            # a hold that ended unseen: the servos take none of the coefficients sent
+            # since it began (they predate it), so the latest update is sent again at once
+            self.update(self.update_msg, tick_of(self.update_msg.header.stamp, self.period_ns))
 
     def task_decision(self, msg: TaskSpec, accepted: bool, text: str) -> None:
         status = DiagnosticStatus(
@@ -340,13 +349,19 @@ class DynamicsNode(CosmosNode):
             return
         if not due:
             return
+        self.update(msg, tick)
+
+    def update(self, msg, tick: int) -> None:
+        """Compute and publish the coefficients of the joint state ``msg`` of ``tick``."""
+        self.update_msg = msg
         q = np.asarray(msg.position, dtype=float)    # checked above (joint_state_problem)
         coeffs = self.osm.compute(q)
-        if self.task_msg is None or self.holding:
+        if self.task_msg is None or self.holding or self.hold_pending:
             # Before any user specification, and during the safe hold: free motion holding
             # the pose we find (so that leaving the hold starts from no error).
             hold = hold_task_msg(coeffs.position, coeffs.rotation)
             self.accept(hold, decode_task(hold), log=self.task_msg is None)
+            self.hold_pending = False
         self.watch_singularity(coeffs, tick)
         self.last_tick = tick
         spec = self.task.spec
@@ -365,7 +380,8 @@ class DynamicsNode(CosmosNode):
         N_T = projector_of(coeffs) if self.osm.n > 6 else None
         out = coefficients_to_msg(coeffs, self.task, Omega, Omega_tilde, self.revision,
                                   msg.header.stamp, gains, self.out_msg, N_T,
-                                  self.phase_revision, self.reference_stamp)
+                                  self.phase_revision, self.reference_stamp,
+                                  self.safety.count)
         self.ticks.record(tick, out)
         self.pub.publish(out)
         if not self.ready.done:

@@ -180,3 +180,45 @@ class FloodGuard:
         """Refill the budget and forget the times."""
         self.tokens = float(self.burst)
         self.last_wall = self.last_clock = None
+
+
+class SafetyFollower:
+    """
+    The simulator's safe hold as a node follows it on /safety/state ('state', 'holds').
+
+    ``/safety/state`` keeps one sample (reliable, depth 1): a node cut off while the hold
+    started (its host partitioned) can be sent the 'running' of the reset without ever
+    getting the 'hold' before it. The count of holds in every sample shows it: a 'running'
+    whose count is past the newest known means a whole hold went by unseen, and the node
+    acts on its start and its end (``follow``). ``count`` is the newest count; a lower one
+    is a restarted simulator, taken as it is. Coefficients stamped with a count before it
+    (DynamicCoefficients.holds) were computed by a dynamics node that had not heard of the
+    latest hold: its task may be the one the hold stopped (``predates``), and a servo uses
+    none of them (docs/safety.md, 'A hold a node did not see').
+    """
+
+    def __init__(self) -> None:
+        self.holding = False
+        self.count = 0
+
+    def follow(self, holding: bool, count: Optional[int]) -> list:
+        """
+        Take one /safety/state sample (``count``: its 'holds', None if it has none).
+
+        Returns the changes to act on, in order: [True] the hold started, [False] it ended,
+        [True, False] a whole hold missed, [] nothing new.
+        """
+        missed = (not holding and not self.holding and count is not None
+                  and count > self.count)
+        if count is not None:
+            self.count = int(count)
+        if missed:
+            return [True, False]
+        if holding != self.holding:
+            self.holding = holding
+            return [holding]
+        return []
+
+    def predates(self, holds: int) -> bool:
+        """Return whether coefficients stamped with ``holds`` predate the latest hold."""
+        return int(holds) < self.count

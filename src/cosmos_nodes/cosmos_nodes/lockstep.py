@@ -96,6 +96,10 @@ class CoefficientHistory:
     def __iter__(self):
         return iter(list(self._items))
 
+    def clear(self) -> None:
+        """Forget every item (the safe hold started: none is used after it)."""
+        self._items.clear()
+
     def __len__(self) -> int:
         return len(self._items)
 

@@ -19,7 +19,7 @@ from cosmos_control import load_model, SampleMonitor
 from cosmos_control.operational_space import attach_payload
 from cosmos_description import Robot
 from cosmos_nodes.diagnostics import guarded, HoldRequester, ReadyLine, Status
-from cosmos_nodes.inputs import FloodGuard, ReceiverClock, StampRule
+from cosmos_nodes.inputs import FloodGuard, ReceiverClock, SafetyFollower, StampRule
 from cosmos_nodes.lockstep import period_ns, tick_of
 from cosmos_nodes.parameters import (declare_parameters, declare_robot, ParamSpec,
                                      shared_rate_specs)
@@ -85,6 +85,7 @@ class CosmosNode(Node):
         self.period_ns = period_ns(self.params)
         self.clock = ReceiverClock(self.period_ns * 1e-9)
         self.holding = False
+        self.safety = SafetyFollower()
         self._flood_reported = 0.0
         self._last_joint = None     # (tick, positions) of the last joint state taken
 
@@ -223,11 +224,18 @@ class CosmosNode(Node):
                                  self.guard(self._on_safety_state), SAFETY_STATE_QOS)
 
     def _on_safety_state(self, msg: DiagnosticStatus) -> None:
-        holding = any(kv.key == 'state' and kv.value == 'hold' for kv in msg.values)
-        if holding != self.holding:
+        values = {kv.key: kv.value for kv in msg.values}
+        try:
+            count = int(values['holds'])
+        except (KeyError, ValueError):
+            count = None
+        changes = self.safety.follow(values.get('state') == 'hold', count)
+        for holding in changes:
             self.holding = holding
             self.rearm_inputs()
-            self.on_safety_change(holding, msg.message)
+            self.on_safety_change(holding, msg.message if changes == [holding] else (
+                f'hold {count}, not seen (its /safety/state sample was lost)' if holding
+                else msg.message))
 
     def on_safety_change(self, holding: bool, reason: str) -> None:
         """Handle the start (``holding``, its reason) or the end of the simulator's hold."""

@@ -225,7 +225,6 @@ class ServoNode(TickServo):
         self._on_params({})
 
         self.joint_msg = None
-        self.latest_coeffs = None     # the newest message (stamps must not go backwards)
         self.wrench_msg = None
         self.wrench_values = None     # wrench_msg as a (6,) array
         self.monitors = {k: self.monitor_of(k) for k in (
@@ -303,7 +302,6 @@ class ServoNode(TickServo):
         """Take coefficients: serialized bytes (the subscription) or a DynamicCoefficients."""
         msg = self.take_coefficients(msg, self.decode_coefficients)
         if msg is not None:
-            self.latest_coeffs = msg
             self.try_answer()
 
     def decode_coefficients(self, msg):
@@ -366,7 +364,7 @@ class ServoNode(TickServo):
         trigger: the call comes from a joint state; one that repeats the tick already
         answered is a re-send by the simulator, answered with the same torque.
         """
-        if self.joint_msg is None or self.latest_coeffs is None or self.wrench_msg is None:
+        if self.joint_msg is None or not self.coeff_history or self.wrench_msg is None:
             return
         tick = tick_of(self.joint_msg.header.stamp, self.period_ns)
         if self.answered(tick, trigger):

@@ -5,7 +5,10 @@ A low-level processor answers the joint state of every tick with a joint-torque
 contribution, computed with the coefficients due for that tick (lockstep.choose_inputs),
 which it keeps by tick (lockstep.CoefficientHistory); a re-sent tick gets the same answer
 again (lockstep.TickAnswers); coefficients older than coefficient_timeout_s mean the safe
-hold; the contribution is saturated at the peak torques (the URDF's effort limits), so no
+hold. None computed before the latest hold is used after it: those kept are forgotten when
+the hold starts, and those computed by a dynamics node that has not heard of it
+(inputs.SafetyFollower.predates) are not taken, and out of the hold mean the hold again;
+the contribution is saturated at the peak torques (the URDF's effort limits), so no
 torque message of the graph asks for more than the drive can apply.
 """
 
@@ -93,9 +96,22 @@ class TickServo(CosmosNode):
         if problem is not None:
             self.bad_sample(COEFFICIENTS, problem)
             return None
+        if self.safety.predates(msg.holds):
+            # not bad, not used: they may carry the task the hold stopped
+            if not self.holding:
+                self.holds.request(
+                    f'{COEFFICIENTS}: computed before hold {self.safety.count} (holds = '
+                    f'{msg.holds}): the dynamics node has not heard of it; reset again once '
+                    'it has')
+            return None
         self.monitors[COEFFICIENTS].good()
         self.coeff_history.add(tick_of(msg.header.stamp, self.period_ns), kept)
         return msg
+
+    def on_safety_change(self, holding: bool, reason: str) -> None:
+        """Forget the coefficients kept when the hold starts (the task it stopped is in them)."""
+        if holding:
+            self.coeff_history.clear()
 
     def answered(self, tick: int, trigger: bool) -> bool:
         """

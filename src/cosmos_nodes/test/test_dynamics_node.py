@@ -367,3 +367,57 @@ def test_a_streamed_segment_continues_the_task_and_a_stale_one_is_refused(harnes
     assert 'task_spec.reference_stamp' in status.message and 'max_reference_age_s = 0.5' in \
         status.message, status.message
     assert coefficients_for(t + 8 * TICK_NS).task_revision == phase + 2
+
+
+def safety_state(state: str, holds: int) -> DiagnosticStatus:
+    """Return a /safety/state sample of the simulator (puma_sim: 'state', 'holds')."""
+    from diagnostic_msgs.msg import KeyValue
+    return DiagnosticStatus(name='puma_sim', message='running' if state == 'running' else 'x',
+                            values=[KeyValue(key='state', value=state),
+                                    KeyValue(key='holds', value=str(holds))])
+
+
+def test_a_hold_not_seen_ends_the_task_it_stopped(harness, urdf_path):
+    # A dynamics node cut off while the hold started (its host partitioned) is sent only the
+    # 'running' of the reset (/safety/state keeps one sample): the count in it tells, and the
+    # task in force becomes a hold of the pose, as if it had seen the hold
+    # (inputs.SafetyFollower); the coefficients carry the count they were computed with.
+    from cosmos_nodes.topics import SAFETY_STATE_QOS, SAFETY_STATE_TOPIC
+    expected = controller_model(urdf_path).compute(Q0)
+    node = harness.add(DynamicsNode())
+    coefficients = harness.record(DynamicCoefficients, '/dynamics/coefficients', CONTROL_QOS)
+    joints = harness.node.create_publisher(JointState, '/joint_states', CONTROL_QOS)
+    tasks = harness.node.create_publisher(TaskSpec, '/task_spec', TASK_QOS)
+    safety = harness.node.create_publisher(DiagnosticStatus, SAFETY_STATE_TOPIC,
+                                           SAFETY_STATE_QOS)
+    ticks = iter(range(0, 10**6, 2))
+
+    def next_update():
+        harness.spin_until(lambda: coefficients and stamp_to_ns(
+            coefficients[-1].header.stamp) == tick * TICK_NS, action=lambda: joints.publish(
+                joint_state(tick * TICK_NS, Q0)), what=f'coefficients of tick {tick}')
+        return coefficients[-1]
+
+    tick = next(ticks)
+    assert next_update().holds == 0
+    moved = hold_task_msg(expected.position + np.array([0.0, 0.0, 0.01]), expected.rotation)
+    ns_to_stamp(1_234_567_890, moved.header.stamp)
+    tasks.publish(moved)
+    harness.spin_until(lambda: any(m.task_revision == 2 for m in coefficients),
+                       action=lambda: joints.publish(joint_state(next(ticks) * TICK_NS, Q0)),
+                       what='revision 2')
+    harness.spin_for(0.3)                            # every update so far recorded
+    n = len(coefficients)
+    safety.publish(safety_state('running', 1))       # hold 1 went by unseen
+    # the latest update is sent again at once, a hold of the pose (the servos take none
+    # of those computed before: their count is 0)
+    harness.spin_until(lambda: len(coefficients) > n, what='the update sent again')
+    msg = coefficients[n]
+    assert (msg.task_revision, msg.holds, msg.mode) == (3, 1, TaskSpec.MODE_FREE_MOTION)
+    assert msg.header.stamp == coefficients[n - 1].header.stamp
+    held = task_from_msg(msg)
+    np.testing.assert_allclose(held.position_d, expected.position, rtol=0, atol=1e-12)
+    assert node.safety.count == 1
+    # the next updates keep that hold (no new revision for every update)
+    tick = next(ticks)
+    assert next_update().task_revision == 3

@@ -1,6 +1,6 @@
 """The stamp and flood rules of cosmos_nodes.inputs, without ROS."""
 
-from cosmos_nodes.inputs import FloodGuard, ReceiverClock, StampRule
+from cosmos_nodes.inputs import FloodGuard, ReceiverClock, SafetyFollower, StampRule
 import pytest
 
 T = 0.005   # s, 200 Hz
@@ -126,3 +126,22 @@ def test_the_trigger_stream_may_jump_but_one_outlier_may_not():
     # without confirm_jumps (a wrench, coefficients) the clock alone decides
     other = StampRule('/force_sensor/wrench', lead=1, period_s=T)
     assert 'ahead' in other.problem(200, 151.0) and 'ahead' in other.problem(201, 151.0)
+
+
+def test_a_hold_not_seen_is_told_by_the_count_and_acted_on_start_and_end():
+    safety = SafetyFollower()
+    assert safety.follow(False, 0) == []                  # the simulator starts running
+    assert safety.follow(True, 1) == [True]               # hold 1 seen
+    assert safety.follow(True, 1) == []                   # the same again
+    assert safety.follow(False, 1) == [False]             # its reset
+    assert not safety.predates(1) and safety.predates(0)
+    # hold 2's sample lost (a partition): only the 'running' of its reset comes
+    assert safety.follow(False, 2) == [True, False]
+    assert safety.count == 2 and safety.predates(1) and not safety.predates(2)
+    assert safety.follow(False, 2) == []
+    # a sample without a count changes the state only
+    assert safety.follow(True, None) == [True] and safety.count == 2
+    assert safety.follow(False, None) == [False]
+    # a restarted simulator counts from 0 again: taken as it is, nothing missed
+    assert safety.follow(False, 0) == [] and safety.count == 0
+    assert not safety.predates(2)

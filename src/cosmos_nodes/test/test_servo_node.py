@@ -199,3 +199,40 @@ def test_lockstep_tick_uses_the_coefficients_of_the_update_before_it(harness, ur
         out = next(m for m in torques if stamp_to_ns(m.header.stamp) == t_ns)
         np.testing.assert_allclose(out.effort, law(c), rtol=1e-12, atol=1e-9)
         assert np.linalg.norm(law(c) - law(other)) > 1.0    # the two are told apart
+
+
+def test_coefficients_from_before_the_latest_hold_are_not_used(harness, urdf_path):
+    # None computed before the latest hold is used after it: those kept are forgotten when
+    # the hold starts; those stamped with an earlier hold count come from a dynamics node
+    # that had not heard of it (inputs.SafetyFollower.predates), and their task may be the
+    # one the hold stopped: not taken, and out of the hold the servo requests the hold
+    # again, naming why. Those of the latest count are taken.
+    from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+    osm = controller_model(urdf_path)
+    c0 = osm.compute(Q0)
+    task = decode_task(contact_task(c0.position, c0.rotation))
+    servo = harness.add(ServoNode('translation'))
+
+    def coefficients(tick, holds):
+        return coefficients_to_msg(c0, task, task.spec.Omega, task.spec.Omega_tilde, 1,
+                                   joint_state(tick * TICK_NS).header.stamp,
+                                   gains_at(c0, task), holds=holds)
+
+    def safety(state, holds):
+        servo._on_safety_state(DiagnosticStatus(values=[
+            KeyValue(key='state', value=state), KeyValue(key='holds', value=str(holds))]))
+
+    servo.on_coefficients(coefficients(0, 0))
+    assert list(servo.coeff_history) == [0]
+    safety('hold', 1)
+    assert list(servo.coeff_history) == []       # forgotten: the task the hold stopped
+    servo.on_coefficients(coefficients(2, 0))    # in the hold: not taken, nothing asked
+    assert list(servo.coeff_history) == [] and servo.holds.count == 0
+    servo.on_coefficients(coefficients(4, 1))    # computed in the hold: taken
+    assert list(servo.coeff_history) == [4]
+    safety('running', 1)
+    assert servo.holds.count == 0 and list(servo.coeff_history) == [4]
+    servo.on_coefficients(coefficients(6, 0))    # out of the hold, from before it
+    assert servo.holds.count == 1 and list(servo.coeff_history) == [4]
+    assert servo.holds.last_reason.startswith(
+        '/dynamics/coefficients: computed before hold 1 (holds = 0)'), servo.holds.last_reason
