@@ -218,7 +218,7 @@ class CosmosGraph:
         self.nodes = graph_nodes(self.robot, self.commander)
         self.compose = compose_groups(self.compose, self.nodes)
         if self.hosts is not None:
-            from cosmos_bringup.hosts import host_of, parse_assignment
+            from cosmos_bringup.hosts import check_compose, parse_assignment
             self.hosts = parse_assignment(self.hosts, [n[1] for n in self.nodes])
             if self.network is None:
                 raise ValueError('hosts: a HostNetwork (network=) runs them')
@@ -226,11 +226,7 @@ class CosmosGraph:
             if missing:
                 raise ValueError(f'hosts: {", ".join(missing)} not a host of the network '
                                  f'({", ".join(self.network.hosts)})')
-            for group in self.compose:
-                on = {host_of(self.hosts, exe) for exe in group}
-                if len(on) > 1:
-                    raise ValueError(f'compose: {"+".join(group)} is on {len(on)} hosts '
-                                     f'({", ".join(sorted(on))}); a process runs on one')
+            check_compose(self.hosts, self.compose)
         if self.log_dir is None:
             self.log_dir = tempfile.mkdtemp(prefix='cosmos_graph_')
         os.makedirs(self.log_dir, exist_ok=True)
@@ -582,11 +578,7 @@ def main(argv=None) -> int:
     except ValueError as err:
         parser.error(str(err))
     if network is not None:
-        from cosmos_bringup.hosts import unavailable_reason
         try:
-            reason = unavailable_reason()
-            if reason:
-                raise RuntimeError(reason)
             network.create()
         except RuntimeError as err:     # the namespaces could not be made (removed again)
             print(f'bringup: --hosts: {err}', file=sys.stderr, flush=True)

@@ -139,6 +139,15 @@ def host_of(assignment: Mapping[str, Sequence[str]], executable: str) -> str:
     raise KeyError(executable)
 
 
+def check_compose(assignment: Mapping[str, Sequence[str]], groups) -> None:
+    """Raise ValueError for a composed group (executables) whose nodes are on several hosts."""
+    for group in groups:
+        on = {host_of(assignment, exe) for exe in group}
+        if len(on) > 1:
+            raise ValueError(f'compose: {"+".join(group)} is on {len(on)} hosts '
+                             f'({", ".join(sorted(on))}); a process runs on one')
+
+
 def profile_xml(address: str, peers: Sequence[str]) -> str:
     """
     Return a Fast DDS profile: UDPv4 on ``address`` only, discovery by the ``peers`` list.
@@ -261,7 +270,15 @@ class HostNetwork:
 
     # ------------------------------------------------------------------ make
     def create(self) -> 'HostNetwork':
-        """Make the bridge, the namespaces, the links, the addresses and the profiles."""
+        """
+        Make the bridge, the namespaces, the links, the addresses and the profiles.
+
+        RuntimeError when they cannot be made here (unavailable_reason, an `ip` failure);
+        what was made is removed again.
+        """
+        reason = unavailable_reason()
+        if reason:
+            raise RuntimeError(reason)
         os.makedirs(self.run_dir, exist_ok=True)
         try:
             self._claim_index()
@@ -324,31 +341,17 @@ class HostNetwork:
         Idempotent. Returns the errors met (each 'ip ...: message'); the rest is removed
         regardless.
         """
-        errors = []
-        namespaces = [name for kind, name in self.created if kind == 'netns']
-        for sig, wait in ((signal.SIGTERM, grace), (signal.SIGKILL, 2.0)):
-            pids = [p for ns in namespaces for p in _ns_pids(ns)]
-            for pid in pids:
-                try:
-                    os.kill(pid, sig)
-                except ProcessLookupError:
-                    pass
-            deadline = time.monotonic() + wait
-            while pids and time.monotonic() < deadline:
-                pids = [p for ns in namespaces for p in _ns_pids(ns)]
-                time.sleep(0.05)
-        for kind, name in reversed(self.created):
-            done = (_ip('netns', 'del', name, check=False) if kind == 'netns'
-                    else _ip('link', 'del', name, check=False))
-            if done.returncode != 0 and 'Cannot find' not in done.stderr \
-                    and 'No such' not in done.stderr:
-                errors.append(f'ip {kind} del {name}: {done.stderr.strip()}')
-        if self.created and self.index is not None:
+        if not self.created:
+            return []
+        errors = _teardown([name for kind, name in self.created if kind == 'netns'],
+                           [name for kind, name in reversed(self.created) if kind == 'link'],
+                           grace)
+        self.created.clear()
+        if self.index is not None:
             try:
                 os.remove(os.path.join(OWNERS_DIR, self.bridge))
             except FileNotFoundError:
                 pass
-        self.created.clear()
         return errors
 
     def __enter__(self) -> 'HostNetwork':
@@ -372,20 +375,39 @@ def remove_orphan(index: int) -> bool:
     if os.path.exists(f'/proc/{owner}'):
         return False
     listed = _ip('netns', 'list', check=False).stdout.split('\n')
-    names = [line.split()[0] for line in listed if line.startswith(f'cosmos{index}-')]
-    for ns in names:
-        for pid in _ns_pids(ns):
-            try:
-                os.kill(pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-        _ip('netns', 'del', ns, check=False)
     links = _ip('-o', 'link', check=False).stdout
-    for name in set(re.findall(rf'\b(cosmos{index}h\d+)@', links)):
-        _ip('link', 'del', name, check=False)
-    _ip('link', 'del', f'cosmos{index}', check=False)
+    _teardown([line.split()[0] for line in listed if line.startswith(f'cosmos{index}-')],
+              sorted(set(re.findall(rf'\b(cosmos{index}h\d+)@', links)))
+              + [f'cosmos{index}'], grace=0.0)
     os.remove(os.path.join(OWNERS_DIR, f'cosmos{index}'))
     return True
+
+
+def _teardown(namespaces: Sequence[str], links: Sequence[str], grace: float) -> List[str]:
+    """
+    Stop the namespaces' processes (SIGTERM, ``grace`` s, then SIGKILL), delete all.
+
+    Returns the errors met, each 'ip ... del <name>: message' (one already gone is none).
+    """
+    errors = []
+    for sig, wait in ((signal.SIGTERM, grace), (signal.SIGKILL, 2.0)):
+        pids = [p for ns in namespaces for p in _ns_pids(ns)]
+        for pid in pids:
+            try:
+                os.kill(pid, sig)
+            except ProcessLookupError:
+                pass
+        deadline = time.monotonic() + wait
+        while pids and time.monotonic() < deadline:
+            pids = [p for ns in namespaces for p in _ns_pids(ns)]
+            time.sleep(0.05)
+    for kind, names in (('netns', namespaces), ('link', links)):
+        for name in names:
+            done = _ip(kind, 'del', name, check=False)
+            if done.returncode != 0 and 'Cannot find' not in done.stderr \
+                    and 'No such' not in done.stderr:
+                errors.append(f'ip {kind} del {name}: {done.stderr.strip()}')
+    return errors
 
 
 def _ns_pids(namespace: str) -> List[int]:

@@ -77,11 +77,11 @@ def start_hosts(hosts, run_dir: str):
     Before rclpy starts: Fast DDS reads its profile once per process. RuntimeError when
     the namespaces cannot be made here.
     """
-    from cosmos_bringup.hosts import HostNetwork, unavailable_reason
-    reason = unavailable_reason()
-    if reason:
-        raise RuntimeError(f'--hosts: {reason}')
-    network = HostNetwork(list(hosts), run_dir).create()
+    from cosmos_bringup.hosts import HostNetwork
+    try:
+        network = HostNetwork(list(hosts), run_dir).create()
+    except RuntimeError as err:
+        raise RuntimeError(f'--hosts: {err}') from None
     os.environ.update(network.environment())
     for host, members in hosts.items():
         print(f'demo: host {host} ({network.address(host)}): {", ".join(members)}',
@@ -116,12 +116,9 @@ def main(argv: Optional[List[str]] = None) -> int:
         nodes = graph_nodes(args.robot, commander=True)
         compose = compose_groups(args.compose, nodes)
         if args.hosts is not None:
-            from cosmos_bringup.hosts import host_of, load_assignment
+            from cosmos_bringup.hosts import check_compose, load_assignment
             hosts = load_assignment(args.hosts, [n[1] for n in nodes])
-            for group in compose:
-                if len({host_of(hosts, exe) for exe in group}) > 1:
-                    raise ValueError(f'--compose {"+".join(group)}: its nodes are on '
-                                     'different hosts; a process runs on one')
+            check_compose(hosts, compose)
     except ValueError as err:
         parser.error(str(err))
 

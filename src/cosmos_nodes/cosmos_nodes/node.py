@@ -230,12 +230,12 @@ class CosmosNode(Node):
         except (KeyError, ValueError):
             count = None
         changes = self.safety.follow(values.get('state') == 'hold', count)
+        missed = len(changes) == 2      # a whole hold, its start not seen
         for holding in changes:
             self.holding = holding
             self.rearm_inputs()
-            self.on_safety_change(holding, msg.message if changes == [holding] else (
-                f'hold {count}, not seen (its /safety/state sample was lost)' if holding
-                else msg.message))
+            self.on_safety_change(holding, f'hold {count}, not seen (its /safety/state sample '
+                                  'was lost)' if missed and holding else msg.message)
 
     def on_safety_change(self, holding: bool, reason: str) -> None:
         """Handle the start (``holding``, its reason) or the end of the simulator's hold."""
