@@ -25,6 +25,7 @@ import sys
 import time
 
 from cosmos_description import load_robot
+from cosmos_nodes.lockstep import stamp_to_ns
 from cosmos_nodes.runtime import make_executor, spin
 from cosmos_nodes.topics import CONTROL_QOS
 from cosmos_nodes.wire import JointStateWriter, read_joint_state
@@ -52,9 +53,8 @@ class PingNode(Node):
 
     def __init__(self, warmup: float, seconds: float, resend: float, timeout: float):
         super().__init__('hop_ping')
-        q = np.linspace(0.1, 0.6, 6).tolist()
         self.writer = JointStateWriter(load_robot().arm_joints)
-        self.q = q
+        self.q = np.linspace(0.1, 0.6, 6).tolist()
         self.pub = self.create_publisher(JointState, PING, CONTROL_QOS)
         self.create_subscription(JointState, PONG, self.on_pong, CONTROL_QOS, raw=True)
         self.warmup, self.seconds, self.resend, self.timeout = warmup, seconds, resend, timeout
@@ -73,8 +73,7 @@ class PingNode(Node):
 
     def on_pong(self, data: bytes) -> None:
         now = time.monotonic_ns()
-        stamp = read_joint_state(data).header.stamp
-        if stamp.sec * 1_000_000_000 + stamp.nanosec != self.seq or self.done is not None:
+        if stamp_to_ns(read_joint_state(data).header.stamp) != self.seq or self.done is not None:
             return      # a late reply to a ping sent again
         elapsed = now * 1e-9 - self.start
         if elapsed >= self.warmup:
