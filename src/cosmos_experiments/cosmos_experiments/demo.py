@@ -113,11 +113,12 @@ def main(argv: Optional[List[str]] = None) -> int:
     from cosmos_bringup.graph import compose_groups, graph_nodes
     hosts = None
     try:
-        nodes = graph_nodes(args.robot, commander=True)
-        compose = compose_groups(args.compose, nodes)
+        compose = compose_groups(args.compose, graph_nodes(args.robot))
         if args.hosts is not None:
             from cosmos_bringup.hosts import check_compose, load_assignment
-            hosts = load_assignment(args.hosts, [n[1] for n in nodes])
+            # the task commander too: the sessions that drive it place it on its host
+            hosts = load_assignment(args.hosts, [
+                n[1] for n in graph_nodes(args.robot, commander=True)])
             check_compose(hosts, compose)
     except ValueError as err:
         parser.error(str(err))
