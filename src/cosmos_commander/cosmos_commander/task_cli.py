@@ -55,7 +55,8 @@ from cosmos_control.task_validation import GAIN_FIELDS, POSITIVE_GAINS
 import numpy as np
 
 MODE_NAMES = {'free_motion': 0, 'impact_transition': 1, 'contact': 2}
-#: Gains.msg fields a task may set (--gains NAME=VALUE).
+#: Gains.msg fields a task may set (--gains NAME=VALUE): the gain table's
+#: (cosmos_control.gains.GAINS).
 TASK_GAINS = GAIN_FIELDS
 APPROACH_SPEED_LIMIT = 0.5      # m/s: the fastest impact the experiments show bounce free
 

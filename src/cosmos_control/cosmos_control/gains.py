@@ -1,8 +1,11 @@
 """
 The servo gains of eq. 9, 16, 18 and 22 and the force-loop design of eq. 19-21.
 
-The defaults are written here once (``DEFAULT_GAINS``, ``DEFAULT_FORCE_DESIGN``); the
-dynamics node declares its parameters from them, and ``resolve_gains`` is its rule for the
+Every gain is written here once, in the table ``GAINS`` (name, default, unit, description,
+block; ``GainField``): the defaults (``DEFAULT_GAINS``; ``DEFAULT_FORCE_DESIGN`` for the
+design), the dynamics node's parameters, the fields of Gains.msg and DynamicCoefficients.msg
+(cosmos_nodes.conversions; a test checks the .msg files), ``GainsInForce`` and the task
+command line's --gains come from it; and ``resolve_gains`` is its rule for the
 gains in force at one update:
 
 1. A task that brings its own gains (``DecodedTask.gains``, TaskSpec use_gains) has them,
@@ -28,7 +31,7 @@ k_vf and k_vm 1/s, k_fdot and k_mdot s, stiffnesses N/m, times s. Matrices in R0
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, make_dataclass
 from typing import Mapping, Optional
 
 import numpy as np
@@ -37,31 +40,99 @@ from .control_laws import BlockGains, Mode
 from .gain_design import design_force_gains, ForceDesign
 from .servo_analysis import force_loop_radius
 
+
+@dataclass(frozen=True)
+class GainField:
+    """
+    One servo gain of the table ``GAINS``: where its name is written, the one place.
+
+    ``name`` is the dynamics node's parameter, the field of DynamicCoefficients.msg and,
+    when ``in_task``, of Gains.msg (a task's own gains; test_gain_table checks the .msg
+    files against this table). ``role`` is its field of ``control_laws.BlockGains`` in its
+    ``block``'s servo; the force and moment gains K_f, K_vf (roles 'K_f', 'K_vf') are 3 x 3
+    matrices in R0, the others scalars.
+    """
+
+    name: str
+    default: float
+    unit: str               # '' for a dimensionless gain
+    description: str        # what it is, with its equation
+    block: str              # 'translation' or 'rotation'
+    role: str               # its BlockGains field
+    positive: bool = False  # must be > 0 (stiffness and damping of eq. 9); else >= 0
+    in_task: bool = True    # a task may set it (Gains.msg)
+
+    @property
+    def matrix(self) -> bool:
+        """Tell whether the gain is a 3 x 3 matrix in R0 (K_f, K_vf of eq. 22)."""
+        return self.role in ('K_f', 'K_vf')
+
+    @property
+    def in_force(self) -> str:
+        """Return its field of ``GainsInForce``: K_f for the parameter k_f of a matrix."""
+        return 'K' + self.name[1:] if self.matrix else self.name
+
+    @property
+    def text(self) -> str:
+        """Return the one-line description: what it is, its block and its unit."""
+        return f'{self.description}, {self.block}, {self.unit or "dimensionless"}.'
+
+
 #: The servo gains, with the defaults of the paper's 200 Hz set-up: eq. 9 critically damped
 #: at 20 rad/s; the fixed force gains (used with force_gains 'fixed') are the design of
 #: eq. 19-21 at the home pose over the table, rounded (k_f 3, k_vf = 1 / T at 200 Hz).
-DEFAULT_GAINS = {
-    'kp_position': 400.0, 'kv_position': 40.0,
-    'kp_orientation': 400.0, 'kv_orientation': 40.0,
-    'k_f': 3.0, 'k_vf': 200.0,
-    'k_m': 1.0, 'k_vm': 40.0,
-    'k_fdot': 0.0, 'k_mdot': 0.0,
-    'ki_position': 10.0, 'ki_orientation': 0.0,
-    'k_if': 10.0, 'k_im': 0.0,
-}
-#: The integral gains (not in the paper; cosmos_control.integral), in DEFAULT_GAINS and
-#: Gains.msg, all in 1/s and in contact only: ki_position / ki_orientation on the motion
-#: error along Omega (eq. 9 becomes a PID, F_m* -= k_p ki int e dt), k_if / k_im on the force
-#: / moment error along Omega_tilde (eq. 22 becomes a PI, F_a* += (I + K_f) k_if int
-#: (F_d - F_s) dt). Written as rates, they place the poles the integral adds independently
-#: of the configuration and the designed K_f: eq. 9's loop becomes s^3 + k_v s^2 + k_p s +
-#: k_p ki, eq. 21's s^3 + k_vf s^2 + omega_n^2 s + omega_n^2 k_if; continuous-time stability
-#: asks ki < k_v and k_if < k_vf (Routh). Defaults: ki_position 10 puts eq. 9's poles (k_p
-#: 400, k_v 40) at -31.3 and -4.3 +- 10.4j rad/s (ki 4 would decay faster, 6.2 1/s, but
-#: follows the friction's change along a slide less well: 1.9 mm RMS in-plane error at
-#: 200 Hz against 0.5 mm, docs/beyond_paper.md); k_if 10 adds a real pole near -11 rad/s
-#: to the designed force loop (omega_n 142 rad/s, zeta 0.7 at 200 Hz: pair at -94 +- 96j).
-INTEGRAL_GAINS = ('ki_position', 'ki_orientation', 'k_if', 'k_im')
+#: The integral gains (not in the paper; cosmos_control.integral), all in 1/s and in contact
+#: only: ki_position / ki_orientation on the motion error along Omega (eq. 9 becomes a PID,
+#: F_m* -= k_p ki int e dt), k_if / k_im on the force / moment error along Omega_tilde (eq.
+#: 22 becomes a PI, F_a* += (I + K_f) k_if int (F_d - F_s) dt). Written as rates, they place
+#: the poles the integral adds independently of the configuration and the designed K_f:
+#: eq. 9's loop becomes s^3 + k_v s^2 + k_p s + k_p ki, eq. 21's s^3 + k_vf s^2 + omega_n^2
+#: s + omega_n^2 k_if; continuous-time stability asks ki < k_v and k_if < k_vf (Routh).
+#: Defaults: ki_position 10 puts eq. 9's poles (k_p 400, k_v 40) at -31.3 and -4.3 +- 10.4j
+#: rad/s (ki 4 would decay faster, 6.2 1/s, but follows the friction's change along a slide
+#: less well: 1.9 mm RMS in-plane error at 200 Hz against 0.5 mm, docs/beyond_paper.md);
+#: k_if 10 adds a real pole near -11 rad/s to the designed force loop (omega_n 142 rad/s,
+#: zeta 0.7 at 200 Hz: pair at -94 +- 96j). Gains.msg order: the task's gains in this order.
+GAINS = (
+    GainField('kp_position', 400.0, '1/s^2', 'k_p of eq. 9', 'translation', 'k_p', True),
+    GainField('kv_position', 40.0, '1/s', 'k_v of eq. 9', 'translation', 'k_v', True),
+    GainField('kp_orientation', 400.0, '1/s^2', 'k_p of eq. 9', 'rotation', 'k_p', True),
+    GainField('kv_orientation', 40.0, '1/s', 'k_v of eq. 9', 'rotation', 'k_v', True),
+    GainField('k_f', 3.0, '', 'Force error gain K_f of eq. 22 (as a parameter: used with '
+              'force_gains fixed)', 'translation', 'K_f'),
+    GainField('k_vf', 200.0, '1/s', 'Velocity damping K_vf along the force directions '
+              '(eq. 16, 18, 22; as a parameter: used with force_gains fixed)', 'translation',
+              'K_vf'),
+    GainField('k_m', 1.0, '', 'Moment error gain (K_f of eq. 22 for moments)', 'rotation',
+              'K_f'),
+    GainField('k_vm', 40.0, '1/s', 'Angular velocity damping along the moment directions '
+              '(K_vf of eq. 16, 18, 22 for rotations)', 'rotation', 'K_vf'),
+    GainField('k_fdot', 0.0, 's', 'Force-rate feedback gain (after eq. 18)', 'translation',
+              'K_fdot', in_task=False),
+    GainField('k_mdot', 0.0, 's', 'Moment-rate feedback gain', 'rotation', 'K_fdot',
+              in_task=False),
+    GainField('ki_position', 10.0, '1/s', 'Integral rate of the motion error along Omega in '
+              'contact (eq. 9 as a PID; not in the paper; below kv_position)', 'translation',
+              'k_i'),
+    GainField('ki_orientation', 0.0, '1/s', 'Integral rate of the orientation error along '
+              'Omega in contact (below kv_orientation; 0: none)', 'rotation', 'k_i'),
+    GainField('k_if', 10.0, '1/s', 'Integral rate of the force error along Omega_tilde in '
+              'contact (eq. 22 as a PI; not in the paper; below the force damping k_vf)',
+              'translation', 'K_if'),
+    GainField('k_im', 0.0, '1/s', 'Integral rate of the moment error along Omega_tilde in '
+              'contact (below k_vm; 0: none)', 'rotation', 'K_if'),
+)
+#: The gains' defaults by name (the dynamics node's parameters).
+DEFAULT_GAINS = {g.name: g.default for g in GAINS}
+#: The integral rates (``GAINS``: not in the paper, cosmos_control.integral).
+INTEGRAL_GAINS = tuple(g.name for g in GAINS if g.role in ('k_i', 'K_if'))
+#: The stiffness and damping of eq. 9: must be > 0 (the others >= 0).
+POSITIVE_GAINS = tuple(g.name for g in GAINS if g.positive)
+#: Gains.msg, in message order: the gains a task may set.
+TASK_GAINS = tuple(g.name for g in GAINS if g.in_task)
+#: DynamicCoefficients' scalar gain fields, and its 3 x 3 ones -> their GainsInForce name.
+SCALAR_GAINS = tuple(g.name for g in GAINS if not g.matrix)
+MATRIX_GAINS = {g.name: g.in_force for g in GAINS if g.matrix}
 #: The force-loop design (section 6): the finger load cells' stiffness k_s (the paper gives
 #: none; 0.2 mm at 10 N), the environment's k_e (the simulated table), the wanted 10-90 %
 #: rise time (margin under the paper's 18 ms), damping ratio (4.6 % overshoot in the model),
@@ -76,45 +147,43 @@ DEFAULT_FORCE_DESIGN = {
 }
 FORCE_GAIN_MODES = ('designed', 'fixed')
 
+#: block -> its GainsInForce fields in BlockGains order (k_p, k_v, K_f, K_vf, K_fdot, k_i,
+#: K_if).
 _BLOCK_NAMES = {
-    'translation': ('kp_position', 'kv_position', 'K_f', 'K_vf', 'k_fdot', 'ki_position',
-                    'k_if'),
-    'rotation': ('kp_orientation', 'kv_orientation', 'K_m', 'K_vm', 'k_mdot', 'ki_orientation',
-                 'k_im'),
+    block: tuple(next(g.in_force for g in GAINS if g.block == block and g.role == role)
+                 for role in BlockGains._fields)
+    for block in ('translation', 'rotation')
 }
 
 
-@dataclass(frozen=True)
-class GainsInForce:
-    """The gains one update gives the servos (module docstring); matrices (3, 3) in R0."""
+def _block(self, block: str) -> BlockGains:
+    """
+    Return one servo's gains: BlockGains(k_p, k_v, K_f, K_vf, K_fdot, k_i, K_if).
 
-    kp_position: float
-    kv_position: float
-    kp_orientation: float
-    kv_orientation: float
-    K_f: np.ndarray
-    K_vf: np.ndarray
-    K_m: np.ndarray
-    K_vm: np.ndarray
-    k_fdot: float
-    k_mdot: float
-    ki_position: float = 0.0    # 1/s, integral rate of the motion error (translation)
-    ki_orientation: float = 0.0
-    k_if: float = 0.0           # 1/s, integral rate of the force error (translation)
-    k_im: float = 0.0           # 1/s, integral rate of the moment error
-    design: Optional[ForceDesign] = None     # how K_f, K_vf were designed (None: fixed)
+    'translation': kp_position, kv_position, K_f, K_vf, k_fdot, ki_position, k_if;
+    'rotation': kp_orientation, kv_orientation, K_m, K_vm, k_mdot, ki_orientation, k_im.
+    """
+    names = _BLOCK_NAMES.get(block) if isinstance(block, str) else None
+    if names is None:
+        raise ValueError(f'block: expected one of {sorted(_BLOCK_NAMES)}, got {block!r}')
+    return BlockGains(*(getattr(self, name) for name in names))
 
-    def block(self, block: str) -> BlockGains:
-        """
-        Return one servo's gains: BlockGains(k_p, k_v, K_f, K_vf, K_fdot, k_i, K_if).
 
-        'translation': kp_position, kv_position, K_f, K_vf, k_fdot, ki_position, k_if;
-        'rotation': kp_orientation, kv_orientation, K_m, K_vm, k_mdot, ki_orientation, k_im.
-        """
-        names = _BLOCK_NAMES.get(block) if isinstance(block, str) else None
-        if names is None:
-            raise ValueError(f'block: expected one of {sorted(_BLOCK_NAMES)}, got {block!r}')
-        return BlockGains(*(getattr(self, name) for name in names))
+_GAINS_IN_FORCE_DOC = """
+The gains one update gives the servos (module docstring), made from the table ``GAINS``.
+
+A frozen dataclass with one field per gain, in the table's order (``GainField.in_force``:
+kp_position ... k_im, floats; K_f, K_vf, K_m, K_vm (3, 3) in R0; an integral rate
+defaults to 0, no integral action), then ``design``: how K_f, K_vf were designed (a
+ForceDesign; None: fixed). ``block(block)`` gives one servo's BlockGains.
+"""
+GainsInForce = make_dataclass(
+    'GainsInForce',
+    [(g.in_force, np.ndarray if g.matrix else float)
+     + ((field(default=0.0),) if g.name in INTEGRAL_GAINS else ()) for g in GAINS]
+    + [('design', Optional[ForceDesign], field(default=None))],
+    frozen=True, namespace={'block': _block, '__doc__': _GAINS_IN_FORCE_DOC})
+GainsInForce.__module__ = __name__      # (make_dataclass's module argument: Python 3.12)
 
 
 def fixed_gains(gains: Mapping[str, float], design: Optional[ForceDesign] = None
@@ -125,14 +194,12 @@ def fixed_gains(gains: Mapping[str, float], design: Optional[ForceDesign] = None
     An integral gain (``INTEGRAL_GAINS``) missing from ``gains`` is 0: no integral action.
     """
     eye = np.eye(3)
-    K_f = eye * float(gains['k_f']) if design is None else design.K_f
-    K_vf = eye * float(gains['k_vf']) if design is None else design.K_vf
-    return GainsInForce(float(gains['kp_position']), float(gains['kv_position']),
-                        float(gains['kp_orientation']), float(gains['kv_orientation']),
-                        K_f, K_vf, eye * float(gains['k_m']), eye * float(gains['k_vm']),
-                        float(gains['k_fdot']), float(gains['k_mdot']),
-                        *(float(gains.get(name, 0.0)) for name in INTEGRAL_GAINS),
-                        design=design)
+    fields = {g.in_force: (eye * float(gains[g.name]) if g.matrix else
+                           float(gains.get(g.name, 0.0) if g.name in INTEGRAL_GAINS
+                                 else gains[g.name])) for g in GAINS}
+    if design is not None:
+        fields.update(K_f=design.K_f, K_vf=design.K_vf)
+    return GainsInForce(**fields, design=design)
 
 
 def default_block_gains(block: str) -> BlockGains:
@@ -205,8 +272,7 @@ def check_force_integral(design: ForceDesign, k_if: float, servo_period_s: float
 
 
 #: GainsInForce fields a ramp moves (all but the design), in order.
-_RAMPED = ('kp_position', 'kv_position', 'kp_orientation', 'kv_orientation', 'K_f', 'K_vf',
-           'K_m', 'K_vm', 'k_fdot', 'k_mdot') + INTEGRAL_GAINS
+_RAMPED = tuple(g.in_force for g in GAINS)
 
 
 class GainRamp:

@@ -59,7 +59,7 @@ import pinocchio as pin
 
 from .control_laws import Mode, TASK_MODES
 from .gain_design import design_omega_n
-from .gains import DEFAULT_FORCE_DESIGN, DEFAULT_GAINS, INTEGRAL_GAINS
+from .gains import DEFAULT_FORCE_DESIGN, DEFAULT_GAINS, POSITIVE_GAINS, TASK_GAINS
 from .kinematics import (
     IK_EXTRA_RANDOM_SEEDS,
     IK_ORIENTATION_TOLERANCE,
@@ -74,11 +74,9 @@ from .task_specification import (
     TaskSpecification,
 )
 
-#: Stiffness and damping of eq. 9: must be > 0.
-POSITIVE_GAINS = ('kp_position', 'kv_position', 'kp_orientation', 'kv_orientation')
-#: Gains.msg, in message order; the force gains of eq. 22 and the integral rates
-#: (gains.INTEGRAL_GAINS, not in the paper) may be 0.
-GAIN_FIELDS = POSITIVE_GAINS + ('k_f', 'k_vf', 'k_m', 'k_vm') + INTEGRAL_GAINS
+#: Gains.msg, in message order (gains.GAINS); POSITIVE_GAINS (stiffness and damping of
+#: eq. 9) must be > 0, the force gains of eq. 22 and the integral rates may be 0.
+GAIN_FIELDS = TASK_GAINS
 
 #: fields key -> (message path named in errors, expected length or None).
 FIELD_PATHS = {

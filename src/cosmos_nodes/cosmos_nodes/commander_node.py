@@ -61,9 +61,8 @@ from cosmos_nodes.conversions import rotation_to_quaternion_msg, SerializedCoeff
 from cosmos_nodes.diagnostics import Status
 from cosmos_nodes.lockstep import decimation, stamp_to_ns
 from cosmos_nodes.node import CosmosNode
-from cosmos_nodes.parameters import in_range, model_specs, ParamSpec, positive
+from cosmos_nodes.parameter_tables import own_specs
 from cosmos_nodes.runtime import run_node
-from cosmos_nodes.servo_node import CONTACT_THRESHOLD_N
 from cosmos_nodes.topics import CONTROL_QOS, STATUS_QOS, TASK_QOS
 from cosmos_nodes.wire import read_wrench
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
@@ -82,39 +81,8 @@ TIMED_START_M = 1e-3
 WRENCH_SETTLE_BAND = 0.1
 WRENCH_SETTLE_S = 0.1
 WRENCH_SETTLE_TIMEOUT_S = 1.0
-_LIMITS = PathLimits()
-#: The defaults of speed_mps (m/s) and blend_radius_m (m).
-SPEED_MPS = 0.05
-BLEND_RADIUS_M = 0.005
 #: send(): this segment is free motion, whatever the motion's wrench.
 FREE = object()
-
-
-def commander_specs(robot) -> list:
-    """Return the commander's parameters (limits: cosmos_control.path.PathLimits)."""
-    return model_specs(robot) + [
-        ParamSpec('max_speed_mps', _LIMITS.max_speed_mps, 'Fastest speed of a motion, m/s.',
-                  positive),
-        ParamSpec('max_accel_mps2', _LIMITS.max_accel_mps2, 'Largest acceleration of a '
-                  'motion, m/s^2 (tangential and normal parts each at most 1/sqrt(2) of it).',
-                  positive),
-        ParamSpec('max_angular_speed_rps', _LIMITS.max_angular_speed_rps,
-                  'Fastest rotation of a motion, rad/s.', positive),
-        ParamSpec('speed_mps', SPEED_MPS, 'Speed of a target pose and of a path without '
-                  'stamps, m/s (at most max_speed_mps).', positive),
-        ParamSpec('blend_radius_m', BLEND_RADIUS_M, "Largest radius of a path's corner "
-                  'blends, m (0: stop at every corner).', in_range(0.0, 1.0)),
-        ParamSpec('approach_speed_mps', 0.02, 'Speed towards the surface before contact '
-                  '(eq. 18), m/s.', in_range(1e-4, 0.5)),
-        ParamSpec('approach_travel_m', 0.1, 'Farthest approach along the force before the '
-                  'commander gives up and holds, m.', positive),
-        ParamSpec('contact_threshold_n', CONTACT_THRESHOLD_N, 'Sensed force along the force '
-                  'direction that counts as contact, N (the servos have a parameter of that '
-                  'name).', positive),
-        ParamSpec('extrapolate_s', 0.05, 'A segment moves the reference on at most this long '
-                  'after its update, s (a late next segment then finds it still).',
-                  in_range(1e-3, 1.0)),
-    ]
 
 
 @dataclass
@@ -152,7 +120,7 @@ class TaskCommanderNode(CosmosNode):
     """The task commander (module docstring)."""
 
     def __init__(self, **node_options):
-        super().__init__(NAME, commander_specs, **node_options)
+        super().__init__(NAME, own_specs(NAME), **node_options)
         self.kin = OperationalSpaceModel(self.load_model(self.params['urdf_path']),
                                          frame=self.params['contact_frame'])
         self.motion: Optional[Motion] = None

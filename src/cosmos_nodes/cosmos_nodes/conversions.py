@@ -22,6 +22,10 @@ from cosmos_control import (  # noqa: F401
     TaskLimits,
     validate_task,
 )
+# The gain fields of the messages: the gain table's (cosmos_control.gains.GAINS). Gains.msg
+# has TASK_GAINS; DynamicCoefficients every gain, the scalars as float64 and K_f, K_vf,
+# K_m, K_vm (MATRIX_GAINS: field -> GainsInForce name) as 3 x 3 float64[] in R0.
+from cosmos_control.gains import MATRIX_GAINS, SCALAR_GAINS, TASK_GAINS
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 import numpy as np
 import pinocchio as pin
@@ -72,7 +76,7 @@ def task_fields(msg: TaskSpec) -> dict:
         'twist_duration_s': float(msg.twist_duration_s),
         'wrench_d': wrench_to_array(msg.wrench_d),
         'use_gains': bool(msg.use_gains),
-        'gains': {name: float(getattr(msg.gains, name)) for name in GAIN_FIELDS},
+        'gains': {name: float(getattr(msg.gains, name)) for name in TASK_GAINS},
         'environment_stiffness': float(msg.environment_stiffness),
         'force_rise_time_s': float(msg.force_rise_time_s),
     }
@@ -190,12 +194,6 @@ def null_space_from_msg(msg, n: int) -> Tuple[np.ndarray, np.ndarray]:
     return out[0], out[1]
 
 
-#: GainsInForce scalars, and DynamicCoefficients' 3 x 3 gain fields -> GainsInForce names.
-SCALAR_GAINS = ('kp_position', 'kv_position', 'kp_orientation', 'kv_orientation', 'k_fdot',
-                'k_mdot', 'ki_position', 'ki_orientation', 'k_if', 'k_im')
-MATRIX_GAINS = {'k_f': 'K_f', 'k_vf': 'K_vf', 'k_m': 'K_m', 'k_vm': 'K_vm'}
-
-
 class SerializedCoefficients:
     """
     A DynamicCoefficients received raw, read from its bytes (cosmos_nodes.cdr).
@@ -207,7 +205,7 @@ class SerializedCoefficients:
 
     ARRAYS = ('q', 'j0', 'lambda0', 'b_tilde', 'c_tilde', 'g', 'omega', 'omega_tilde',
               'position_d', 'rotation_d', 'twist_d', 'accel_d', 'wrench_d',
-              'k_f', 'k_vf', 'k_m', 'k_vm', 'null_space_t', 'mass_matrix')
+              *MATRIX_GAINS, 'null_space_t', 'mass_matrix')
     SCALARS = ('n', 'task_revision', 'phase_revision', 'holds', 'mode', 'twist_duration_s',
                'force_gains') + SCALAR_GAINS
     _layout = None
@@ -341,8 +339,8 @@ def coefficients_from_msg(msg: DynamicCoefficients, n_expected: int,
             _finite(f'coefficients.{name}', value)
         problem = bounds.problem(**{BOUNDED_FIELDS[f]: arrays[f] for f in BOUNDED_FIELDS})
         raise ValueError(f'coefficients.{problem}')
-    gains = GainsInForce(*map(float, scalars[:4]), *(arrays[f] for f in MATRIX_GAINS),
-                         *map(float, scalars[4:]))
+    gains = GainsInForce(**{name: float(v) for name, v in zip(SCALAR_GAINS, scalars)},
+                         **{name: arrays[f] for f, name in MATRIX_GAINS.items()})
     return CoefficientArrays(arrays['q'], arrays['j0'], arrays['lambda0'], arrays['b_tilde'],
                              arrays['c_tilde'], arrays['g'], arrays['omega'],
                              arrays['omega_tilde'], gains)

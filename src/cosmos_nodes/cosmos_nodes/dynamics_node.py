@@ -56,18 +56,16 @@ from __future__ import annotations
 from collections import OrderedDict
 
 from cosmos_control import (check_sampled_gains, commanded_force, continues_task,
-                            DEFAULT_FORCE_DESIGN,
-                            DEFAULT_GAINS, design_omega_n, FORCE_GAIN_MODES, Mode,
-                            OperationalSpaceModel, resolve_gains, TaskLimits)
+                            design_omega_n, Mode, OperationalSpaceModel, resolve_gains,
+                            TaskLimits)
 from cosmos_control.nullspace import projector_of
-from cosmos_description import Robot
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 from cosmos_nodes.conversions import coefficients_to_msg, decode_task, hold_task_msg
 from cosmos_nodes.diagnostics import Status
 from cosmos_nodes.lockstep import decimation, stamp_to_ns, tick_of, TickAnswers
 from cosmos_nodes.node import CosmosNode
-from cosmos_nodes.parameters import (check_rates, input_safety_spec, model_specs, non_negative,
-                                     one_of, ParameterError, ParamSpec, positive)
+from cosmos_nodes.parameter_tables import own_specs
+from cosmos_nodes.parameters import check_rates, ParameterError
 from cosmos_nodes.runtime import run_node
 from cosmos_nodes.timing import TickRecorder
 from cosmos_nodes.topics import (CONTROL_QOS, DYNAMICS_JOINT_QOS, STATUS_QOS, TASK_QOS,
@@ -76,60 +74,6 @@ from cosmos_nodes.wire import read_joint_state
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 import numpy as np
 from sensor_msgs.msg import JointState
-
-GAIN_DESCRIPTIONS = {
-    'kp_position': ('k_p of eq. 9, translation, 1/s^2.', positive),
-    'kv_position': ('k_v of eq. 9, translation, 1/s.', positive),
-    'kp_orientation': ('k_p of eq. 9, rotation, 1/s^2.', positive),
-    'kv_orientation': ('k_v of eq. 9, rotation, 1/s.', positive),
-    'k_f': ('Force error gain K_f of eq. 22 with force_gains fixed (dimensionless).',
-            non_negative),
-    'k_vf': ('Velocity damping K_vf along the force directions (eq. 16, 18, 22) with '
-             'force_gains fixed, 1/s.', non_negative),
-    'k_m': ('Moment error gain (rotation block of eq. 22), dimensionless.', non_negative),
-    'k_vm': ('Angular velocity damping along the moment directions, 1/s.', non_negative),
-    'k_fdot': ('Force-rate feedback gain (after eq. 18), s.', non_negative),
-    'k_mdot': ('Moment-rate feedback gain, s.', non_negative),
-    'ki_position': ('Integral rate of the motion error along Omega in contact (eq. 9 as a '
-                    'PID; not in the paper), translation, 1/s; below kv_position.',
-                    non_negative),
-    'ki_orientation': ('Integral rate of the orientation error along Omega in contact, '
-                       '1/s; below kv_orientation.', non_negative),
-    'k_if': ('Integral rate of the force error along Omega_tilde in contact (eq. 22 as a '
-             'PI; not in the paper), 1/s; below the force damping k_vf.', non_negative),
-    'k_im': ('Integral rate of the moment error along Omega_tilde in contact, 1/s; below '
-             'k_vm.', non_negative),
-}
-DESIGN_DESCRIPTIONS = {
-    'finger_stiffness': 'k_s of the finger load cells that the force design assumes (eq. 20), '
-                        "N/m; the simulator's load cells take the same parameter.",
-    'environment_stiffness': 'k_e of the surface along the force directions (eq. 20), N/m; '
-                             'a task may give its own.',
-    'force_rise_time_s': 'Designed 10-90 % rise time of the force loop (eq. 19 + 21), s; a task '
-                         'may give its own.',
-    'force_damping_ratio': 'Designed damping ratio zeta of the force loop.',
-    'force_accel_limit_mps2': 'Largest acceleration the designed loop may ask for a force step '
-                              "of the task's size, m/s^2 (0: no limit).",
-}
-
-
-def gain_specs(robot: Robot) -> list:
-    """
-    Return the servo gains and the force design (cosmos_control.gains: defaults, rule).
-
-    finger_stiffness defaults to ``robot``'s k_s (cosmos_description).
-    """
-    specs = [ParamSpec(name, DEFAULT_GAINS[name], *GAIN_DESCRIPTIONS[name])
-             for name in DEFAULT_GAINS]
-    specs.append(ParamSpec('finger_stiffness', robot.finger_stiffness,
-                           DESIGN_DESCRIPTIONS['finger_stiffness'], positive))
-    specs.append(ParamSpec('force_gains', 'designed', 'designed: K_f and K_vf from eq. 19-21 '
-                           'along each force axis at the current configuration; fixed: k_f '
-                           'and k_vf.', one_of(*FORCE_GAIN_MODES)))
-    specs += [ParamSpec(name, DEFAULT_FORCE_DESIGN[name], DESIGN_DESCRIPTIONS[name],
-                        non_negative if name == 'force_accel_limit_mps2' else positive)
-              for name in DEFAULT_FORCE_DESIGN if name != 'finger_stiffness']
-    return specs
 
 
 def check_gains(values) -> None:
@@ -164,23 +108,8 @@ class DynamicsNode(CosmosNode):
     """High-level processor: dynamic coefficients and task decoding."""
 
     def __init__(self, **node_options):
-        own = [
-            input_safety_spec(),
-            ParamSpec('max_force_n', 50.0, 'Largest |force| of a task wrench_d, N.', positive),
-            ParamSpec('max_moment_nm', 5.0, 'Largest |moment| of a task wrench_d, N m.',
-                      positive),
-            ParamSpec('max_speed_mps', 1.0, 'Largest |twist_d| linear and predicted peak speed '
-                      'of the servo (eq. 9) towards the first target, m/s.', positive),
-            ParamSpec('max_angular_speed_rps', 3.0, 'The same for rotation, rad/s.', positive),
-            ParamSpec('max_reference_age_s', 0.5, 'A streamed specification '
-                      '(TaskSpec.reference_stamp) is refused when its reference time is '
-                      'further than this from the latest joint state, s (sim time).',
-                      positive),
-            ParamSpec('singularity_warning', 0.02, 'The status warns of a singularity while '
-                      'the smallest singular value of J0 is below this.', positive),
-        ]
-        super().__init__('dynamics', lambda robot: model_specs(robot) + own + gain_specs(robot),
-                         on_change=self._on_params, cross_check=check_gains, **node_options)
+        super().__init__('dynamics', own_specs('dynamics'), on_change=self._on_params,
+                         cross_check=check_gains, **node_options)
         self.osm = OperationalSpaceModel(self.load_model(self.params['urdf_path']),
                                          frame=self.params['contact_frame'])
         self._on_params({})

@@ -53,13 +53,13 @@ the tare averages the readings with it removed: a bias that holds at every pose.
 
 from __future__ import annotations
 
-from cosmos_control import OperationalSpaceModel, SensingChain, SENSOR_SOURCES
+from cosmos_control import OperationalSpaceModel, SensingChain
 from cosmos_control.payload import carried_payload, Payload
 from cosmos_nodes.diagnostics import Status
 from cosmos_nodes.lockstep import stamp_to_ns, tick_of, TickAnswers
 from cosmos_nodes.node import CosmosNode
-from cosmos_nodes.parameters import (check_rates, in_range, input_safety_spec, model_specs, one_of,
-                                     ParameterError, ParamSpec, positive)
+from cosmos_nodes.parameter_tables import own_specs
+from cosmos_nodes.parameters import check_rates, ParameterError
 from cosmos_nodes.runtime import run_node
 from cosmos_nodes.timing import TickRecorder
 from cosmos_nodes.topics import CONTROL_QOS
@@ -79,25 +79,7 @@ class ForceSensorNode(CosmosNode):
 
     def __init__(self):
         # tool_mass_kg, tool_cog_m: the controller's, here changeable at run time
-        own = [
-            ParamSpec('source', 'finger', "Which sensor feeds the controller: 'finger' (three "
-                      "load cells, forces only) or 'wrist' (six-axis force wrist).",
-                      one_of(*SENSOR_SOURCES)),
-            ParamSpec('cutoff_hz', 60.0, 'Low-pass cut-off of the wrench, Hz (below Nyquist of '
-                      'servo_rate_hz).', positive),
-            ParamSpec('rate_cutoff_hz', 30.0, 'Cut-off of the force-rate estimate, Hz.',
-                      positive),
-            ParamSpec('tare_samples', 20, 'Readings averaged by the ~/tare service.',
-                      in_range(1, 100000)),
-            ParamSpec('compensate_finger_weight', False, 'true: also subtract the weight of '
-                      "what the selected sensor carries of the robot itself (the URDF's "
-                      'inertials: wrist 0.424 kg, finger cells 24/22/20 g) at the current '
-                      'pose; false: the tare removes it at the tare pose only.',
-                      one_of(True, False)),
-            input_safety_spec(),
-        ]
-        super().__init__('force_sensor', lambda robot: model_specs(robot, True) + own,
-                         on_change=self._on_params,
+        super().__init__('force_sensor', own_specs('force_sensor'), on_change=self._on_params,
                          cross_check=self._cross_check)
         self.sensor_frames = self.robot.sensor_frames
         model = self.load_model(self.params['urdf_path'])

@@ -4,16 +4,22 @@ Node parameters: declared with a description and a check, validated when set.
 They are checked at start-up and on every change; a bad value is refused naming the
 parameter, the value and the limit.
 
-A parameter's default lives in its declaration (ParamSpec), the one place of it; the
-parameters every node shares (the rates, the real-time priority, the robot model) are
-declared from here. config/cosmos.yaml sets only what differs.
+Each node's parameters are a table (a list of ParamSpec: name, default, description with
+unit, check, read-only), the one place of each default: cosmos_nodes.parameter_tables for
+the controller's nodes, puma_sim.parameters for the simulator. The checks are data
+(``Range``, ``OneOf``, ``FiniteList``, ``Rule``: each states its limit), so the parameter
+reference (docs/nodes/, cosmos_bringup.parameter_reference) prints them. This module holds
+the machinery (declare, check on every change) and the parameters several nodes share,
+written once: the rates and the real-time priority (every node), the robot, the robot
+model and the tool, the input safety. config/cosmos.yaml sets only what differs.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 import math
-from typing import Any, Callable, Dict, Iterable, Optional
+import os
+from typing import Any, Callable, Dict, Iterable, List, Optional
 
 from cosmos_control.payload import (tool_cog_check, TOOL_COG_MAX_M, tool_mass_check,
                                     TOOL_MASS_MAX_KG)
@@ -26,13 +32,103 @@ class ParameterError(ValueError):
     """A parameter value outside its limits; the message names parameter, value and limit."""
 
 
+class Check:
+    """
+    A parameter's rule as data: ``check(value)`` is None or the limit broken ('must be ...').
+
+    ``limit`` is the limit as the parameter reference prints it (docs/nodes/:
+    cosmos_bringup.parameter_reference), e.g. '> 0', '[0.0, 10.0]', 'designed, fixed'.
+    """
+
+    limit = ''
+
+    def __call__(self, value) -> Optional[str]:
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class Range(Check):
+    """A finite number in [lo, hi] (``open_lo``: above lo, not at it); hi may be infinite."""
+
+    lo: float
+    hi: float = math.inf
+    open_lo: bool = False
+
+    @property
+    def limit(self) -> str:
+        if self.hi == math.inf:
+            return f'{">" if self.open_lo else ">="} {self.lo}'
+        return f'[{self.lo}, {self.hi}]'
+
+    def __call__(self, value) -> Optional[str]:
+        ok = (isinstance(value, (int, float)) and math.isfinite(value)
+              and (value > self.lo if self.open_lo else value >= self.lo) and value <= self.hi)
+        if ok:
+            return None
+        if self.hi == math.inf:
+            return f'must be a finite number {self.limit}'
+        return f'must be in {self.limit}'
+
+
+@dataclass(frozen=True)
+class OneOf(Check):
+    """One of ``choices`` (true or false for a switch)."""
+
+    choices: tuple
+
+    @property
+    def limit(self) -> str:
+        if self.choices == (True, False):
+            return 'true, false'
+        return ', '.join(str(c) for c in self.choices)
+
+    def __call__(self, value) -> Optional[str]:
+        return None if value in self.choices else f'must be one of {list(self.choices)}'
+
+
+@dataclass(frozen=True)
+class FiniteList(Check):
+    """A list of ``length`` finite numbers (``positive``: each > 0)."""
+
+    length: int
+    positive: bool = False
+
+    @property
+    def limit(self) -> str:
+        return f'{self.length} finite numbers{" > 0" if self.positive else ""}'
+
+    def __call__(self, value) -> Optional[str]:
+        try:
+            values = [float(v) for v in value]
+        except (TypeError, ValueError):
+            return f'must be a list of {self.length} numbers'
+        if len(values) != self.length or not all(math.isfinite(v) for v in values):
+            return f'must be a list of {self.length} finite numbers'
+        if self.positive and not all(v > 0.0 for v in values):
+            return f'must be a list of {self.length} finite numbers > 0'
+        return None
+
+
+@dataclass(frozen=True)
+class Rule(Check):
+    """A rule of its own (``rule(value)``: None or 'must be ...'), its ``limit`` stated."""
+
+    rule: Callable[[Any], Optional[str]]
+    limit: str
+
+    def __call__(self, value) -> Optional[str]:
+        return self.rule(value)
+
+
 @dataclass(frozen=True)
 class ParamSpec:
     """
     A declared parameter: name, default, description and a check.
 
     ``check(value)`` returns None when the value is acceptable, otherwise a text stating the
-    limit (e.g. 'must be > 0'), which becomes part of the error message.
+    limit (e.g. 'must be > 0'), which becomes part of the error message; a ``Check`` states
+    its limit for the reference too. ``shown_default``: how the reference names a default
+    that is the robot's (or this machine's, a path), e.g. "the robot's home pose".
     """
 
     name: str
@@ -40,41 +136,69 @@ class ParamSpec:
     description: str
     check: Optional[Callable[[Any], Optional[str]]] = None
     read_only: bool = False
+    shown_default: Optional[str] = None
 
 
-def positive(value) -> Optional[str]:
-    ok = isinstance(value, (int, float)) and math.isfinite(value) and value > 0
-    return None if ok else 'must be a finite number > 0'
+#: The checks by their old names (a function of the value each).
+positive = Range(0, open_lo=True)
+non_negative = Range(0)
 
 
-def non_negative(value) -> Optional[str]:
-    ok = isinstance(value, (int, float)) and math.isfinite(value) and value >= 0
-    return None if ok else 'must be a finite number >= 0'
+def in_range(lo: float, hi: float) -> Range:
+    return Range(lo, hi)
 
 
-def in_range(lo: float, hi: float) -> Callable[[Any], Optional[str]]:
-    def check(value) -> Optional[str]:
-        ok = isinstance(value, (int, float)) and math.isfinite(value) and lo <= value <= hi
-        return None if ok else f'must be in [{lo}, {hi}]'
-    return check
+def one_of(*choices) -> OneOf:
+    return OneOf(tuple(choices))
 
 
-def one_of(*choices) -> Callable[[Any], Optional[str]]:
-    def check(value) -> Optional[str]:
-        return None if value in choices else f'must be one of {list(choices)}'
-    return check
+def finite_list(length: int) -> FiniteList:
+    return FiniteList(length)
 
 
-def finite_list(length: int) -> Callable[[Any], Optional[str]]:
-    def check(value) -> Optional[str]:
-        try:
-            values = [float(v) for v in value]
-        except (TypeError, ValueError):
-            return f'must be a list of {length} numbers'
-        if len(values) != length or not all(math.isfinite(v) for v in values):
-            return f'must be a list of {length} finite numbers'
+def positive_list(length: int) -> FiniteList:
+    return FiniteList(length, positive=True)
+
+
+def existing_file(value) -> Optional[str]:
+    """Check that ``value`` names an existing file."""
+    if isinstance(value, str) and os.path.isfile(value):
         return None
-    return check
+    return 'must name an existing file'
+
+
+#: The checks of a file, a tool's mass (kg) and its centre of gravity (m).
+EXISTING_FILE = Rule(existing_file, 'an existing file')
+TOOL_MASS = Rule(tool_mass_check, f'[0, {TOOL_MASS_MAX_KG}]')
+TOOL_COG = Rule(tool_cog_check, f'3 numbers, within {TOOL_COG_MAX_M} m of the tip')
+
+
+def _non_empty(value) -> Optional[str]:
+    return None if isinstance(value, str) and value else 'must be a non-empty string'
+
+
+#: A switch: true or false.
+BOOL = OneOf((True, False))
+
+
+@dataclass(frozen=True)
+class NodeTable:
+    """
+    One node's parameter table: what its executable declares, in order.
+
+    ``own(robot)`` returns the node's own parameters for a cosmos_description Robot (the
+    defaults that are the robot's facts from it); ``specs(robot)`` every parameter: the
+    robot, the shared rates (which CosmosNode declares first), then the node's own.
+    ``robot``: the robot the reference's defaults are given for.
+    """
+
+    executable: str
+    own: Callable[[Robot], List[ParamSpec]]
+    robot: str = DEFAULT_ROBOT
+
+    def specs(self, robot: Robot) -> List[ParamSpec]:
+        """Return every parameter of the node for ``robot``, in declaration order."""
+        return [robot_spec()] + shared_rate_specs() + list(self.own(robot))
 
 
 def check_value(spec: ParamSpec, value) -> None:
@@ -187,8 +311,8 @@ def robot_spec() -> ParamSpec:
     """
     return ParamSpec('robot', DEFAULT_ROBOT, 'The robot (cosmos_description: '
                      'urdf/<robot>.yaml and the URDF it names), e.g. puma560, panda, ur5; '
-                     'every node of a graph must have the same.', _known_robot,
-                     read_only=True)
+                     'every node of a graph must have the same.',
+                     Rule(_known_robot, 'a robot of cosmos_description'), read_only=True)
 
 
 def _known_robot(value) -> Optional[str]:
@@ -222,10 +346,12 @@ def model_specs(robot: Robot, tool_at_run_time: bool = False) -> list:
     return [
         ParamSpec('urdf_path', robot.urdf_path,
                   f'Robot description (URDF file); default: the {robot.name} of '
-                  'cosmos_description.', existing_file, read_only=True),
+                  'cosmos_description.', EXISTING_FILE, read_only=True,
+                  shown_default="the robot's URDF"),
         ParamSpec('contact_frame', robot.contact_frame,
                   'Operational point: URDF frame at the finger-tip contact point.',
-                  _non_empty, read_only=True),
+                  Rule(_non_empty, 'a frame of the URDF'), read_only=True,
+                  shown_default="the robot's"),
         rotor_spec(),
     ] + tool_specs(tool_at_run_time)
 
@@ -250,10 +376,10 @@ def tool_specs(at_run_time: bool = False) -> list:
     return [
         ParamSpec('tool_mass_kg', 0.0, 'Mass of the tool mounted between the sensors and the '
                   f'tip, kg; {use}. 0: no tool; at most {TOOL_MASS_MAX_KG} kg (twice the '
-                  'PUMA 560 rated payload).', tool_mass_check, read_only=not at_run_time),
+                  'PUMA 560 rated payload).', TOOL_MASS, read_only=not at_run_time),
         ParamSpec('tool_cog_m', [0.0, 0.0, 0.0], "The tool's centre of gravity in the "
                   'contact frame (finger_contact: finger axes, origin at the tip), m; within '
-                  f'{TOOL_COG_MAX_M} m of the tip.{point}', tool_cog_check,
+                  f'{TOOL_COG_MAX_M} m of the tip.{point}', TOOL_COG,
                   read_only=not at_run_time),
     ]
 
@@ -262,15 +388,3 @@ def input_safety_spec() -> ParamSpec:
     """Return max_bad_samples, which every node that checks its inputs declares."""
     return ParamSpec('max_bad_samples', 5, 'Bad or missing samples of one input in a row that '
                      'mean the safe hold (docs/safety.md).', in_range(1, 1000))
-
-
-def existing_file(value) -> Optional[str]:
-    """Check that ``value`` names an existing file."""
-    import os
-    if isinstance(value, str) and os.path.isfile(value):
-        return None
-    return 'must name an existing file'
-
-
-def _non_empty(value) -> Optional[str]:
-    return None if isinstance(value, str) and value else 'must be a non-empty string'

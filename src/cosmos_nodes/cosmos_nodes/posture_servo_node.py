@@ -19,7 +19,8 @@ servos' contributions (its parameter contributions; the default has this topic f
 N^T Gamma_0 gives the end effector no acceleration (J0 M^-1 N^T = 0): the posture moves the
 elbow and leaves the task alone. For n = 6 N^T is zero: the node refuses to start.
 
-Parameters: posture_q (rad, the robot's home pose by default; changeable at run time, within
+Parameters (their table: cosmos_nodes.parameter_tables; docs/nodes/posture_servo.md):
+posture_q (rad, the robot's home pose by default; changeable at run time, within
 the URDF's limits), kp_posture (1/s^2), kv_posture (1/s), k_limit (1/s^2),
 limit_margin_rad (rad): defaults cosmos_control.nullspace.DEFAULT_POSTURE_GAINS, refused
 when zero or negative (damping <= 0 pumps energy into the null-space motion).
@@ -37,79 +38,36 @@ Publishes:  /posture_servo/torque (sensor_msgs/JointState, effort N m, stamped w
 
 from __future__ import annotations
 
-from typing import Optional
-
-from cosmos_control import load_model
-from cosmos_control.nullspace import (DEFAULT_POSTURE_GAINS, joint_position_limits,
-                                      posture_acceleration, PostureGains)
-from cosmos_description import Robot
+from cosmos_control.nullspace import joint_position_limits, posture_acceleration, PostureGains
 from cosmos_interfaces.msg import DynamicCoefficients
 from cosmos_nodes.conversions import null_space_from_msg
 from cosmos_nodes.diagnostics import Status
 from cosmos_nodes.lockstep import choose_inputs, decimation, stamp_to_ns, tick_of
-from cosmos_nodes.parameters import (check_rates, finite_list, model_specs, ParameterError,
-                                     ParamSpec)
+from cosmos_nodes.parameter_tables import own_specs, POSTURE_GAINS
+from cosmos_nodes.parameters import check_rates, ParameterError
 from cosmos_nodes.runtime import run_node
-from cosmos_nodes.servo_node import input_safety_specs
 from cosmos_nodes.tick_servo import TickServo
 from cosmos_nodes.topics import CONTROL_QOS
 import numpy as np
 from sensor_msgs.msg import JointState
 
 NAME = 'posture_servo'
-#: parameter -> PostureGains field (cosmos_control.nullspace: the defaults, the rule).
-GAIN_PARAMETERS = {'kp_posture': 'k_p', 'kv_posture': 'k_v', 'k_limit': 'k_limit',
-                   'limit_margin_rad': 'limit_margin_rad'}
-GAIN_DESCRIPTIONS = {
-    'kp_posture': 'k_p of the posture servo, 1/s^2 (> 0).',
-    'kv_posture': 'k_v of the posture servo, 1/s (> 0; critically damped at 2 sqrt(k_p)).',
-    'k_limit': 'Joint-limit avoidance gain, 1/s^2 (>= 0; 0: none).',
-    'limit_margin_rad': 'The joint-limit term acts this close to a limit, rad (> 0).',
-}
-#: The servos' input checks that concern this node's inputs (no wrench here).
-INPUT_PARAMETERS = ('max_bad_samples', 'coefficient_timeout_s', 'missing_input_resends')
 
 
 def posture_gains(values) -> PostureGains:
     """Return the PostureGains of the parameters; ParameterError names the bad one."""
     try:
-        return PostureGains(**{field: values[name] for name, field in GAIN_PARAMETERS.items()})
+        return PostureGains(**{field: values[name] for name, field in POSTURE_GAINS.items()})
     except (TypeError, ValueError) as err:
-        raise ParameterError(f'posture gains (parameters {", ".join(GAIN_PARAMETERS)}): '
+        raise ParameterError(f'posture gains (parameters {", ".join(POSTURE_GAINS)}): '
                              f'{err}') from None
-
-
-def posture_problem(value, lower: np.ndarray, upper: np.ndarray) -> Optional[str]:
-    """Return why ``value`` is not a posture within the joint limits (None: it is)."""
-    problem = finite_list(lower.shape[0])(value)
-    if problem is not None:
-        return problem
-    q = np.asarray(value, dtype=float)
-    outside = np.flatnonzero((q < lower) | (q > upper))
-    if outside.size:
-        i = int(outside[0])
-        return (f'joint {i} at {q[i]:.6g} rad is outside its limits [{lower[i]:.6g}, '
-                f"{upper[i]:.6g}] rad (the URDF's)")
-    return None
-
-
-def specs_of(robot: Robot) -> list:
-    """Return the posture servo's parameters for ``robot`` (defaults: its home pose)."""
-    lower, upper = joint_position_limits(load_model(robot.urdf_path, robot.load_cell_joints))
-    gains = [ParamSpec(name, float(getattr(DEFAULT_POSTURE_GAINS, field)),
-                       GAIN_DESCRIPTIONS[name]) for name, field in GAIN_PARAMETERS.items()]
-    return model_specs(robot) + [
-        ParamSpec('posture_q', robot.home_q.tolist(), 'The posture Gamma_0 servos to, rad, '
-                  "one per arm joint, within the URDF's limits (default: the home pose).",
-                  lambda value: posture_problem(value, lower, upper)),
-    ] + gains + [s for s in input_safety_specs() if s.name in INPUT_PARAMETERS]
 
 
 class PostureServoNode(TickServo):
     """The null-space posture servo of a redundant arm (module docstring)."""
 
     def __init__(self, **node_options):
-        super().__init__(NAME, specs_of, on_change=self._on_params,
+        super().__init__(NAME, own_specs(NAME), on_change=self._on_params,
                          cross_check=self._cross_check, **node_options)
         model = self.load_model(self.params['urdf_path'])
         self.n = model.nv

@@ -77,14 +77,15 @@ from typing import Optional
 from cosmos_control import applied_wrench_bound, control_laws as laws
 from cosmos_control import (GainRamp, ImpactTransition, IntegralAction, lost_contact_reference,
                             Mode, moving_reference, OperationalSpaceModel, OscillationMonitor)
-from cosmos_control.oscillation import (ACTIONS as OSCILLATION_ACTIONS, MAX_LOWERINGS,
-                                        response as oscillation_response)
+from cosmos_control.oscillation import response as oscillation_response
 from cosmos_interfaces.msg import DynamicCoefficients
 from cosmos_nodes.conversions import coefficients_from_msg, task_from_msg
 from cosmos_nodes.diagnostics import Status
 from cosmos_nodes.lockstep import choose_inputs, decimation, stamp_to_ns, tick_of
-from cosmos_nodes.parameters import (check_rates, in_range, input_safety_spec, model_specs,
-                                     non_negative, one_of, ParamSpec, positive)
+# beyond_paper_specs, CONTACT_THRESHOLD_N, input_safety_specs: re-exported for their users
+from cosmos_nodes.parameter_tables import (  # noqa: F401
+    beyond_paper_specs, CONTACT_THRESHOLD_N, input_safety_specs, INTEGRAL_UNITS, own_specs)
+from cosmos_nodes.parameters import check_rates
 from cosmos_nodes.runtime import run_node
 from cosmos_nodes.tick_servo import TickServo
 from cosmos_nodes.timing import TickRecorder
@@ -99,105 +100,14 @@ from sensor_msgs.msg import JointState
 BLOCKS = {'translation': 'position_servo', 'rotation': 'orientation_servo'}
 
 
-#: N: the sensed force along the force directions that counts as contact (default of the
-#: parameter contact_threshold_n, which the task commander has too).
-CONTACT_THRESHOLD_N = 1.0
-
-#: block -> the units of its integral clamps (cosmos_control.integral): motion, force.
-INTEGRAL_UNITS = {'translation': ('m', 'n'), 'rotation': ('rad', 'nm')}
-
-
-def beyond_paper_specs(block: str) -> list:
-    """Return the parameters of what the servo does beyond the paper (issue 18)."""
-    motion_unit, force_unit = INTEGRAL_UNITS[block]
-    motion_limit, force_limit = (0.05, 10.0) if block == 'translation' else (0.1, 1.0)
-    return [
-        ParamSpec(f'integral_limit_{motion_unit}', motion_limit,
-                  f'Anti-windup: largest target shift the motion integral may make, '
-                  f'{motion_unit} (cosmos_control.integral).', positive),
-        ParamSpec(f'integral_limit_{force_unit}', force_limit,
-                  f'Anti-windup: largest force error the force integral may make up, '
-                  f'{"N" if force_unit == "n" else "N m"}.', positive),
-        ParamSpec('integral_delay_s', 0.05,
-                  'The integrals start this long after contact (or a new specification) '
-                  'begins, when the proportional loop has answered its step, s.',
-                  in_range(0.0, 10.0)),
-        ParamSpec('contact_loss_time_s', 0.03,
-                  'In contact with a force target, a sensed force below contact_threshold_n '
-                  'this long is contact lost: motion control towards the lost surface at '
-                  'contact_loss_speed_mps for contact_loss_travel_m, re-contact through '
-                  'eq. 18 (0: no detection), s.', non_negative),
-        ParamSpec('contact_loss_speed_mps', 0.02,
-                  'Speed towards the lost surface while contact is lost, m/s.', non_negative),
-        ParamSpec('contact_loss_travel_m', 0.01,
-                  'Farthest the reference moves towards the lost surface, m.', non_negative),
-        ParamSpec('gain_ramp_s', 0.1,
-                  'Gain changes (a parameter, a new specification, a lowered force gain) are '
-                  'ramped over this time, s (0: at once).', in_range(0.0, 10.0)),
-        ParamSpec('oscillation_action', 'lower_gains',
-                  'On a sustained oscillation of the force error in contact: lower_gains '
-                  '(multiply K_f by oscillation_gain_factor), hold (request the '
-                  'safe hold) or off.', one_of(*OSCILLATION_ACTIONS)),
-        ParamSpec('oscillation_window_s', 0.2,
-                  'The oscillation monitor counts the swings of the force error over this '
-                  'window, s.', positive),
-        ParamSpec('oscillation_cycles', 3,
-                  'Full swings about the force target within the window that are an '
-                  'oscillation.', in_range(1, 1000)),
-        ParamSpec('oscillation_band_n', 1.0,
-                  'A swing counts once the force error is beyond +-this, N.', positive),
-        ParamSpec('oscillation_gain_factor', 0.5,
-                  f'lower_gains multiplies K_f (K_m) by this, {MAX_LOWERINGS} times at most; '
-                  'the next oscillation requests the safe hold.', in_range(0.05, 0.95)),
-    ]
-
-
-def input_safety_specs() -> list:
-    """Return the parameters of the input checks (module docstring)."""
-    return [
-        input_safety_spec(),
-        ParamSpec('max_input_age_ticks', 4, 'Oldest wrench a tick may be answered with, '
-                  'control ticks.', in_range(0, 1000)),
-        ParamSpec('coefficient_timeout_s', 0.1, 'How long the last dynamic coefficients may '
-                  'be used after the high-level processor stops, s (sim time).', positive),
-        ParamSpec('missing_input_resends', 5, 'Lockstep: re-sends of a tick (resend_period_s '
-                  'apart, wall time) after which a missing input is taken as lost.',
-                  in_range(1, 1000)),
-        ParamSpec('fault_injection_exception_tick', -1, 'Fault-injection tests only: raise '
-                  'one exception in the joint-state callback at the first tick at or after '
-                  'this one (-1: never).',
-                  in_range(-1, 2**62)),
-    ]
-
-
 class ServoNode(TickServo):
     """One low-level processor: the translation or the rotation rows of eq. 17."""
 
     def __init__(self, block: str):
         name = BLOCKS[block]
         self.block = block
-        own = [
-            ParamSpec('transition_duration_s', 0.05,
-                      'Impact transition (eq. 18) lasts this long after contact is sensed, '
-                      'then eq. 17 takes over; 0 keeps eq. 18 until the task changes.',
-                      non_negative),
-            ParamSpec('contact_threshold_n', CONTACT_THRESHOLD_N,
-                      'Sensed force along the force directions that counts as contact, N.',
-                      positive),
-            ParamSpec('impact_transition_control', True,
-                      'true: eq. 18 between first contact and eq. 17 (paper, section 4); '
-                      'false: eq. 17 from the first sensed contact (no transition control).',
-                      one_of(True, False)),
-            ParamSpec('transition_end_speed_mps', 0.0,
-                      'When > 0, the transition lasts transition_duration_s and then until the '
-                      'speed along the force directions is below this, m/s (at most 10 times '
-                      'the duration); 0: exactly transition_duration_s.', non_negative),
-            ParamSpec('add_dynamics_compensation', block == 'translation',
-                      'Add b_tilde + g (eq. 11, 14) to this contribution (exactly one servo).',
-                      None, True),
-        ] + beyond_paper_specs(block) + input_safety_specs()
-        super().__init__(name, lambda robot: model_specs(robot) + own,
-                         on_change=self._on_params, cross_check=check_rates)
+        super().__init__(name, own_specs(name), on_change=self._on_params,
+                         cross_check=check_rates)
         model = self.load_model(self.params['urdf_path'])
         self.start_servo(model, f'/{name}/torque')
         self.kinematics = OperationalSpaceModel(model, frame=self.params['contact_frame'])

@@ -5,12 +5,15 @@ A bad value at start-up must stop the node with a ParameterError naming the para
 value and the limit; a bad later change must be refused with that reason while the running
 value stays; a good one is taken and reported to ``on_change``. The tool (tool_specs):
 part of CosmosNode.load_model's model and read-only there, changeable in the force_sensor
-node's variant.
+node's variant. The checks are data: each states the limit the reference prints.
 """
 
+from cosmos_description import load_robot
 from cosmos_nodes.lockstep import decimation, period_ns
-from cosmos_nodes.parameters import (check_rates, declare_parameters, in_range, one_of,
-                                     ParameterError, ParamSpec, positive, shared_rate_specs)
+from cosmos_nodes.parameters import (Check, check_rates, check_value, declare_parameters,
+                                     finite_list, FiniteList, in_range, NodeTable, non_negative,
+                                     one_of, ParameterError, ParamSpec, positive, Rule,
+                                     shared_rate_specs)
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -159,7 +162,6 @@ def make_cosmos_node(ros, name, overrides, tool_at_run_time=False):
 @pytest.mark.parametrize('robot, joints', [('puma560', 6), ('panda', 7), ('ur5', 6)])
 def test_the_robot_parameter_gives_the_robots_facts(ros, robot, joints):
     """robot:=<name> gives every robot fact its default: the URDF, the joints, the model."""
-    from cosmos_description import load_robot
     from cosmos_nodes.parameters import model_specs
     described = load_robot(robot)
     defaults = {spec.name: spec.default for spec in model_specs(described)}
@@ -233,3 +235,41 @@ def test_bad_tool_at_start_up_is_refused_naming_parameter_value_limit(ros, name,
         make_cosmos_node(ros, 'bad_tool', {**TOOL, name: value})
     text = str(err.value)
     assert f"'{name}'" in text and repr(value) in text and limit in text, text
+
+
+# ------------------------------------------------------------ checks as data (the tables)
+@pytest.mark.parametrize('check, limit, inside, outside, problem', [
+    (positive, '> 0', 1e-12, 0.0, 'must be a finite number > 0'),
+    (non_negative, '>= 0', 0.0, -1e-12, 'must be a finite number >= 0'),
+    (in_range(0.0, 10.0), '[0.0, 10.0]', 10.0, 10.0 + 1e-9, 'must be in [0.0, 10.0]'),
+    (in_range(1, 1000), '[1, 1000]', 1, 0, 'must be in [1, 1000]'),
+    (one_of('designed', 'fixed'), 'designed, fixed', 'fixed', 'free',
+     "must be one of ['designed', 'fixed']"),
+    (one_of(True, False), 'true, false', False, 'no', 'must be one of [True, False]'),
+    (finite_list(3), '3 finite numbers', [0.0, 1.0, 2.0], [0.0, float('inf'), 2.0],
+     'must be a list of 3 finite numbers'),
+    (FiniteList(2, positive=True), '2 finite numbers > 0', [1.0, 2.0], [1.0, 0.0],
+     'must be a list of 2 finite numbers > 0'),
+])
+def test_a_check_states_its_limit_and_refuses_beyond_it(check, limit, inside, outside,
+                                                        problem):
+    """The limit the reference prints and the text an error gives are the check's."""
+    assert isinstance(check, Check) and check.limit == limit
+    assert check(inside) is None
+    assert check(outside) == problem
+    with pytest.raises(ParameterError) as err:
+        check_value(ParamSpec('p', inside, 'a parameter', check), outside)
+    assert str(err.value) == f"parameter 'p' = {outside!r}: {problem}"
+
+
+def test_a_rule_of_its_own_states_its_limit():
+    rule = Rule(lambda v: None if v == 'x' else "must be 'x'", "'x'")
+    assert rule.limit == "'x'" and rule('x') is None and rule('y') == "must be 'x'"
+
+
+def test_a_nodes_table_declares_the_robot_and_the_shared_rates_first():
+    table = NodeTable('a_node', lambda robot: [ParamSpec('own', robot.name, 'its own', Rule(
+        lambda v: None, 'any'))])
+    names = [s.name for s in table.specs(load_robot('panda'))]
+    assert names == ['robot'] + [s.name for s in shared_rate_specs()] + ['own']
+    assert table.specs(load_robot('panda'))[-1].default == 'panda'
