@@ -19,6 +19,7 @@ from cosmos_control.control_laws import BlockGains
 from cosmos_control.gains import (DEFAULT_GAINS, fixed_gains, GAINS, GainsInForce,
                                   INTEGRAL_GAINS, MATRIX_GAINS, POSITIVE_GAINS, SCALAR_GAINS,
                                   TASK_GAINS)
+from cosmos_control.servo_analysis import SAMPLED_PAIRS
 from cosmos_control.task_validation import GAIN_FIELDS
 from cosmos_description import load_robot
 from cosmos_interfaces.msg import TaskSpec
@@ -131,3 +132,15 @@ def test_the_dynamics_node_declares_every_gain_with_its_default_unit_and_limit()
         assert spec.default == g.default and (g.unit or 'dimensionless') in spec.description
         assert spec.check.limit == ('> 0' if g.positive else '>= 0'), g.name
         assert (spec.check(0.0) is None) != g.positive, g.name
+
+
+def test_the_sampled_loops_checked_are_the_tables_blocks():
+    """servo_analysis.SAMPLED_PAIRS (it cannot import the table) names each block's loops."""
+    def name(block, role):
+        return next(g.name for g in GAINS if g.block == block and g.role == role)
+    expected = []
+    for block in ('translation', 'rotation'):
+        expected.append((name(block, 'k_p'), name(block, 'k_v'), name(block, 'k_i')))
+    for block in ('translation', 'rotation'):
+        expected.append((None, name(block, 'K_vf'), name(block, 'K_if')))
+    assert SAMPLED_PAIRS == tuple(expected)
