@@ -3,8 +3,8 @@ The simulation's settings: SimulationConfig, ObjectSpec, default_environment.
 
 SimulationConfig holds every setting of the plant, ObjectSpec one environment body and
 default_environment the experiments' scene; each validates itself, raising ValueError
-naming the field, its value and the limit it breaks. Plain data: numpy, and pybullet only
-for the rpy -> rotation convention of the boxes. Units SI (s, m, N, rad).
+naming the field, its value and the limit it breaks. Plain data: numpy only (no physics
+engine: both plants read it). Units SI (s, m, N, rad).
 
 The robot's own facts are not settings and are not copied here: the defaults that come
 from the robot (the URDF, the home pose q_home, the load cells' k_s) are those of the robot
@@ -24,9 +24,10 @@ from typing import Optional, Union
 from cosmos_control.payload import TOOL_COG_MAX_M, TOOL_MASS_MAX_KG
 from cosmos_description import DEFAULT_ROBOT, load_robot, Robot
 import numpy as np
-import pybullet as p
 
 Vector = Union[tuple, list, np.ndarray]
+#: the bodies of the experiments' scene (default_environment), in that order
+ENV_OBJECTS = ('table', 'incline', 'cylinder')
 
 
 @functools.lru_cache(maxsize=None)
@@ -82,6 +83,35 @@ def _from_dict(cls, data: dict, prefix: str):
         _fail(f'{prefix}.{unknown[0]}', data[unknown[0]],
               f'unknown field (known: {", ".join(sorted(names))})')
     return cls(**data)
+
+
+def rpy_rotation(rpy) -> np.ndarray:
+    """
+    Return R0 <- body (3x3) of the URDF angles (roll, pitch, yaw), rad: Rz(yaw) Ry(pitch) Rx(roll).
+
+    Computed as PyBullet's getQuaternionFromEuler and getMatrixFromQuaternion do, operation
+    for operation (half-angle quaternion, normalised, then the matrix of the quaternion), so
+    a box stands where it stood when PyBullet computed it, to the last bit (test_config).
+    """
+    phi, the, psi = (float(a) / 2.0 for a in rpy)
+    s_phi, c_phi, s_the, c_the = math.sin(phi), math.cos(phi), math.sin(the), math.cos(the)
+    s_psi, c_psi = math.sin(psi), math.cos(psi)
+    q = [s_phi * c_the * c_psi - c_phi * s_the * s_psi,
+         c_phi * s_the * c_psi + s_phi * c_the * s_psi,
+         c_phi * c_the * s_psi - s_phi * s_the * c_psi,
+         c_phi * c_the * c_psi + s_phi * s_the * s_psi]
+    norm = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    x, y, z, w = (c / norm for c in q)
+    # the matrix of a unit quaternion (Bullet's btMatrix3x3::setRotation)
+    d = x * x + y * y + z * z + w * w
+    s = 2.0 / d
+    xs, ys, zs = x * s, y * s, z * s
+    wx, wy, wz = w * xs, w * ys, w * zs
+    xx, xy, xz = x * xs, x * ys, x * zs
+    yy, yz, zz = y * ys, y * zs, z * zs
+    return np.array([[1.0 - (yy + zz), xy - wz, xz + wy],
+                     [xy + wz, 1.0 - (xx + zz), yz - wx],
+                     [xz - wy, yz + wx, 1.0 - (xx + yy)]])
 
 
 def _rotation_z_to(axis: np.ndarray) -> np.ndarray:
@@ -147,8 +177,7 @@ class ObjectSpec:
         """Return R0 <- body (3x3); a cylinder's local z is its `axis`."""
         if self.shape == 'cylinder':
             return _rotation_z_to(np.asarray(self.axis, dtype=float))
-        q = p.getQuaternionFromEuler([float(a) for a in self.rpy])
-        return np.array(p.getMatrixFromQuaternion(q)).reshape(3, 3)
+        return rpy_rotation(self.rpy)
 
     def top_point(self) -> np.ndarray:
         """Centre of the box's top face (local +z face) in R0, m; cylinder: highest point."""

@@ -81,8 +81,8 @@ creep, rotor inertia, and no GUI (gui=True is refused). Free motion is the same 
 same integrator: the joint trajectories agree to rounding (1e-14 rad over 1 s).
 
 URDF checks made at load time (`urdf_fixes` lists what was changed):
-  * Every arm joint must state its effort limit (urdf_effort_limits, shared with
-    PumaSimulation); it is the saturation.
+  * Every arm joint must state its effort limit (puma_sim.plant.urdf_effort_limits,
+    shared with PumaSimulation); it is the saturation.
   * MuJoCo refuses an inertia that violates the triangle inequality (link3 of the AKB
     table), unless balanceinertia is set, which changes it; the compiled model's inertia is
     then restored to the file's (rotated into MuJoCo's principal axes) so the plant has the
@@ -97,12 +97,12 @@ import math
 from typing import Optional
 import xml.etree.ElementTree as ElementTree
 
+# MuJoCo is this plant's engine and only this plant's (the PyBullet plant runs without it).
 import mujoco
 import numpy as np
 from puma_sim.config import _fail, config_robot, ObjectSpec, SimulationConfig, Vector
-from puma_sim.plant import load_cell_damping, PlantState
-from puma_sim.simulation import _quaternion_from_matrix, _urdf_inertials, Pose, \
-    urdf_effort_limits
+from puma_sim.plant import (load_cell_damping, PlantState, Pose, quaternion_from_matrix,
+                            urdf_effort_limits, urdf_inertials)
 
 IMPRATIO = 10.0           # friction-row regulariser R_t = R / IMPRATIO (module docstring)
 FRICTION_IMPEDANCE = 0.9999  # solimp d of the joint frictionloss constraints (MuJoCo max)
@@ -324,7 +324,7 @@ class MujocoSimulation(PlantState):
 
     def _add_object(self, spec: mujoco.MjSpec, name: str, obj: ObjectSpec) -> None:
         rot = obj.rotation()
-        x, y, z, w = _quaternion_from_matrix(rot)
+        x, y, z, w = quaternion_from_matrix(rot)
         if obj.shape == 'box':
             kind = mujoco.mjtGeom.mjGEOM_BOX
             size = [0.5 * float(s) for s in obj.size]
@@ -340,7 +340,7 @@ class MujocoSimulation(PlantState):
         """Restore the file's inertias where MuJoCo's balanceinertia changed them."""
         model, fixes = self.model, []
         tensors = _urdf_inertia_tensors(self.urdf_path)
-        inertials = _urdf_inertials(self.urdf_path)
+        inertials = urdf_inertials(self.urdf_path)
         for name, tensor in tensors.items():
             b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
             if b < 0 or inertials.get(name) is None:
@@ -528,7 +528,7 @@ class MujocoSimulation(PlantState):
     def tip_pose(self) -> Pose:
         """Pose of finger_contact in R0 (its axes are the finger axes)."""
         pos, rot = self._body_frame(self.contact_idx)
-        return Pose(pos, np.array(_quaternion_from_matrix(rot)), rot)
+        return Pose(pos, np.array(quaternion_from_matrix(rot)), rot)
 
     def tip_velocity(self) -> tuple:
         """(linear m/s, angular rad/s) velocity of finger_contact in R0."""

@@ -1,6 +1,13 @@
 """
 What the plants share (PumaSimulation, MujocoSimulation), without a physics engine (numpy).
 
+The two plants are siblings over this module: puma_sim.simulation (PyBullet) and
+puma_sim.mujoco_plant (MuJoCo) each import it and their own engine, never each other, so
+either runs without the other's engine installed (puma_sim.backends chooses one by name).
+
+- ``urdf_effort_limits``, ``urdf_inertials``: what both read from the URDF (the peak
+  torques, the links' inertias as the file states them);
+- ``Pose``, ``quaternion_from_matrix``: a frame in R0 as both report it;
 - ``load_cell_damping``: the load cells' damping c_s and the stability rule of their
   explicit springs;
 - ``PlantState``: the push on the tip, the state getters, the checked start state of a
@@ -15,11 +22,82 @@ Units and frames: those of puma_sim.simulation's module docstring.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import math
-from typing import Optional
+from typing import Optional, Tuple
+import xml.etree.ElementTree as ElementTree
 
 import numpy as np
 from puma_sim.config import _check_scalar, _check_vector, _fail, Vector
+
+
+def quaternion_from_matrix(r: np.ndarray) -> list:
+    """(x, y, z, w) of a rotation matrix (Shepperd's method)."""
+    t = np.trace(r)
+    if t > 0.0:
+        s = 2.0 * math.sqrt(t + 1.0)
+        q = [(r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s, s / 4]
+    else:
+        i = int(np.argmax(np.diag(r)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * math.sqrt(1.0 + r[i, i] - r[j, j] - r[k, k])
+        q = [0.0, 0.0, 0.0, (r[k, j] - r[j, k]) / s]
+        q[i] = s / 4
+        q[j] = (r[j, i] + r[i, j]) / s
+        q[k] = (r[k, i] + r[i, k]) / s
+    return q
+
+
+def urdf_inertials(path: str) -> dict:
+    """Link name -> (mass, (ixx, iyy, izz), off-diagonal max |.|) or None without <inertial>."""
+    out = {}
+    for link in ElementTree.parse(path).getroot().iter('link'):
+        inertial = link.find('inertial')
+        if inertial is None:
+            out[link.get('name')] = None
+            continue
+        mass_el = inertial.find('mass')
+        mass = float(mass_el.get('value')) if mass_el is not None else 0.0
+        inertia = inertial.find('inertia')
+        a = {k: float(inertia.get(k, 0.0)) if inertia is not None else 0.0
+             for k in ('ixx', 'iyy', 'izz', 'ixy', 'ixz', 'iyz')}
+        out[link.get('name')] = (mass, (a['ixx'], a['iyy'], a['izz']),
+                                 max(abs(a['ixy']), abs(a['ixz']), abs(a['iyz'])))
+    return out
+
+
+def urdf_effort_limits(path: str, joints: Tuple[str, ...]) -> np.ndarray:
+    """
+    Return the effort limits of `joints` (N m), from the URDF's <limit effort=...>.
+
+    They are the drive's peak torques (the saturation). A joint that is missing or states
+    no finite effort limit > 0 is refused: ValueError naming the file and the joint.
+    """
+    found = {j.get('name'): j for j in ElementTree.parse(path).getroot().iter('joint')}
+    limits = []
+    for name in joints:
+        if name not in found:
+            raise ValueError(f'urdf_path = {path!r}: no joint {name!r}')
+        limit = found[name].find('limit')
+        text = limit.get('effort') if limit is not None else None
+        try:
+            effort = float(text)
+        except (TypeError, ValueError):
+            effort = math.nan
+        if not (math.isfinite(effort) and effort > 0.0):
+            raise ValueError(f'urdf_path = {path!r}: joint {name!r} has no effort limit '
+                             f'(<limit effort=...> = {text!r}; need a peak torque > 0, N m)')
+        limits.append(effort)
+    return np.array(limits)
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A frame in R0: position (m), quaternion (x, y, z, w) and rotation matrix R0 <- frame."""
+
+    position: np.ndarray
+    quaternion_xyzw: np.ndarray
+    rotation: np.ndarray
 
 
 def load_cell_damping(k_s: float, sprung_mass, damping_ratio: float, physics_dt: float,
@@ -155,3 +233,8 @@ class PlantState:
         inertia); the finger applies -r to the environment.
         """
         return self._reading.copy()
+
+    def load_cell_wrench(self) -> tuple:
+        """Return the load-cell readings as a wrench (rx, ry, rz, 0, 0, 0): N, finger axes."""
+        rx, ry, rz = self.load_cell_readings()
+        return (rx, ry, rz, 0.0, 0.0, 0.0)

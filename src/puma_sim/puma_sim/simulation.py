@@ -95,88 +95,19 @@ URDF checks made at load time (`urdf_fixes` lists what was changed):
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass
-import math
 import os
 import tempfile
-from typing import Optional, Tuple
+from typing import Optional
 import xml.etree.ElementTree as ElementTree
 
 from cosmos_description import plant_urdf
 import numpy as np
 from puma_sim.config import (_fail, config_robot, ObjectSpec, SimulationConfig,
                              Vector)
-from puma_sim.plant import load_cell_damping, PlantState
+from puma_sim.plant import (load_cell_damping, PlantState, Pose, quaternion_from_matrix,
+                            urdf_effort_limits, urdf_inertials)
+# PyBullet is this plant's engine and only this plant's (the MuJoCo plant runs without it).
 import pybullet as p
-
-
-def _quaternion_from_matrix(r: np.ndarray) -> list:
-    """(x, y, z, w) of a rotation matrix (Shepperd's method)."""
-    t = np.trace(r)
-    if t > 0.0:
-        s = 2.0 * math.sqrt(t + 1.0)
-        q = [(r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s, s / 4]
-    else:
-        i = int(np.argmax(np.diag(r)))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * math.sqrt(1.0 + r[i, i] - r[j, j] - r[k, k])
-        q = [0.0, 0.0, 0.0, (r[k, j] - r[j, k]) / s]
-        q[i] = s / 4
-        q[j] = (r[j, i] + r[i, j]) / s
-        q[k] = (r[k, i] + r[i, k]) / s
-    return q
-
-
-def _urdf_inertials(path: str) -> dict:
-    """Link name -> (mass, (ixx, iyy, izz), off-diagonal max |.|) or None without <inertial>."""
-    out = {}
-    for link in ElementTree.parse(path).getroot().iter('link'):
-        inertial = link.find('inertial')
-        if inertial is None:
-            out[link.get('name')] = None
-            continue
-        mass_el = inertial.find('mass')
-        mass = float(mass_el.get('value')) if mass_el is not None else 0.0
-        inertia = inertial.find('inertia')
-        a = {k: float(inertia.get(k, 0.0)) if inertia is not None else 0.0
-             for k in ('ixx', 'iyy', 'izz', 'ixy', 'ixz', 'iyz')}
-        out[link.get('name')] = (mass, (a['ixx'], a['iyy'], a['izz']),
-                                 max(abs(a['ixy']), abs(a['ixz']), abs(a['iyz'])))
-    return out
-
-
-def urdf_effort_limits(path: str, joints: Tuple[str, ...]) -> np.ndarray:
-    """
-    Return the effort limits of `joints` (N m), from the URDF's <limit effort=...>.
-
-    They are the drive's peak torques (the saturation). A joint that is missing or states
-    no finite effort limit > 0 is refused: ValueError naming the file and the joint.
-    """
-    found = {j.get('name'): j for j in ElementTree.parse(path).getroot().iter('joint')}
-    limits = []
-    for name in joints:
-        if name not in found:
-            raise ValueError(f'urdf_path = {path!r}: no joint {name!r}')
-        limit = found[name].find('limit')
-        text = limit.get('effort') if limit is not None else None
-        try:
-            effort = float(text)
-        except (TypeError, ValueError):
-            effort = math.nan
-        if not (math.isfinite(effort) and effort > 0.0):
-            raise ValueError(f'urdf_path = {path!r}: joint {name!r} has no effort limit '
-                             f'(<limit effort=...> = {text!r}; need a peak torque > 0, N m)')
-        limits.append(effort)
-    return np.array(limits)
-
-
-@dataclass(frozen=True)
-class Pose:
-    """A frame in R0: position (m), quaternion (x, y, z, w) and rotation matrix R0 <- frame."""
-
-    position: np.ndarray
-    quaternion_xyzw: np.ndarray
-    rotation: np.ndarray
 
 
 class PumaSimulation(PlantState):
@@ -361,7 +292,7 @@ class PumaSimulation(PlantState):
         """Make PyBullet's link inertias those of the file (as Pinocchio reads them)."""
         fixes = []
         cid, rid = self.client_id, self.robot_id
-        inertials = _urdf_inertials(self.urdf_path)
+        inertials = urdf_inertials(self.urdf_path)
         for name, j in self.link_index.items():
             info = p.getDynamicsInfo(rid, j, physicsClientId=cid)
             spec = inertials.get(name, 'absent')
@@ -396,7 +327,7 @@ class PumaSimulation(PlantState):
         body = p.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=col,
                                  baseVisualShapeIndex=vis,
                                  basePosition=[float(c) for c in spec.center],
-                                 baseOrientation=_quaternion_from_matrix(rot),
+                                 baseOrientation=quaternion_from_matrix(rot),
                                  physicsClientId=cid)
         p.changeDynamics(body, -1, contactStiffness=float(spec.stiffness),
                          contactDamping=float(spec.damping),
@@ -598,7 +529,7 @@ class PumaSimulation(PlantState):
     def tip_pose(self) -> Pose:
         """Pose of finger_contact in R0 (its axes are the finger axes)."""
         pos, rot = self._link_frame(self.contact_idx)
-        return Pose(pos, np.array(_quaternion_from_matrix(rot)), rot)
+        return Pose(pos, np.array(quaternion_from_matrix(rot)), rot)
 
     def tip_velocity(self) -> tuple:
         """(linear m/s, angular rad/s) velocity of finger_contact in R0."""

@@ -10,6 +10,7 @@ import os
 from cosmos_description import load_robot
 import numpy as np
 import pinocchio as pin
+from puma_sim.backends import plant_class
 from puma_sim.config import SimulationConfig
 from puma_sim.simulation import PumaSimulation
 import pytest
@@ -108,8 +109,8 @@ def make_sim():
 @pytest.fixture
 def make_mujoco():
     """Return a factory of MuJoCo simulations that are all closed after the test."""
-    from puma_sim.mujoco_plant import MujocoSimulation
-    yield from _plant_factory(MujocoSimulation)
+    # plant_class imports mujoco here, when a test asks for the MuJoCo plant (backends)
+    yield from _plant_factory(plant_class('mujoco'))
 
 
 @pytest.fixture(params=['pybullet', 'mujoco'])

@@ -4,8 +4,9 @@ import math
 
 from conftest import ROBOT
 import numpy as np
-from puma_sim.config import ObjectSpec, SimulationConfig
+from puma_sim.config import ObjectSpec, rpy_rotation, SimulationConfig
 from puma_sim.simulation import PumaSimulation
+import pybullet as p
 import pytest
 
 
@@ -123,3 +124,22 @@ def test_reset_outside_joint_limits_is_refused(make_sim):
         sim.reset(q)
     with pytest.raises(ValueError, match='qd'):
         sim.reset(ROBOT.home_q, [0.0, math.nan, 0.0, 0.0, 0.0, 0.0])
+
+
+def test_rpy_rotation_is_pybullets_to_the_last_bit():
+    """config.rpy_rotation replaces PyBullet's two calls: the same matrix, bit for bit."""
+    rng = np.random.default_rng(7)
+    angles = [(0.0, 0.0, 0.0), (math.radians(20.0), 0.0, 0.0), (0.1, -0.3, math.pi / 2)]
+    angles += [tuple(a) for a in rng.uniform(-7.0, 7.0, (2000, 3))]
+    for rpy in angles:
+        expected = np.array(p.getMatrixFromQuaternion(p.getQuaternionFromEuler(rpy)))
+        assert np.array_equal(rpy_rotation(rpy), expected.reshape(3, 3)), rpy
+    # and it is the URDF convention R = Rz(yaw) Ry(pitch) Rx(roll)
+    r, pitch, y = 0.3, -0.2, 1.1
+    rz = np.array([[math.cos(y), -math.sin(y), 0.0], [math.sin(y), math.cos(y), 0.0],
+                   [0.0, 0.0, 1.0]])
+    ry = np.array([[math.cos(pitch), 0.0, math.sin(pitch)], [0.0, 1.0, 0.0],
+                   [-math.sin(pitch), 0.0, math.cos(pitch)]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, math.cos(r), -math.sin(r)],
+                   [0.0, math.sin(r), math.cos(r)]])
+    assert np.allclose(rpy_rotation((r, pitch, y)), rz @ ry @ rx, rtol=0.0, atol=1e-15)

@@ -22,7 +22,7 @@ import pinocchio as pin
 from puma_sim.drive import (ArmDynamics, ContributionDecision, Drive, OUTWARD_MIN_SPEED,
                             RECOVERY_HYSTERESIS_RAD, RECOVERY_SPEED_TOLERANCE,
                             RESET_MAX_SPEED)
-from puma_sim.simulation import urdf_effort_limits
+from puma_sim.plant import urdf_effort_limits
 import pytest
 
 POS, ORI = '/position_servo/torque', '/orientation_servo/torque'

@@ -8,11 +8,13 @@ No ROS. Both plants integrate with semi-implicit Euler at physics_dt = 0.5 ms.
 import math
 
 from conftest import R_DOWN, ROBOT, TABLE_TOP, URDF
+import mujoco
 import numpy as np
 import pinocchio as pin
 from puma_sim.config import default_environment, SimulationConfig
 from puma_sim.mujoco_plant import FRICTION_IMPEDANCE, MujocoSimulation
 from puma_sim.simulation import PumaSimulation
+import pybullet as p
 import pytest
 
 G = 9.81
@@ -330,13 +332,11 @@ RAY_OFFSETS = [(dx, dy) for dx in (-0.12, -0.05, 0.05, 0.12) for dy in (-0.03, 0
 
 
 def _ray_pybullet(sim, x, y):
-    import pybullet as p
     hit = p.rayTest([x, y, 2.0], [x, y, -1.0], physicsClientId=sim.client_id)[0]
     return hit[0], np.array(hit[3]), np.array(hit[4])
 
 
 def _ray_mujoco(sim, x, y):
-    import mujoco
     geom, normal = np.full(1, -1, dtype=np.int32), np.zeros(3)
     start = np.array([x, y, 2.0])
     mujoco.mj_kinematics(sim.model, sim.data)     # the geoms' poses (derived, no state)

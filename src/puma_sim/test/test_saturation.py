@@ -14,7 +14,8 @@ from conftest import ROBOT, URDF
 import numpy as np
 import pinocchio as pin
 from puma_sim.config import SimulationConfig
-from puma_sim.simulation import PumaSimulation, urdf_effort_limits
+from puma_sim.plant import urdf_effort_limits
+from puma_sim.simulation import PumaSimulation
 import pytest
 
 # The URDF's effort limits of the arm joints as Pinocchio reads them (a reader of its own).

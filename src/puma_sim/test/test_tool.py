@@ -10,9 +10,12 @@ the arm's residual motion (test_sensors.py uses the same).
 
 import math
 
-from conftest import ROBOT, URDF
+from conftest import ROBOT, TABLE_TOP, URDF
+from cosmos_control import SensingChain
 from cosmos_control.payload import carried_payload, Payload
 import numpy as np
+from puma_sim.backends import plant_class
+from puma_sim.config import SimulationConfig
 import pytest
 
 G = np.array([0.0, 0.0, -9.81])
@@ -93,10 +96,8 @@ def test_bad_tool_is_refused(make_sim):
 
 
 def test_mujoco_refuses_a_tool():
-    from puma_sim.config import SimulationConfig
-    from puma_sim.mujoco_plant import MujocoSimulation
     with pytest.raises(ValueError, match='tool_mass = 0.8: MujocoSimulation cannot mount'):
-        MujocoSimulation(SimulationConfig(environment={}, tool_mass=0.8))
+        plant_class('mujoco')(SimulationConfig(environment={}, tool_mass=0.8))
 
 
 @pytest.mark.parametrize('tool_mass', [0.0, MASS])
@@ -110,8 +111,6 @@ def test_both_sources_give_the_applied_wrench(make_sim, model, tool_mass):
     held by friction moves between the cells and the contact within a few mN; the rest is
     the finger's 2 mrad tilt (test_sensors.py).
     """
-    from cosmos_control import SensingChain
-    from conftest import TABLE_TOP
     sim = make_sim(tool_mass=tool_mass, tool_cog=COG)
     target = np.array([0.55, -0.15, TABLE_TOP])
     frames = {'finger': sim.finger_idx, 'wrist': sim.wrist_idx}
