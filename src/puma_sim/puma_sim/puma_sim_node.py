@@ -15,30 +15,17 @@ Modes (shared parameter 'lockstep'):
   real time wall-clock paced at servo_rate_hz; the latest contributions are applied. It
             starts once every contribution has answered tick 0 (re-sent until then).
 
-Safety (the drive side; the rule is puma_sim.drive.Drive, this node its glue): every applied
-torque is finite, within the joint's peak torque and within torque_rate_limit of the last one
-(TorqueGuard). The safe hold, g(q) - M(q) qd / hold_time_constant_s (joint damping plus
-gravity compensation), replaces the commanded torque, rate limited, when any of these
-happens, and stays latched until the service /safety/reset succeeds:
-  - a hold request on /safety/hold_request from any node (its name and reason are kept);
-  - a contribution whose torque is not finite or whose stamp is stale (going backwards,
-    or older than contribution_timeout_ticks); max_bad_samples in a row with wrong names
-    or length, a torque beyond a joint's peak torque or a stamp ahead of the simulator;
-    each bad one is dropped (never clipped into the command) and counted;
-  - a contribution missing: in real time, none newer than contribution_timeout_ticks ticks;
-    in lockstep, no complete tick for lockstep_timeout_s of wall time (a stalled process);
-  - the commanded torque saturated for saturation_hold_s in a row;
-  - a joint moving outward that the hold (q + qd T_d) would not stop before
-    joint_limit_margin_rad of its limit;
-  - a joint beyond its velocity limit (the URDF's), or one the torque about to be applied
-    would carry past it (puma_sim.drive.velocity_prediction): that tick's torque is the hold's.
-A contribution topic beyond its flood budget (cosmos_nodes.inputs.FloodGuard: one sample a
-tick plus the servo rate in wall time) has its excess dropped and reported, not counted.
-In the hold the simulator keeps stepping (in lockstep at the servo rate of the wall clock:
-there is no contribution to wait for). Reset succeeds only when every contribution is fresh
-and valid again and no joint is inside its limit margin; the torque then moves from the
-hold to the command within the rate limit. A joint inside its margin is first moved out by
-/safety/recover (in the hold, at recovery_speed_rps, the other joints held).
+Safety (the drive side): the rule is puma_sim.drive.Drive, whose module docstring says when
+the safe hold g(q) - M(q) qd / hold_time_constant_s replaces the commanded torque (a request
+on /safety/hold_request, a bad, stale or missing contribution, saturation, a joint near its
+limit or too fast), latched until /safety/reset succeeds; every applied torque is finite,
+within the joint's peak torque and within torque_rate_limit of the last one. This node is its
+glue (puma_sim.assembly builds plant and drive from the parameters, puma_sim.pacing keeps the
+wall clock's rules). A contribution topic beyond its flood budget (cosmos_nodes.inputs.
+FloodGuard: one sample a tick plus the servo rate in wall time) has its excess dropped and
+reported, not counted. In the hold the simulator keeps stepping (in lockstep at the servo
+rate of the wall clock: there is no contribution to wait for). A joint inside its limit
+margin is first moved out by /safety/recover (at recovery_speed_rps, the others held).
 
 Publishes (stamp = simulated time t_k = k / servo_rate_hz):
   /joint_states        sensor_msgs/JointState (rad, rad/s, applied N m)
@@ -75,8 +62,6 @@ from __future__ import annotations
 
 import time
 
-from cosmos_control import HoldController, load_model
-from cosmos_control.operational_space import attach_payload
 from cosmos_control.payload import tool_cog_check, tool_mass_check, TOOL_MASS_MAX_KG
 from cosmos_description import DEFAULT_ROBOT, Robot
 from cosmos_nodes.conversions import vector3
@@ -96,9 +81,10 @@ from cosmos_nodes.wire import JointStateWriter, read_joint_state, WrenchWriter
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
-from puma_sim.config import default_environment, robot_named, SimulationConfig
-from puma_sim.drive import ArmDynamics, Drive, recovery_speed_problem
-from puma_sim.simulation import PumaSimulation, urdf_effort_limits
+from puma_sim.assembly import assemble, AssemblyError
+from puma_sim.config import default_environment, ENV_OBJECTS, robot_named
+from puma_sim.pacing import latch_hold, missing_mask, Pacer, realtime_counts
+from puma_sim.plant import urdf_effort_limits
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -107,7 +93,6 @@ from std_srvs.srv import Trigger
 # than two 200 Hz ticks (10 ms), N m/s. A 7 cm free-motion step asks up to 14000 N m/s of
 # joint 1 on its first tick (measured): the limit spreads that over two ticks.
 TORQUE_RATE_TIME_S = 0.01
-ENV_OBJECTS = ('table', 'incline', 'cylinder')
 CONTACT_KEYS = ('stiffness', 'damping', 'friction')
 
 
@@ -245,60 +230,25 @@ def node_specs(robot: Robot) -> list:
     ] + safety_specs(robot) + environment_specs()
 
 
-def make_plant(backend: str, config: SimulationConfig):
-    """Return the plant of ``backend`` ('pybullet' or 'mujoco') built from ``config``."""
-    if backend == 'mujoco':
-        from puma_sim.mujoco_plant import MujocoSimulation
-        return MujocoSimulation(config)
-    return PumaSimulation(config)
-
-
 class PumaSimNode(CosmosNode):
     """The simulated PUMA 560: lockstep or real-time torque-controlled plant."""
 
     def __init__(self):
         super().__init__('puma_sim', node_specs, cross_check=check_rates)
-        self.sim = make_plant(self.params['backend'], self._sim_config())
-        self.sim.reset(np.asarray(self.params['initial_q'], dtype=float))
-
-        self.sources = list(self.params['contributions'])
-        self.applied = np.zeros(len(self.robot.arm_joints))
-        self.last_progress = time.monotonic()
-        self.last_sent = 0.0
+        params = self.params
         # Drive-side safety (module docstring): the rule is the Drive's; this node feeds it
         # messages as arrays and ticks and publishes what it decides.
-        period = self.period_ns * 1e-9
-        if self.params['hold_time_constant_s'] < 2.0 * period:
-            raise ParameterError(
-                f"parameter 'hold_time_constant_s' = {self.params['hold_time_constant_s']!r}: "
-                f'must be at least two control periods ({2.0 * period} s)')
-        model = load_model(self.params['urdf_path'], locked_joints=self.robot.load_cell_joints,
-                           armature=self.sim.config.rotor_inertia)
-        # The drive's own model carries the tool the plant mounts (the robot's controller
-        # configured with its load): the safe hold's g(q) holds it where it is.
-        model = attach_payload(model, self.robot.contact_frame, self.sim.config.tool_mass,
-                               self.sim.config.tool_cog)
-        holder = HoldController(model, self.params['hold_time_constant_s'])
-        problem = recovery_speed_problem(self.params['recovery_speed_rps'], model.velocityLimit)
-        if problem is not None:
-            raise ParameterError(f"parameter 'recovery_speed_rps' = "
-                                 f"{self.params['recovery_speed_rps']!r}: {problem}")
-        self.drive = Drive(
-            self.sources, self.robot.arm_joints, self.sim.joint_lower, self.sim.joint_upper,
-            self.sim.torque_limits, self.params['torque_rate_limit'], period, holder,
-            lockstep=self.params['lockstep'],
-            contribution_timeout_ticks=self.params['contribution_timeout_ticks'],
-            max_bad_samples=self.params['max_bad_samples'],
-            saturation_hold_s=self.params['saturation_hold_s'],
-            joint_limit_margin_rad=self.params['joint_limit_margin_rad'],
-            lockstep_timeout_s=self.params['lockstep_timeout_s'], dynamics=ArmDynamics(model),
-            velocity_limits=model.velocityLimit,
-            recovery_speed_rps=self.params['recovery_speed_rps'])
+        try:
+            self.sim, self.drive = assemble(params, self.robot, self.period_ns * 1e-9)
+        except AssemblyError as err:
+            raise ParameterError(str(err)) from None
+        self.sources = list(params['contributions'])
+        self.pacer = Pacer(self.drive, params['resend_period_s'], params['servo_rate_hz'],
+                           time.monotonic())
         self.hold_timer = None
         # The tick's messages are written as bytes (cosmos_nodes.wire: rclpy's conversion of
         # a message costs more than the middleware's delivery of it).
         self.js_writer = JointStateWriter(self.robot.arm_joints)
-        self.wrench_writers = {}
 
         self.pub_js = self.create_publisher(JointState, '/joint_states', CONTROL_QOS)
         self.pub_finger = self.create_publisher(WrenchStamped, '/finger_sensor/raw',
@@ -307,6 +257,11 @@ class PumaSimNode(CosmosNode):
         self.pub_contact = self.create_publisher(WrenchStamped, '/puma_sim/contact',
                                                  CONTROL_QOS)
         self.pub_clock = self.create_publisher(Clock, '/clock', CONTROL_QOS)
+        frames = self.robot.sensor_frames
+        self.readings = [      # publisher, its writer, the plant's reading
+            (self.pub_finger, WrenchWriter(frames['finger']), self.sim.load_cell_wrench),
+            (self.pub_wrist, WrenchWriter(frames['wrist']), self.sim.wrist_wrench),
+            (self.pub_contact, WrenchWriter('base_link'), self.sim.contact_wrench_true)]
         for topic in self.sources:
             self.declare_input(topic)     # its flood budget (the drive judges the stamps)
             self.create_subscription(
@@ -340,28 +295,6 @@ class PumaSimNode(CosmosNode):
         """Return the drive's current tick: the one whose torque is being decided."""
         return self.drive.tick
 
-    def _sim_config(self) -> SimulationConfig:
-        p = self.params
-        env = {}
-        for obj in ENV_OBJECTS:
-            if p[f'{obj}.enabled']:
-                prefix = f'{obj}.'
-                env[obj] = {k[len(prefix):]: v for k, v in p.items()
-                            if k.startswith(prefix) and k != f'{obj}.enabled'}
-        if p['tool_mass_kg'] != 0.0 and p['backend'] != 'pybullet':
-            raise ParameterError(f"parameter 'tool_mass_kg' = {p['tool_mass_kg']!r}: backend "
-                                 f"{p['backend']!r} cannot mount a tool; use backend:=pybullet")
-        if p['rotor_inertia'] and p['backend'] != 'mujoco':
-            raise ParameterError(f"parameter 'rotor_inertia' = True: backend "
-                                 f"{p['backend']!r} has no joint armature; use backend:=mujoco")
-        return SimulationConfig(
-            robot=self.robot.name, urdf_path=p['urdf_path'], gui=p['gui'],
-            control_period=self.period_ns * 1e-9,
-            physics_dt=p['physics_dt'], friction_enabled=p['joint_friction'],
-            k_s=p['finger_stiffness'], environment=env, tool_mass=p['tool_mass_kg'],
-            tool_cog=tuple(float(c) for c in p['tool_cog_m']),
-            rotor_inertia=self.robot.rotor_inertia.tolist() if p['rotor_inertia'] else None)
-
     # ------------------------------------------------------------------ I/O
     def stamp_ns(self) -> int:
         return self.tick * self.period_ns
@@ -375,29 +308,16 @@ class PumaSimNode(CosmosNode):
         # observers the contact force and /clock): a publish costs more than the control
         # computation of a tick (scripts/benchmark). A reader that starts later is served
         # from its match on; in lockstep a tick it missed is re-sent.
-        frames = self.robot.sensor_frames
-        for pub, frame, reading in (
-                (self.pub_finger, frames['finger'], self.finger_reading),
-                (self.pub_wrist, frames['wrist'], self.sim.wrist_wrench),
-                (self.pub_contact, 'base_link', self.sim.contact_wrench_true)):
-            if pub.get_subscription_count() == 0:
-                continue
-            writer = self.wrench_writers.get(frame)
-            if writer is None:
-                writer = self.wrench_writers[frame] = WrenchWriter(frame)
-            pub.publish(writer.write(ns, reading()))
+        for pub, writer, reading in self.readings:
+            if pub.get_subscription_count() > 0:
+                pub.publish(writer.write(ns, reading()))
         self.pub_js.publish(self.js_writer.write(ns, q.tolist(), qd.tolist(),
-                                                 self.applied.tolist()))
+                                                 self.sim.applied_torque().tolist()))
         if self.pub_clock.get_subscription_count() > 0:
             clock = Clock()
             ns_to_stamp(ns, clock.clock)
             self.pub_clock.publish(clock)
-        self.last_sent = time.monotonic()
-
-    def finger_reading(self) -> tuple:
-        """Return the finger load cells as a wrench (forces r, N; no moments)."""
-        rx, ry, rz = self.sim.load_cell_readings()
-        return (rx, ry, rz, 0.0, 0.0, 0.0)
+        self.pacer.sent(time.monotonic())
 
     def on_contribution(self, topic: str, msg) -> None:
         """Take a servo's contribution: serialized bytes (the subscription) or a JointState."""
@@ -435,11 +355,14 @@ class PumaSimNode(CosmosNode):
 
     def hold(self, reason: str) -> None:
         """Latch the safe hold with its reason (a running recovery ends); module docstring."""
-        recovering = self.drive.recovering
-        if self.drive.hold(reason):
-            self.on_hold_started(reason)
-        elif recovering and not self.drive.recovering:
-            self.on_recovery_ended(self.drive.recovery_message)
+        self.on_latched(*latch_hold(self.drive, reason))
+
+    def on_latched(self, started, ended) -> None:
+        """Say what a hold asked for did (puma_sim.pacing.latch_hold)."""
+        if started is not None:
+            self.on_hold_started(started)
+        elif ended is not None:
+            self.on_recovery_ended(ended)
 
     def on_hold_started(self, reason: str) -> None:
         """Say that the drive has latched the hold, and step on without contributions."""
@@ -456,12 +379,7 @@ class PumaSimNode(CosmosNode):
             self.advance()
 
     def on_hold_request(self, msg: DiagnosticStatus) -> None:
-        recovering = self.drive.recovering
-        started = self.drive.request_hold(f'{msg.name}: {msg.message}')
-        if started is not None:
-            self.on_hold_started(started)
-        elif recovering and not self.drive.recovering:
-            self.on_recovery_ended(self.drive.recovery_message)
+        self.on_latched(*latch_hold(self.drive, f'{msg.name}: {msg.message}', request=True))
 
     def on_recover(self, request, response):
         q, qd = self.sim.joint_state()
@@ -498,7 +416,7 @@ class PumaSimNode(CosmosNode):
         if self.hold_timer is not None:
             self.destroy_timer(self.hold_timer)
             self.hold_timer = None
-        self.last_progress = time.monotonic()
+        self.pacer.progressed(time.monotonic())
         self.get_logger().info(response.message)
         self.status.report(Status.OK, 'running', tick=self.tick)
         self.publish_safety()
@@ -536,9 +454,7 @@ class PumaSimNode(CosmosNode):
     def advance(self) -> None:
         """Step one tick with the torque the drive decides (the command, or the hold)."""
         if self.timing is not None:
-            missing = sum(1 << i for i, v in enumerate(self.drive.latest.values())
-                          if v is None or v[0] != self.tick)
-            self.timing.mark(TickRecorder.STEP, self.tick, missing)
+            self.timing.mark(TickRecorder.STEP, self.tick, missing_mask(self.drive))
         q, qd = self.sim.joint_state()
         decision = self.drive.command(q, qd)
         for warning in decision.warnings:
@@ -547,54 +463,42 @@ class PumaSimNode(CosmosNode):
             self.on_hold_started(decision.hold)
         if decision.recovery is not None:
             self.on_recovery_ended(decision.recovery)
-        self.applied = self.sim.step(decision.torque)
+        self.sim.step(decision.torque)
         if not self.ready.done and not self.drive.unheard():
             mode = 'lockstep' if self.params['lockstep'] else 'real time'
             self.ready(f'graph complete: tick {self.tick} had every contribution '
                        f'({", ".join(self.sources)}); ticking ({mode}, '
                        f'{self.params["servo_rate_hz"]:g} Hz)')
         outward = self.drive.stepped(*self.sim.joint_state())
-        self.last_progress = time.monotonic()
+        self.pacer.progressed(time.monotonic())
         self.publish_state()
         if outward is not None:
             self.on_hold_started(outward)
 
     def watchdog(self) -> None:
-        now = time.monotonic()
-        if self.tick == 0:
+        watch = self.pacer.watchdog(time.monotonic())
+        if watch.waiting is not None:
             # Start-up: the other nodes may still be loading; say what we wait for.
-            if now - self.last_progress > 1.0:
-                missing = self.drive.unheard()
-                self.status.report(Status.WARN, f'waiting for first contributions: {missing}')
-                self.get_logger().info(f'tick 0: waiting for the first contributions from '
-                                       f'{missing}', throttle_duration_sec=5.0)
-                self.last_progress = now
-        else:
-            stalled = self.drive.lockstep_stalled(now - self.last_progress)
-            if stalled is not None:
-                self.on_hold_started(stalled)
-        if now - self.last_sent > self.params['resend_period_s'] and not self.drive.holding:
+            self.status.report(Status.WARN, f'waiting for first contributions: {watch.waiting}')
+            self.get_logger().info(f'tick 0: waiting for the first contributions from '
+                                   f'{watch.waiting}', throttle_duration_sec=5.0)
+        if watch.stalled is not None:
+            self.on_hold_started(watch.stalled)
+        if watch.resend:
             self.publish_state()
 
     def realtime_tick(self) -> None:
         """Step one tick of the wall clock; at start-up, wait at tick 0 for the graph."""
-        if self.tick == 0 and self.drive.unheard() and not self.drive.holding:
+        if self.pacer.realtime_waits():
             # Real time begins once every contribution has answered tick 0 (the servos may
             # still be loading); until then tick 0 is re-sent, as lockstep does.
             self.watchdog()
             return
         self.advance()
-        if self.tick % max(1, round(self.params['servo_rate_hz'])) == 0:
+        if self.pacer.counts_due():
             # Once a simulated second: how many ticks lost a period (puma_sim.drive.Drive).
             self.status.report(self.status.level, self.status.message,
                                **realtime_counts(self.drive))
-
-
-def realtime_counts(drive: Drive) -> dict:
-    """Return the real-time counts of /diagnostics: ticks, and late ticks per topic."""
-    out = {'realtime_ticks': drive.realtime_ticks}
-    out.update({f'late_ticks {topic}': n for topic, n in drive.late_ticks.items()})
-    return out
 
 
 def main(args=None):
