@@ -27,6 +27,8 @@ Pure numpy + Pinocchio (no ROS). Modules follow the paper:
 - ``task_validation``: whole-specification checks of a task (fields, limits, reachability
   and the eq. 9 servo's peak speed), DecodedTask; continues_task (a streamed reference).
 - ``safety``: the safe hold, drive-side torque and torque-rate limits, input monitors.
+- ``high_level``: the dynamics node's per-update rules (the task in force and its
+  revisions, when an update is due, a streamed reference's age, the singularity watch).
 
 Robot facts (URDF, load-cell joints, contact frame, home pose) are not here: they come from
 the robot description (cosmos_description.load_robot).

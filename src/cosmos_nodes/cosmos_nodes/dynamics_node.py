@@ -53,12 +53,12 @@ Publishes:  /dynamics/coefficients (cosmos_interfaces/DynamicCoefficients: the c
 
 from __future__ import annotations
 
-from collections import OrderedDict
-
-from cosmos_control import (check_sampled_gains, commanded_force, continues_task,
-                            DEFAULT_FORCE_DESIGN,
-                            DEFAULT_GAINS, design_omega_n, FORCE_GAIN_MODES, Mode,
-                            OperationalSpaceModel, resolve_gains, TaskLimits)
+from cosmos_control import (check_sampled_gains, DEFAULT_FORCE_DESIGN,
+                            DEFAULT_GAINS, design_omega_n, FORCE_GAIN_MODES,
+                            OperationalSpaceModel)
+from cosmos_control.high_level import (Decisions, describe_gains, reference_age_problem,
+                                       SingularityWatch, task_limits, TaskInForce,
+                                       update_due)
 from cosmos_control.nullspace import projector_of
 from cosmos_description import Robot
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
@@ -144,22 +144,6 @@ def check_gains(values) -> None:
         raise ParameterError(str(err)) from None
 
 
-def describe_gains(gains) -> str:
-    """One line for the log: the gains in force and, when designed, the design."""
-    text = (f'gains kp {gains.kp_position:g}/{gains.kp_orientation:g} 1/s^2, kv '
-            f'{gains.kv_position:g}/{gains.kv_orientation:g} 1/s (translation/rotation)')
-    d = gains.design
-    if d is None:
-        return (f'{text}; force gains fixed: k_f {gains.K_f[0, 0]:g}, k_vf '
-                f'{gains.K_vf[0, 0]:g} 1/s')
-    axes = '; '.join(
-        f'{"xyz"[i]}_f: m_eff {d.m_effective[i]:.4g} kg, k_f {d.k_f[i]:.4g}, k_vf '
-        f'{d.k_vf[i]:.4g} 1/s{" (limited)" if d.limited[i] else ""}'
-        for i in range(3) if d.m_effective[i] > 0.0)
-    return (f'{text}; force gains designed (eq. 19-21, k_zf {d.k_zf:.5g} N/m, omega_n '
-            f'{d.omega_design:.4g} rad/s, zeta {d.zeta:g}): {axes}')
-
-
 class DynamicsNode(CosmosNode):
     """High-level processor: dynamic coefficients and task decoding."""
 
@@ -185,21 +169,17 @@ class DynamicsNode(CosmosNode):
                                          frame=self.params['contact_frame'])
         self._on_params({})
 
-        self.task_msg = None          # TaskSpec in force (validated)
-        self.hold_pending = False     # a hold began (or went by unseen): hold the pose
-        self.update_msg = None        # the joint state of the latest update
-        self.task = None              # its DecodedTask
-        self.force_before = np.zeros(3)   # N, R0: what the task before it commanded
-        self.revision = 0
-        self.phase_revision = 0       # the revision the task in force continues (its own)
+        # The task in force, its revisions and the per-update rules: cosmos_control.high_level
+        self.in_force = TaskInForce()
+        self.task_msg = None          # its TaskSpec (validated)
         self.reference_stamp = None   # its TaskSpec.reference_stamp (None: not streamed)
-        self.decided = OrderedDict()  # stamp (ns, not 0) -> its decision (DiagnosticStatus)
+        self.update_msg = None        # the joint state of the latest update
+        self.decided = Decisions()    # stamp -> its decision (DiagnosticStatus), for repeats
         self.last_tick = None         # tick of the latest coefficients
         self.ticks = TickAnswers()    # the answer to a re-sent tick: the latest coefficients
         self.out_msg = DynamicCoefficients()
         self.joint_msg = None
-        self.singular = False
-        self.gains_to_log = None      # an accepted user specification's revision
+        self.singularity = SingularityWatch()
         self.monitor = self.monitor_of('/joint_states')
         # Off the tick's critical path, this node may be a high-level period behind the
         # simulator (lockstep.coefficients_due): the joint states may be that far ahead.
@@ -229,10 +209,10 @@ class DynamicsNode(CosmosNode):
         if holding:
             # also for a hold not seen until it had ended (SafetyFollower): the task it
             # stopped does not come back with the reset
-            self.hold_pending = True
+            self.in_force.hold_pending = True
             self.get_logger().warning(f'the simulator holds ({reason}): the task in force is '
                                       'a hold of the current pose')
-        elif self.hold_pending and self.update_msg is not None:
+        elif self.in_force.hold_pending and self.update_msg is not None:
             # a hold that ended unseen: the servos take none of the coefficients sent
             # since it began (they predate it), so the latest update is sent again at once
             self.update(self.update_msg, tick_of(self.update_msg.header.stamp, self.period_ns))
@@ -242,13 +222,10 @@ class DynamicsNode(CosmosNode):
             level=DiagnosticStatus.OK if accepted else DiagnosticStatus.WARN,
             name=self.get_name(), message=text, hardware_id=self.robot.name)
         stamp = stamp_to_ns(msg.header.stamp)
-        status.values = [KeyValue(key='revision', value=str(self.revision)),
+        status.values = [KeyValue(key='revision', value=str(self.in_force.revision)),
                          KeyValue(key='stamp', value=str(stamp))]
         self.pub_task_status.publish(status)
-        if stamp != 0:
-            self.decided[stamp] = status
-            while len(self.decided) > 32:
-                self.decided.popitem(last=False)
+        self.decided.keep(stamp, status)
 
     def on_task_spec(self, msg: TaskSpec) -> None:
         # A publisher that saw no decision sends the same specification again (same stamp):
@@ -258,11 +235,7 @@ class DynamicsNode(CosmosNode):
             return self.pub_task_status.publish(repeat)
         if self.holding:
             return self.reject(msg, 'the safe hold is latched; call /safety/reset first')
-        limits = TaskLimits(servo_period_s=self.period_ns * 1e-9, **{
-            name: self.params[name] for name in (
-                'max_force_n', 'max_moment_nm', 'max_speed_mps', 'max_angular_speed_rps',
-                'kp_position', 'kv_position', 'kp_orientation', 'kv_orientation',
-                'force_damping_ratio')})
+        limits = task_limits(self.params, self.period_ns * 1e-9)
         q = None
         if self.joint_msg is not None:
             q = np.asarray(self.joint_msg.position, dtype=float)
@@ -277,49 +250,33 @@ class DynamicsNode(CosmosNode):
 
     def reference_problem(self, msg: TaskSpec):
         """Return why a streamed reference's stamp is unusable (too far from now), or None."""
-        reference = stamp_to_ns(msg.reference_stamp)
-        if reference == 0:
-            return None
-        if self.joint_msg is None:
-            return ('task_spec.reference_stamp: a streamed reference needs the clock of the graph '
-                    '(no joint state yet)')
-        now = stamp_to_ns(self.joint_msg.header.stamp)
-        age = (now - reference) * 1e-9
-        limit = self.params['max_reference_age_s']
-        if abs(age) > limit:
-            return (f'task_spec.reference_stamp = {reference * 1e-9:.6f} s: {abs(age):.4g} s '
-                    f'{"before" if age > 0 else "after"} the latest joint state (limit '
-                    f'max_reference_age_s = {limit:g} s)')
-        return None
+        now = None if self.joint_msg is None else stamp_to_ns(self.joint_msg.header.stamp)
+        return reference_age_problem(stamp_to_ns(msg.reference_stamp), now,
+                                     self.params['max_reference_age_s'])
 
     def reject(self, msg: TaskSpec, problem: str) -> None:
         reason = f'task specification rejected: {problem}; the previous one stays in force'
         self.get_logger().error(reason)
-        self.status.report(Status.WARN, reason, task_revision=self.revision)
+        self.status.report(Status.WARN, reason, task_revision=self.in_force.revision)
         self.task_decision(msg, False, reason)
 
     def accept(self, msg: TaskSpec, task, log: bool = True) -> None:
         """Put ``task`` in force; ``log``: a user's (decided and logged)."""
         streamed = log and stamp_to_ns(msg.reference_stamp) != 0
-        continues = streamed and continues_task(self.task, task)
-        if not continues:
-            # the force step this task asks for starts from what the one before commanded
-            self.force_before = commanded_force(self.task)
-        self.task_msg, self.task = msg, task
-        self.revision += 1
-        if not continues:
-            self.phase_revision = self.revision
+        continues = self.in_force.put(task, streamed, decided=log)
+        revision = self.in_force.revision
+        self.task_msg = msg
         self.reference_stamp = msg.reference_stamp if streamed else None
         if log or not self.holding:
             self.pub_task.publish(msg)      # the hold's renewals during a hold are not sent
-        text = f'task specification {self.revision} accepted: {task.mode}'
+        text = f'task specification {revision} accepted: {task.mode}'
         if continues:
             # a streamed reference's next segment (continues_task): decided, not logged
-            self.task_decision(msg, True, f'{text} (continues {self.phase_revision})')
+            self.task_decision(msg, True, f'{text} (continues {self.in_force.phase_revision})')
         elif log:
-            self.gains_to_log = self.revision     # at its first update (gains_in_force)
+            # its gains are logged at its first update (TaskInForce.gains_to_log)
             self.get_logger().info(text)
-            self.status.report(Status.OK, f'task specification {self.revision} accepted',
+            self.status.report(Status.OK, f'task specification {revision} accepted',
                                mode=task.mode)
             self.task_decision(msg, True, text)
 
@@ -338,8 +295,7 @@ class DynamicsNode(CosmosNode):
         self.monitor.good()
         self.joint_msg = msg
         tick = tick_of(msg.header.stamp, self.period_ns)
-        due = tick % self.decimation == 0 if self.params['lockstep'] else (
-            self.last_tick is None or tick - self.last_tick >= self.decimation)
+        due = update_due(tick, self.last_tick, self.decimation, self.params['lockstep'])
         if self.ticks.see(tick):
             # The simulator re-sent a tick nobody answered (it may be a tick between two
             # updates): a subscriber may have missed our coefficients (e.g. it started
@@ -356,31 +312,30 @@ class DynamicsNode(CosmosNode):
         self.update_msg = msg
         q = np.asarray(msg.position, dtype=float)    # checked above (joint_state_problem)
         coeffs = self.osm.compute(q)
-        if self.task_msg is None or self.holding or self.hold_pending:
+        in_force = self.in_force
+        if in_force.needs_hold(self.holding):
             # Before any user specification, and during the safe hold: free motion holding
             # the pose we find (so that leaving the hold starts from no error).
             hold = hold_task_msg(coeffs.position, coeffs.rotation)
             self.accept(hold, decode_task(hold), log=self.task_msg is None)
-            self.hold_pending = False
-        self.watch_singularity(coeffs, tick)
+            in_force.hold_pending = False
+        change = self.singularity.look(coeffs.J0, self.params['singularity_warning'],
+                                       coeffs.clamped, self.osm.Lambda0_bound)
+        if change is not None:      # J0 near a singularity (Lambda0 of eq. 12 grows), or away
+            self.status.report(Status.WARN if change[0] else Status.OK, change[1], tick=tick)
         self.last_tick = tick
-        spec = self.task.spec
-        if self.task.mode is Mode.FREE_MOTION:
-            Omega, Omega_tilde = np.eye(6), np.zeros((6, 6))
-        else:
-            Omega, Omega_tilde = spec.Omega, spec.Omega_tilde
-        gains = resolve_gains(self.params, self.task, coeffs.Lambda0_inv,
-                              self.period_ns * 1e-9, self.osm.Lambda0_bound, self.force_before)
-        if self.revision == self.gains_to_log:
-            self.gains_to_log = None
-            self.get_logger().info(f'task specification {self.revision}: '
+        Omega, Omega_tilde = in_force.matrices()
+        gains = in_force.gains(self.params, coeffs.Lambda0_inv, self.period_ns * 1e-9,
+                               self.osm.Lambda0_bound)
+        if in_force.take_gains_log():
+            self.get_logger().info(f'task specification {in_force.revision}: '
                                    f'{describe_gains(gains)}')
         # One message refilled at every update (the answer kept is always the latest).
         # a redundant arm: the null-space projector of its posture servo (Khatib 1987)
         N_T = projector_of(coeffs) if self.osm.n > 6 else None
-        out = coefficients_to_msg(coeffs, self.task, Omega, Omega_tilde, self.revision,
-                                  msg.header.stamp, gains, self.out_msg, N_T,
-                                  self.phase_revision, self.reference_stamp,
+        out = coefficients_to_msg(coeffs, in_force.task, Omega, Omega_tilde,
+                                  in_force.revision, msg.header.stamp, gains, self.out_msg,
+                                  N_T, in_force.phase_revision, self.reference_stamp,
                                   self.safety.count)
         self.ticks.record(tick, out)
         self.pub.publish(out)
@@ -389,20 +344,6 @@ class DynamicsNode(CosmosNode):
                        'ticks)')
         if self.timing is not None:
             self.timing.mark(TickRecorder.PUBLISH, tick)
-
-    def watch_singularity(self, coeffs, tick: int) -> None:
-        """Say on /diagnostics when J0 nears a singularity (Lambda0 of eq. 12 grows)."""
-        sigma = float(np.linalg.svd(coeffs.J0, compute_uv=False)[-1])
-        singular = sigma < self.params['singularity_warning']
-        if singular and not self.singular:
-            bounded = (f'; Lambda0 bounded at 1 / sigma_min = {self.osm.Lambda0_bound:.0f}'
-                       if coeffs.clamped else '')
-            self.status.report(
-                Status.WARN, f'near a singularity: smallest singular value of J0 = {sigma:.4f}'
-                f' (warning below {self.params["singularity_warning"]}){bounded}', tick=tick)
-        elif self.singular and not singular:
-            self.status.report(Status.OK, 'away from singularities', tick=tick)
-        self.singular = singular
 
 
 def main(args=None):
