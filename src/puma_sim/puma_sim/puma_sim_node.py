@@ -251,17 +251,14 @@ class PumaSimNode(CosmosNode):
         self.js_writer = JointStateWriter(self.robot.arm_joints)
 
         self.pub_js = self.create_publisher(JointState, '/joint_states', CONTROL_QOS)
-        self.pub_finger = self.create_publisher(WrenchStamped, '/finger_sensor/raw',
-                                                CONTROL_QOS)
-        self.pub_wrist = self.create_publisher(WrenchStamped, '/wrist_sensor/raw', CONTROL_QOS)
-        self.pub_contact = self.create_publisher(WrenchStamped, '/puma_sim/contact',
-                                                 CONTROL_QOS)
-        self.pub_clock = self.create_publisher(Clock, '/clock', CONTROL_QOS)
-        frames = self.robot.sensor_frames
+        frames, sim = self.robot.sensor_frames, self.sim
         self.readings = [      # publisher, its writer, the plant's reading
-            (self.pub_finger, WrenchWriter(frames['finger']), self.sim.load_cell_wrench),
-            (self.pub_wrist, WrenchWriter(frames['wrist']), self.sim.wrist_wrench),
-            (self.pub_contact, WrenchWriter('base_link'), self.sim.contact_wrench_true)]
+            (self.create_publisher(WrenchStamped, topic, CONTROL_QOS), WrenchWriter(frame), get)
+            for topic, frame, get in (
+                ('/finger_sensor/raw', frames['finger'], sim.load_cell_wrench),
+                ('/wrist_sensor/raw', frames['wrist'], sim.wrist_wrench),
+                ('/puma_sim/contact', 'base_link', sim.contact_wrench_true))]
+        self.pub_clock = self.create_publisher(Clock, '/clock', CONTROL_QOS)
         for topic in self.sources:
             self.declare_input(topic)     # its flood budget (the drive judges the stamps)
             self.create_subscription(
