@@ -19,14 +19,13 @@ from cosmos_nodes.parameters import (BOOL, EXISTING_FILE, finite_list, in_range,
                                      input_safety_spec, NodeTable, non_negative, one_of,
                                      ParamSpec, positive, positive_list, rotor_spec, Rule,
                                      TOOL_COG, TOOL_MASS)
-from puma_sim.config import default_environment, robot_named
-from puma_sim.simulation import urdf_effort_limits
+from puma_sim.config import default_environment, ENV_OBJECTS, robot_named
+from puma_sim.plant import urdf_effort_limits
 
 # Default torque-rate limit: the peak torque (the URDF's effort limit) reached in no less
 # than two 200 Hz ticks (10 ms), N m/s. A 7 cm free-motion step asks up to 14000 N m/s of
 # joint 1 on its first tick (measured): the limit spreads that over two ticks.
 TORQUE_RATE_TIME_S = 0.01
-ENV_OBJECTS = ('table', 'incline', 'cylinder')
 
 
 def _topic_names(value) -> Optional[str]:
