@@ -20,6 +20,8 @@ Pure numpy + Pinocchio (no ROS). Modules follow the paper:
 - ``trajectory``: the desired pose moving with a specification's constant twist.
 - ``path``: a reference motion through waypoints within speed and acceleration limits
   (corner blends, time scaling), sampled by the task commander.
+- ``commander_motion``: the task commander's motion state machine (approach, contact,
+  settle, finish, stop) and the planning of its commands (CommanderMotion, MotionPlanner).
 - ``kinematics``: inverse kinematics of the operational frame within the joint limits.
 - ``nullspace``: the dynamically consistent inverse and null-space projector of a redundant
   arm and the joint-space posture servo with joint-limit avoidance (Khatib 1987).
