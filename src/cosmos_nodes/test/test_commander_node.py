@@ -97,9 +97,16 @@ class Dynamics:
         """Publish the dynamics node's decision on the segment ``spec``."""
         status = DiagnosticStatus(level=DiagnosticStatus.OK if accepted else
                                   DiagnosticStatus.WARN, message=text)
-        status.values = [KeyValue(key='stamp', value=str(stamp_to_ns(spec.header.stamp)))]
+        stamp = stamp_to_ns(spec.header.stamp)
+        status.values = [KeyValue(key='stamp', value=str(stamp))]
+        pending = self.node.core.pending
         self.pubs['task_status'].publish(status)
-        self.harness.spin_for(0.02)
+        if pending is not None and pending[2] == stamp:     # it decides the command
+            self.harness.spin_until(lambda: self.decision(pending[1]) is not None,
+                                    what=f'the decision on the command {pending[1]}')
+        if not accepted:                                    # it stops the motion
+            self.harness.spin_until(lambda: self.latest_status()['state'] == 'idle',
+                                    what='the motion stopped')
 
     def sense(self, newtons: float) -> None:
         """Publish the sensed wrench: the tip pushing down with ``newtons``."""
