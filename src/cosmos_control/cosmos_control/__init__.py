@@ -13,6 +13,8 @@ Pure numpy + Pinocchio (no ROS). Modules follow the paper:
   their ramp on a change (GainRamp).
 - ``sensing``: force-sensor filtering, force rate, tare, wrench frame changes, and the
   whole sensing chain with the finger's sign convention (SensingChain).
+- ``force_processor``: the force sensor processor at the robot's configuration: the
+  reading checks, the chain with the sensor's pose, what a parameter change restarts.
 - ``transition``: the phases of impact transition control (eq. 18) and of contact loss,
   ImpactTransition, lost_contact_reference.
 - ``integral``: integral action on the motion and force errors in contact (IntegralAction).

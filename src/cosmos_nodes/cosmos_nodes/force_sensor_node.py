@@ -4,7 +4,9 @@ force_sensor: COSMOS sensor processing (low-level system, section 5).
 Raw readings -> the wrench F_s the finger tip applies to the environment, in R0 at the
 contact point: bias removal (the ~/tare service), the sensor's sign, frame transformation
 with the current configuration, low-pass filtering (cut-off cutoff_hz) and a force-rate
-estimate: cosmos_control.SensingChain, the pure chain this node feeds.
+estimate: cosmos_control.SensingChain, with the reading's checks and the sensor's pose from
+the joint state in cosmos_control.force_processor.ForceSensorProcessor, the pure
+processor this node feeds.
 
 Sources (parameter 'source'):
   finger: /finger_sensor/raw, three load-cell forces r (N) in the `finger` frame, r = k_s *
@@ -53,8 +55,9 @@ the tare averages the readings with it removed: a bias that holds at every pose.
 
 from __future__ import annotations
 
-from cosmos_control import OperationalSpaceModel, SensingChain, SENSOR_SOURCES
-from cosmos_control.payload import carried_payload, Payload
+from cosmos_control import OperationalSpaceModel, SENSOR_SOURCES
+from cosmos_control.force_processor import (ForceSensorProcessor, PAYLOAD_PARAMS,
+                                            sensor_geometry)
 from cosmos_nodes.diagnostics import Status
 from cosmos_nodes.lockstep import stamp_to_ns, tick_of, TickAnswers
 from cosmos_nodes.node import CosmosNode
@@ -68,10 +71,6 @@ from geometry_msgs.msg import WrenchStamped
 import numpy as np
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
-
-#: The parameters of the payload compensation (module docstring): changing them keeps the
-#: filters' state and the bias.
-PAYLOAD_PARAMS = frozenset(('tool_mass_kg', 'tool_cog_m', 'compensate_finger_weight'))
 
 
 class ForceSensorNode(CosmosNode):
@@ -99,13 +98,15 @@ class ForceSensorNode(CosmosNode):
         super().__init__('force_sensor', lambda robot: model_specs(robot, True) + own,
                          on_change=self._on_params,
                          cross_check=self._cross_check)
-        self.sensor_frames = self.robot.sensor_frames
         model = self.load_model(self.params['urdf_path'])
-        self.kinematics = OperationalSpaceModel(model, frame=self.params['contact_frame'])
+        kinematics = OperationalSpaceModel(model, frame=self.params['contact_frame'])
         # every sensor frame is in the model (frame_poses names one that is not)
-        self.kinematics.frame_poses(np.zeros(model.nq), self.sensor_frames.values())
-        self._payload_frames = self._payload_geometry(model)
-        self.chain = None             # cosmos_control.SensingChain: tare, sign, frame, filters
+        sensors = sensor_geometry(kinematics, self.params['urdf_path'],
+                                  self.robot.sensor_frames, self.robot.sensor_range,
+                                  self.robot.load_cell_joints)
+        # checks, tare, payload, sign, frame change, filters, rate
+        self.processor = ForceSensorProcessor(kinematics, sensors, self.params,
+                                              self.period_ns * 1e-9)
         self._on_params({})
 
         self.raw = {'finger': None, 'wrist': None}
@@ -141,49 +142,17 @@ class ForceSensorNode(CosmosNode):
                                      f'servo_rate_hz / 2 = {nyquist}')
 
     def _on_params(self, changed) -> None:
-        p, dt = self.params, self.period_ns * 1e-9
-        if self.chain is None or 'source' in changed or 'tare_samples' in changed:
-            # a new sensor, or a new tare: the bias is taken afresh
-            self.chain = SensingChain(p['source'], p['cutoff_hz'], p['rate_cutoff_hz'], dt,
-                                      p['tare_samples'])
-        elif set(changed) - PAYLOAD_PARAMS:
-            self.chain.set_filters(p['cutoff_hz'], p['rate_cutoff_hz'], dt)
-        self.chain.set_payload(self._payload(p))
+        p = self.params
+        if changed:
+            self.processor.configure(p, self.period_ns * 1e-9, changed)
         if 'source' in changed:
             self._subscribe_source()
         told = not changed or set(changed) & (PAYLOAD_PARAMS | {'source'})
-        if self.chain.payload is not None and told:
-            w = self.chain.payload.axis_mass
+        if self.processor.payload is not None and told:
+            w = self.processor.payload.axis_mass
             self.get_logger().info(
                 f'payload compensation ({p["source"]}): {w.round(4).tolist()} kg per axis'
                 f', tool {p["tool_mass_kg"]:g} kg at {list(p["tool_cog_m"])} m (contact frame)')
-
-    def _payload_geometry(self, model) -> dict:
-        """
-        Per source: (what the sensor carries of the robot, contact frame in sensor frame).
-
-        The carried part comes from the URDF's inertials; the contact frame's pose in each
-        sensor frame from the model (rigid beyond link6: the load cells are locked).
-        """
-        urdf = self.params['urdf_path']
-        contact = self.kinematics.frame
-        out = {}
-        for source, frame in self.sensor_frames.items():
-            cells = self.robot.load_cell_joints if source == 'finger' else None
-            own = carried_payload(urdf, frame, cells)
-            (p_s, R_s), (p_c, R_c) = self.kinematics.frame_poses(np.zeros(model.nq),
-                                                                 (frame, contact))
-            out[source] = (own, R_s.T @ R_c, R_s.T @ (np.asarray(p_c) - p_s))
-        return out
-
-    def _payload(self, p) -> Payload:
-        """Return the payload to compensate for the selected sensor (module docstring)."""
-        own, R_sc, p_sc = self._payload_frames[p['source']]
-        payload = own if p['compensate_finger_weight'] else Payload.none()
-        if p['tool_mass_kg'] > 0.0:
-            tool = Payload.rigid(p['tool_mass_kg'], [float(c) for c in p['tool_cog_m']])
-            payload = payload + tool.moved(R_sc, p_sc)
-        return payload
 
     def _subscribe_source(self) -> None:
         """
@@ -200,7 +169,7 @@ class ForceSensorNode(CosmosNode):
             raw=True)
 
     def on_tare(self, request, response):
-        self.chain.tare()
+        self.processor.tare()
         response.success = True
         response.message = (f'averaging the next {self.params["tare_samples"]} '
                             f'{self.params["source"]} readings as the bias')
@@ -224,14 +193,9 @@ class ForceSensorNode(CosmosNode):
             return self.bad_sample(None, f'{topic}: {err}')
         reading = np.array(msg.values)
         tick = tick_of(msg.header.stamp, self.period_ns)
-        if not np.isfinite(reading).all():
-            return self.bad_sample(tick, f'{topic} = {reading.tolist()}: not finite')
-        force_range, moment_range = self.robot.sensor_range[source]
-        peak_force, peak_moment = np.abs(reading[:3]).max(), np.abs(reading[3:]).max()
-        if peak_force > force_range or peak_moment > moment_range:
-            return self.bad_sample(
-                tick, f'{topic} = {reading.round(3).tolist()}: beyond the sensor range '
-                f'{force_range} N / {moment_range} N m (robot description, sensor_range)')
+        problem = self.processor.reading_problem(source, reading, topic)
+        if problem is not None:
+            return self.bad_sample(tick, problem)
         problem = self.take_stamp(topic, msg.header.stamp)
         if problem is not None:
             return self.bad_sample(tick, problem)
@@ -279,9 +243,7 @@ class ForceSensorNode(CosmosNode):
         if self.params['lockstep'] and tick_of(raw.header.stamp, self.period_ns) != tick:
             return
         q = np.asarray(self.joint_msg.position, dtype=float)    # checked on arrival
-        (p_sensor, R_sensor), (p_contact, _) = self.kinematics.frame_poses(
-            q, (self.sensor_frames[source], self.kinematics.frame))
-        F_s, Fdot = self.chain.update(self.readings[source], R_sensor, p_sensor, p_contact)
+        F_s, Fdot = self.processor.update(self.readings[source], q)
         outs = []
         stamp_ns = stamp_to_ns(self.joint_msg.header.stamp)
         for pub, values in ((self.pub, F_s), (self.pub_rate, Fdot)):
