@@ -126,9 +126,12 @@ class MotionSettings:
     @classmethod
     def of(cls, params: Mapping[str, float], update_period_s: float) -> 'MotionSettings':
         """Return the settings from a mapping of parameter names to values."""
-        names = [f.name for f in fields(cls) if f.name != 'update_period_s']
-        return cls(**{name: float(params[name]) for name in names},
+        return cls(*(float(params[name]) for name in _PARAMETER_FIELDS),
                    update_period_s=float(update_period_s))
+
+
+#: The fields of MotionSettings that are parameters of the commander, in order.
+_PARAMETER_FIELDS = tuple(f.name for f in fields(MotionSettings) if f.name != 'update_period_s')
 
 
 def start_pose(reference: Optional[Pose], held: Pose, held_moving: bool, tip: Pose) -> Pose:
