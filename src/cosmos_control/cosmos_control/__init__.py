@@ -13,6 +13,8 @@ Pure numpy + Pinocchio (no ROS). Modules follow the paper:
   their ramp on a change (GainRamp).
 - ``sensing``: force-sensor filtering, force rate, tare, wrench frame changes, and the
   whole sensing chain with the finger's sign convention (SensingChain).
+- ``force_processor``: the force sensor processor at the robot's configuration: the
+  reading checks, the chain with the sensor's pose, what a parameter change restarts.
 - ``transition``: the phases of impact transition control (eq. 18) and of contact loss,
   ImpactTransition, lost_contact_reference.
 - ``integral``: integral action on the motion and force errors in contact (IntegralAction).
@@ -20,6 +22,8 @@ Pure numpy + Pinocchio (no ROS). Modules follow the paper:
 - ``trajectory``: the desired pose moving with a specification's constant twist.
 - ``path``: a reference motion through waypoints within speed and acceleration limits
   (corner blends, time scaling), sampled by the task commander.
+- ``commander_motion``: the task commander's motion state machine (approach, contact,
+  settle, finish, stop) and the planning of its commands (CommanderMotion, MotionPlanner).
 - ``kinematics``: inverse kinematics of the operational frame within the joint limits.
 - ``nullspace``: the dynamically consistent inverse and null-space projector of a redundant
   arm and the joint-space posture servo with joint-limit avoidance (Khatib 1987).
