@@ -12,6 +12,7 @@ then SIGTERM, then SIGKILL per process group) on exit, Ctrl-C or failure. Used b
 
 from __future__ import annotations
 
+import argparse
 from dataclasses import dataclass, field
 import os
 import shutil
@@ -22,18 +23,25 @@ import tempfile
 import time
 from typing import Dict, List, Optional, Sequence, Tuple
 
-NODES = (
-    # (package, executable, topic that shows it is publishing)
-    ('puma_sim', 'puma_sim', '/joint_states'),
-    ('cosmos_nodes', 'force_sensor', '/force_sensor/wrench'),
-    ('cosmos_nodes', 'dynamics', '/dynamics/coefficients'),
-    ('cosmos_nodes', 'position_servo', '/position_servo/torque'),
-    ('cosmos_nodes', 'orientation_servo', '/orientation_servo/torque'),
-)
+from ament_index_python.packages import get_package_share_directory
+from cosmos_bringup.executables import (ALWAYS, BY_NAME, check_names, EXECUTABLES,
+                                        graph_executables, GROUPS)
+from cosmos_bringup.hosts import (check_compose, DEFAULT_HOSTS, host_of, HostNetwork, HOSTS_HELP,
+                                  load_assignment, parse_assignment)
+from cosmos_commander.observer import Observer
+from cosmos_description import DEFAULT_ROBOT, urdf_dir
+from cosmos_nodes.topics import CONTROL_QOS, TOPIC_TYPES
+import rclpy
+from rclpy.signals import SignalHandlerOptions
+import yaml
+
+#: (package, executable, topic that shows it is publishing) of every graph's nodes: the
+#: rows of the registry (cosmos_bringup.executables) that every graph has.
+NODES = tuple(e.node for e in EXECUTABLES if e.when == ALWAYS)
 #: The redundant arm's third low-level processor (cosmos_nodes.posture_servo_node).
-POSTURE_NODE = ('cosmos_nodes', 'posture_servo', '/posture_servo/torque')
+POSTURE_NODE = BY_NAME['posture_servo'].node
 #: The user-level program: standard messages to task specifications (commander_node).
-COMMANDER_NODE = ('cosmos_nodes', 'task_commander', '/task_commander/status')
+COMMANDER_NODE = BY_NAME['task_commander'].node
 
 
 def graph_nodes(robot: str, commander: bool = False) -> Tuple[Tuple[str, str, str], ...]:
@@ -42,9 +50,7 @@ def graph_nodes(robot: str, commander: bool = False) -> Tuple[Tuple[str, str, st
 
     ``commander``: and the task commander (COMMANDER_NODE), which bringup starts.
     """
-    from cosmos_description import load_robot
-    return (NODES + ((POSTURE_NODE,) if len(load_robot(robot).arm_joints) > 6 else ())
-            + ((COMMANDER_NODE,) if commander else ()))
+    return tuple(e.node for e in graph_executables(robot, commander))
 
 
 #: --compose of scripts/bringup and scripts/demo.
@@ -58,11 +64,10 @@ def compose_groups(groups, nodes: Sequence[Tuple[str, str, str]] = NODES
     """
     Return checked composition groups: each a tuple of ``nodes``' executables, none in two.
 
-    A group may be a name of cosmos_bringup.container.GROUPS ('chain', 'all': of these,
+    A group may be a name of cosmos_bringup.executables.GROUPS ('chain', 'all': of these,
     the members the graph has) or executables joined by commas ('puma_sim,force_sensor'),
     as --compose takes it. ValueError names the unknown or repeated executable.
     """
-    from cosmos_bringup.container import check_names, GROUPS
     present = [n[1] for n in nodes]
     out = []
     for group in groups or ():
@@ -90,7 +95,6 @@ def processes_of(names, groups) -> List[Tuple[str, ...]]:
 
 
 def share_dir() -> str:
-    from ament_index_python.packages import get_package_share_directory
     return get_package_share_directory('cosmos_bringup')
 
 
@@ -108,9 +112,8 @@ def simulator_parameters(params_files: Optional[Sequence[str]] = None,
     'puma_sim' sections in order, as ROS 2 resolves them without `-p`: what a graph
     started with these files runs with (the scene's geometry, the home pose).
     """
-    import yaml
-
-    from cosmos_description import DEFAULT_ROBOT
+    # here, not at the top: the simulator's module loads its physics engine (PyBullet, which
+    # prints on import), wanted only where a graph's simulator parameters are read
     from puma_sim.puma_sim_node import parameter_specs
     given: Dict[str, object] = {}
     for path in params_files or [default_params_file()]:
@@ -218,7 +221,6 @@ class CosmosGraph:
         self.nodes = graph_nodes(self.robot, self.commander)
         self.compose = compose_groups(self.compose, self.nodes)
         if self.hosts is not None:
-            from cosmos_bringup.hosts import check_compose, parse_assignment
             self.hosts = parse_assignment(self.hosts, [n[1] for n in self.nodes])
             if self.network is None:
                 raise ValueError('hosts: a HostNetwork (network=) runs them')
@@ -269,7 +271,6 @@ class CosmosGraph:
         return args
 
     def _overrides_file(self) -> str:
-        import yaml
         path = os.path.join(self.log_dir, 'overrides.yaml')
         data = {node: {'ros__parameters': dict(values)}
                 for node, values in self.overrides.items()}
@@ -319,7 +320,6 @@ class CosmosGraph:
         """Return the host of a process (an executable, or a composed '+' name); None: here."""
         if self.hosts is None:
             return None
-        from cosmos_bringup.hosts import host_of
         return host_of(self.hosts, name.split('+')[0])
 
     def processes_on(self, host: str) -> List[str]:
@@ -340,9 +340,6 @@ class CosmosGraph:
 
         executor: the executor `node` is spun by, if it has one (else rclpy's global one).
         """
-        import rclpy
-
-        from cosmos_nodes.topics import CONTROL_QOS, TOPIC_TYPES
         seen = set()
         subs = []
         running = {exe for p in self.processes for exe in p.nodes}
@@ -492,7 +489,6 @@ def start_observed_graph(log_dir: str, overrides=None, order=None, wait: bool = 
     The Observer's model has the rotor inertias when the simulator has them (its parameter
     rotor_inertia from these files and overrides; every node carries the same).
     """
-    from cosmos_commander.observer import Observer
     graph = CosmosGraph(params_files=[default_params_file(), *params_files],
                         overrides=overrides or {}, order=order, log_dir=log_dir,
                         remaps=remaps or {}, compose=compose, robot=robot,
@@ -520,16 +516,11 @@ def start_observed_graph(log_dir: str, overrides=None, order=None, wait: bool = 
 
 def robots() -> List[str]:
     """Return the robots of cosmos_description (urdf/<robot>.yaml)."""
-    from cosmos_description import urdf_dir
     return sorted(p.stem for p in urdf_dir().glob('*.yaml'))
 
 
 def main(argv=None) -> int:
     """bringup: start the graph, wait until it publishes, run until Ctrl-C, stop everything."""
-    import argparse
-
-    from cosmos_bringup.hosts import DEFAULT_HOSTS, HOSTS_HELP
-    import rclpy
     parser = argparse.ArgumentParser(
         prog='bringup', description='Start the COSMOS nodes as separate processes, wait '
         'until each publishes, and stop them all on Ctrl-C or when one fails.')
@@ -568,7 +559,6 @@ def main(argv=None) -> int:
                             compose=args.compose, robot=args.robot,
                             commander=not args.no_commander)
         if args.hosts is not None:
-            from cosmos_bringup.hosts import HostNetwork, load_assignment
             hosts = load_assignment(args.hosts, [n[1] for n in graph.nodes])
             network = HostNetwork(list(hosts), os.path.join(graph.log_dir, 'hosts'))
             graph = CosmosGraph(params_files=args.params_file or (), log_dir=graph.log_dir,
@@ -583,11 +573,10 @@ def main(argv=None) -> int:
         except RuntimeError as err:     # the namespaces could not be made (removed again)
             print(f'bringup: --hosts: {err}', file=sys.stderr, flush=True)
             return 1
-    # Without rclpy's signal handlers: theirs chain to the Python one through pybind11,
-    # which failed ('Unable to convert call argument') when Ctrl-C came during the wait.
-    from rclpy.signals import SignalHandlerOptions
     if network is not None:     # before rclpy starts: Fast DDS reads the profile once
         os.environ.update(network.environment())
+    # Without rclpy's signal handlers: theirs chain to the Python one through pybind11,
+    # which failed ('Unable to convert call argument') when Ctrl-C came during the wait.
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     status = 0
     try:

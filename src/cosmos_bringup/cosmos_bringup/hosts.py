@@ -11,10 +11,11 @@ between computers, and a host's link can be taken down (a partition).
 Two parts:
 
 - the assignment (pure: no ROS, no root): which host runs which node. DEFAULT_ASSIGNMENT
-  is the split of the issue and of COSMOS: robot = simulator + force sensor (the arm, its
-  drive and its sensor), control = the servos (the low-level processors), planning = the
-  dynamics node (the high-level processor) and the task commander. A YAML file gives any
-  other (load_assignment).
+  (from the registry of executables, cosmos_bringup.executables) is the split of the issue
+  and of COSMOS: robot = simulator + force sensor (the arm, its drive and its sensor),
+  control = the servos (the low-level processors), planning = the dynamics node (the
+  high-level processor) and the task commander. A YAML file gives any other
+  (load_assignment).
 - HostNetwork (root and `ip netns`): the namespaces, the bridge, the addresses, one Fast
   DDS profile per host, and their removal.
 
@@ -29,21 +30,21 @@ root namespace, with an address on the bridge and a profile of its own.
 
 from __future__ import annotations
 
+import argparse
 from dataclasses import dataclass, field
+import ipaddress
 import os
 import re
 import shutil
 import signal
 import subprocess
+import sys
 import time
 from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
-#: robot, control, planning: where COSMOS's processors and the arm were.
-DEFAULT_ASSIGNMENT: Dict[str, Tuple[str, ...]] = {
-    'robot': ('puma_sim', 'force_sensor'),
-    'control': ('position_servo', 'orientation_servo', 'posture_servo'),
-    'planning': ('dynamics', 'task_commander'),
-}
+from cosmos_bringup.executables import DEFAULT_ASSIGNMENT, NAMES
+import yaml
+
 #: --hosts without a file: these names, the default split.
 DEFAULT_HOSTS = ','.join(DEFAULT_ASSIGNMENT)
 #: A host's name: a short lower-case word (it is part of interface and namespace names).
@@ -75,8 +76,6 @@ def parse_assignment(data: Mapping, nodes: Sequence[str]) -> Dict[str, Tuple[str
     commander) may be named and is left out when this graph has none. ValueError names the
     host or node, the value and the rule.
     """
-    from cosmos_bringup.graph import COMMANDER_NODE, NODES, POSTURE_NODE
-    known = [n[1] for n in NODES + (POSTURE_NODE, COMMANDER_NODE)]
     if not isinstance(data, Mapping) or not data:
         raise ValueError(f'hosts: {data!r} is not a mapping {{host: [executables]}}')
     if len(data) > MAX_HOSTS:
@@ -93,8 +92,8 @@ def parse_assignment(data: Mapping, nodes: Sequence[str]) -> Dict[str, Tuple[str
                 isinstance(m, str) for m in members):
             raise ValueError(f'hosts: {host}: {members!r} is not a list of executables')
         for exe in members:
-            if exe not in known:
-                raise ValueError(f'hosts: {host}: {exe!r} is not one of {", ".join(known)}')
+            if exe not in NAMES:
+                raise ValueError(f'hosts: {host}: {exe!r} is not one of {", ".join(NAMES)}')
             if exe in where:
                 raise ValueError(f'hosts: {exe!r} is on two hosts ({where[exe]}, {host})')
             where[exe] = host
@@ -121,7 +120,6 @@ def load_assignment(spec: Optional[str], nodes: Sequence[str]) -> Dict[str, Tupl
             raise ValueError(f'--hosts {spec!r}: {", ".join(unknown)} is not a default host '
                              f'({DEFAULT_HOSTS}); another split takes a YAML file')
         return parse_assignment({n: DEFAULT_ASSIGNMENT[n] for n in names}, nodes)
-    import yaml
     if not os.path.isfile(spec):
         raise ValueError(f'--hosts {spec!r}: no such file')
     with open(spec) as f:
@@ -422,9 +420,6 @@ def main(argv=None) -> int:
     The profile each namespace host gets, for a computer of a deployment: UDPv4 on its own
     address, the peer list of every machine of the graph (docs/hosts.md).
     """
-    import argparse
-    import ipaddress
-    import sys
     parser = argparse.ArgumentParser(
         prog='python -m cosmos_bringup.hosts', description='Write the Fast DDS profile of '
         'one machine of a graph spread over machines (UDPv4 on its address, discovery by '
