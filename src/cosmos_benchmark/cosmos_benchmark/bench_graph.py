@@ -29,8 +29,12 @@ import tempfile
 import time
 from typing import Dict, List, Optional, Tuple
 
+from cosmos_benchmark.bench_limit import READY_ENV
+from cosmos_bringup.graph import compose_groups, CosmosGraph, processes_of
+from cosmos_bringup.hosts import host_of
 from cosmos_nodes.timing import ENV_VAR, TickRecorder
 import numpy as np
+import rclpy
 
 SERVOS = ('position_servo', 'orientation_servo')
 PERCENTILES = (50, 99, 99.9)
@@ -240,13 +244,12 @@ ROLE_OF = {'puma_sim': 'sim', 'force_sensor': 'sensor', 'dynamics': 'dynamics',
 
 
 #: The layouts the benchmark measures: one process per node (the default, the mission's
-#: distributed graph), and the container's groups (cosmos_bringup.container.GROUPS).
+#: distributed graph), and the container's groups (cosmos_bringup.executables.GROUPS).
 LAYOUTS = ('split', 'chain', 'all')
 
 
 def layout_groups(layout: str) -> Tuple[Tuple[str, ...], ...]:
     """Return a layout's composed groups of executables (compose_groups); split: none."""
-    from cosmos_bringup.graph import compose_groups
     if layout not in LAYOUTS:
         raise ValueError(f'layout {layout!r}: not one of {", ".join(LAYOUTS)}')
     return () if layout == 'split' else compose_groups([layout])
@@ -278,9 +281,6 @@ def run_graph(rate_hz: float, dynamics_hz: float, lockstep: bool, warmup: float,
     hosts, network: CosmosGraph's (each node on its host of a HostNetwork); this process's
     rclpy must then use the operator's profile (bench_hosts.run_graph_on_hosts does that).
     """
-    import rclpy
-
-    from cosmos_bringup.graph import CosmosGraph
     timing_dir = tempfile.mkdtemp(prefix='timing_', dir=log_dir)
     env = dict(os.environ, COSMOS_EXECUTOR=executor, **{ENV_VAR: timing_dir})
     graph = CosmosGraph(overrides=graph_overrides(rate_hz, dynamics_hz, lockstep, priority),
@@ -323,7 +323,6 @@ def run_limit(rate_hz: float, decimation: int, warmup: float, seconds: float,
     this long; discovery over hosts and start-up on a loaded machine took longer than the
     warm-up); None: when they are started.
     """
-    from cosmos_benchmark.bench_limit import READY_ENV
     timing_dir = tempfile.mkdtemp(prefix='limit_', dir=log_dir)
     ready = os.path.join(timing_dir, 'ready')
     env = dict(os.environ, COSMOS_EXECUTOR=executor, PYTHONUNBUFFERED='1',
@@ -333,7 +332,6 @@ def run_limit(rate_hz: float, decimation: int, warmup: float, seconds: float,
     procs: List[subprocess.Popen] = []
     names = []
     try:
-        from cosmos_bringup.graph import processes_of
         for members in processes_of(list(ROLE_OF), layout_groups(layout)):
             roles = [ROLE_OF[m] for m in members]
             role = '+'.join(roles)
@@ -341,7 +339,6 @@ def run_limit(rate_hz: float, decimation: int, warmup: float, seconds: float,
             log = open(os.path.join(timing_dir, f'{role}.log'), 'w')
             prefix, proc_env = [], env
             if hosts is not None:
-                from cosmos_bringup.hosts import host_of
                 host = host_of(hosts, members[0])
                 prefix, proc_env = network.exec_prefix(host), network.environment(host, env)
             procs.append(subprocess.Popen(

@@ -34,20 +34,22 @@ import sys
 import tempfile
 from typing import Dict, Optional, Sequence, Tuple
 
-from cosmos_benchmark.bench_graph import _stop
+from cosmos_benchmark.bench_graph import _stop, run_graph
+from cosmos_bringup.graph import NODES
+from cosmos_bringup.hosts import HostNetwork, load_assignment
+import rclpy
+from rclpy.signals import SignalHandlerOptions
 
 Assignment = Dict[str, Tuple[str, ...]]
 
 
 def graph_executables() -> Tuple[str, ...]:
     """Return the executables of the benchmark's graph (the PUMA's five nodes, no commander)."""
-    from cosmos_bringup.graph import NODES
     return tuple(n[1] for n in NODES)
 
 
 def assignment_of(spec: Optional[str]) -> Assignment:
     """Return --hosts ``spec``'s assignment for the benchmark's graph (ValueError: why not)."""
-    from cosmos_bringup.hosts import load_assignment
     return load_assignment(spec, graph_executables())
 
 
@@ -145,7 +147,6 @@ def run_graph_on_hosts(network, assignment: Assignment, rate_hz: float, dynamics
 
 
 def _child_network(args):
-    from cosmos_bringup.hosts import HostNetwork
     network = HostNetwork(args.hosts_order.split(','), args.run_dir, index=args.network_index)
     assignment = {h: tuple(m) for h, m in json.loads(args.assignment).items()}
     return network, assignment
@@ -172,10 +173,6 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     network, assignment = _child_network(args)
     # Before rclpy starts: Fast DDS reads the profile once, at the first participant.
     os.environ.update(network.environment())
-    import rclpy
-    from rclpy.signals import SignalHandlerOptions
-
-    from cosmos_benchmark.bench_graph import run_graph
     # SIGINT and SIGTERM raise KeyboardInterrupt: run_graph's finally stops the graph.
     signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, signal.default_int_handler)

@@ -21,6 +21,10 @@ import tempfile
 import time
 from typing import Dict, List, Tuple
 
+from cosmos_benchmark.bench_graph import graph_overrides
+from cosmos_bringup.graph import CosmosGraph
+import rclpy
+
 
 def _frame_name(frame: str) -> str:
     """'func (path/file.py:12)' -> 'func (file.py)'."""
@@ -57,10 +61,6 @@ def profile_graph(rate_hz: float, dynamics_hz: float, warmup: float, seconds: fl
                   executor: str, log_dir: str, priority: Tuple[int, int] = (0, 0)
                   ) -> Dict[str, dict]:
     """Run the lockstep graph under py-spy; return {node: summary}."""
-    import rclpy
-
-    from cosmos_benchmark.bench_graph import graph_overrides
-    from cosmos_bringup.graph import CosmosGraph
     spy = shutil.which('py-spy')
     if spy is None:
         raise RuntimeError('--profile needs py-spy on PATH (pip install py-spy)')

@@ -44,6 +44,14 @@ import tempfile
 import time
 from typing import Callable, List, Optional
 
+from cosmos_benchmark import bench_compute, bench_graph, bench_hosts, bench_library, bench_profile
+from cosmos_benchmark.bench_hosts import assignment_of
+from cosmos_benchmark.bench_profile import format_profile
+from cosmos_bringup import hosts as bringup_hosts
+from cosmos_description import load_robot
+import rclpy
+from rclpy.signals import SignalHandlerOptions
+
 TARGETS = {
     'lockstep_ticks_per_s': 1000.0,
     'lockstep_fraction_of_limit': 0.7,
@@ -381,7 +389,6 @@ def parse_args(argv=None) -> argparse.Namespace:
     the namespaces must be possible here (hosts.unavailable_reason), checked before anything
     runs. Without --hosts, args.assignment is None.
     """
-    from cosmos_bringup.hosts import DEFAULT_HOSTS, HOSTS_HELP
     parser = argparse.ArgumentParser(
         prog='benchmark', description='COSMOS performance: library costs, the graph in '
         'lockstep and real time, and the bare rclpy limit (one table, one JSON file).')
@@ -428,11 +435,12 @@ def parse_args(argv=None) -> argparse.Namespace:
                         'tick (default: one below --realtime-priority)')
     parser.add_argument('--output-dir', default=os.path.join('results', 'benchmark'),
                         help='where the JSON goes (default results/benchmark)')
-    parser.add_argument('--hosts', nargs='?', const=DEFAULT_HOSTS, default=None,
+    parser.add_argument('--hosts', nargs='?', const=bringup_hosts.DEFAULT_HOSTS, default=None,
                         metavar='HOSTS', help='also the graph split over hosts, each node '
                         'one process on its host, against one host in the same run: one hop '
                         'across them against one on loopback, the bare limit, the lockstep '
-                        'graph and the graph in real time over them. ' + HOSTS_HELP)
+                        'graph and the graph in real time over them. '
+                        + bringup_hosts.HOSTS_HELP)
     args = parser.parse_args(argv)
     if (args.seconds <= 0 or args.warmup < 0 or args.rate <= 0 or args.wait_quiet < 0
             or min(args.realtime_rates) <= 0 or args.repeat < 1):
@@ -446,13 +454,11 @@ def parse_args(argv=None) -> argparse.Namespace:
             parser.error(f'{flag} = {value}: must be in [0, 98]')
     args.assignment = None
     if args.hosts is not None:
-        from cosmos_benchmark.bench_hosts import assignment_of
-        from cosmos_bringup.hosts import unavailable_reason
         try:
             args.assignment = assignment_of(args.hosts)
         except ValueError as err:
             parser.error(str(err))
-        reason = unavailable_reason()
+        reason = bringup_hosts.unavailable_reason()
         if reason:
             parser.error(f'--hosts: cannot make the hosts here: {reason}')
     return args
@@ -461,10 +467,6 @@ def parse_args(argv=None) -> argparse.Namespace:
 def main(argv=None) -> int:
     """Run the benchmark; the table goes to stdout, the JSON path to stderr."""
     args = parse_args(argv)
-    import rclpy
-
-    from cosmos_benchmark import bench_compute, bench_graph, bench_library
-    from cosmos_description import load_robot
     started = time.monotonic()
     stamp = datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
     log_dir = tempfile.mkdtemp(prefix=f'cosmos_benchmark_{stamp}_')
@@ -494,7 +496,6 @@ def main(argv=None) -> int:
         # Ctrl-C and SIGTERM raise KeyboardInterrupt here, whatever runs: the finally
         # below then removes the network and what runs on it (rclpy's handlers would only
         # shut its context down).
-        from rclpy.signals import SignalHandlerOptions
         signal.signal(signal.SIGINT, signal.default_int_handler)
         signal.signal(signal.SIGTERM, signal.default_int_handler)
         init_options = {'signal_handler_options': SignalHandlerOptions.NO}
@@ -562,7 +563,6 @@ def main(argv=None) -> int:
                 lay['lockstep'] = bench_graph.run_graph(
                     args.rate, args.rate / decimation, True, executor=other, **window)
         if args.profile:
-            from cosmos_benchmark import bench_profile
             quiet()
             say('profile: lockstep graph under py-spy')
             results['profile'] = bench_profile.profile_graph(
@@ -577,8 +577,8 @@ def main(argv=None) -> int:
                         rate, rate / decimation, False, executor=args.executor, layout=layout,
                         **window))
         if args.hosts is not None:
-            from cosmos_bringup.hosts import HostNetwork
-            network = HostNetwork(list(args.assignment), os.path.join(log_dir, 'hosts'))
+            network = bringup_hosts.HostNetwork(list(args.assignment),
+                                                os.path.join(log_dir, 'hosts'))
             network.create()
             results['hosts'] = run_hosts(args, network, window, decimation, quiet, say)
     finally:
@@ -597,7 +597,6 @@ def main(argv=None) -> int:
         json.dump(results, f, indent=1)
     print(text)
     if 'profile' in results:
-        from cosmos_benchmark.bench_profile import format_profile
         print('\nWhere the time goes (lockstep, py-spy, share of samples):')
         print(format_profile(results['profile']))
     say(f'done in {results["duration_s"]:.0f} s; JSON: {path}; load average before '
@@ -616,7 +615,6 @@ def run_hosts(args: argparse.Namespace, network, window: dict, decimation: int,
     --realtime-rates. Every run's processes are stopped by the run; what might be left in
     the namespaces goes with the network (the caller's finally).
     """
-    from cosmos_benchmark import bench_graph, bench_hosts
     assignment = args.assignment
     ends = bench_hosts.hop_hosts(assignment)
     out = {'spec': args.hosts, 'assignment': {h: list(m) for h, m in assignment.items()},

@@ -93,8 +93,12 @@ class _Formatter(argparse.HelpFormatter):
             for paragraph in text.split('\n\n'))
 
 
-def build_parser():
-    """Build the argument parser of the stand-in (`ros2` and its `run` verb)."""
+def build_parser(graph_verbs: bool = True):
+    """
+    Build the argument parser of the stand-in (`ros2` and its `run` verb).
+
+    graph_verbs: and the graph verbs of cosmos_cli.verbs (`ros2 run` is parsed without them).
+    """
     parser = argparse.ArgumentParser(
         prog='ros2',
         description='ros2 is an extensible command-line tool for ROS 2.\n\n' + STANDIN_NOTE,
@@ -118,8 +122,11 @@ def build_parser():
     run.add_argument(
         'argv', nargs=argparse.REMAINDER,
         help='Pass arbitrary arguments to the executable')
-    from cosmos_cli.verbs import add_verbs
-    add_verbs(verbs, _Formatter)
+    if graph_verbs:
+        # here, not at the top: the graph verbs load rclpy (importing cosmos_cli.verbs took
+        # 0.4 to 0.7 s, the stand-in 0.06 s), which `ros2 run`, every node's start, does without
+        from cosmos_cli.verbs import add_verbs
+        add_verbs(verbs, _Formatter)
     return parser
 
 
@@ -150,9 +157,9 @@ def main(argv=None):
     if argv is None:
         argv = sys.argv[1:]
     argv = list(argv)
-    parser = build_parser()
     # The first argument that is not an option of `ros2` itself names the verb.
     verb = next((a for a in argv if not a.startswith('-')), None)
+    parser = build_parser(graph_verbs=verb != 'run')
     if verb is not None and verb not in SUPPORTED_VERBS:
         return (
             f"ros2: the verb '{verb}' is not available. This `ros2` is a stand-in that "
@@ -164,7 +171,7 @@ def main(argv=None):
         parser.print_help()
         return 0
     if args.verb != 'run':
-        from cosmos_cli.verbs import run_verb
+        from cosmos_cli.verbs import run_verb     # here: as add_verbs (build_parser)
         return run_verb(args)
     return run(args)
 

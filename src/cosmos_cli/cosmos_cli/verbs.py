@@ -14,9 +14,19 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import signal
 import sys
 import time
 from typing import Callable, List, Optional
+
+from cosmos_cli.messages import check_field, field, from_yaml, message_class, to_yaml
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterType as T, ParameterValue
+from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+import yaml
 
 #: How long a verb lets discovery run before it answers from the graph it has seen, s
 #: (the node names came after 2.6 s in a measured start; ros2cli's daemon would know them).
@@ -31,11 +41,6 @@ class _Session:
     """rclpy, one node and an executor for one verb; closed on exit."""
 
     def __init__(self) -> None:
-        import signal
-
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.signals import SignalHandlerOptions
         # Ctrl-C (SIGINT) and SIGTERM end the verb through KeyboardInterrupt, even when the
         # shell started it with SIGINT ignored (a background job): exit 0, node destroyed.
         for signum in (signal.SIGINT, signal.SIGTERM):
@@ -71,7 +76,6 @@ class _Session:
         self.spin_for(spin_time)
 
     def close(self) -> None:
-        import rclpy
         self.node.destroy_node()
         rclpy.try_shutdown()
 
@@ -117,7 +121,6 @@ def _topic_type(s: _Session, topic: str, seconds: float) -> Optional[str]:
 
 def _publisher_qos(s: _Session, topic: str):
     """Return a QoS that receives from every publisher of ``topic`` (as ros2cli's echo)."""
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     infos = [i for i in s.node.get_publishers_info_by_topic(topic) if not _own(s, i.node_name)]
     qos = QoSProfile(depth=10)
     if any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos):
@@ -129,8 +132,6 @@ def _publisher_qos(s: _Session, topic: str):
 
 
 def topic_echo(s: _Session, args) -> int:
-    from cosmos_cli.messages import check_field, field, message_class, to_yaml
-    import yaml
     name = _topic_type(s, args.topic, args.timeout if args.timeout else args.spin_time * 5)
     if name is None:
         print(f'WARNING: topic [{args.topic}] does not appear to be published yet',
@@ -155,7 +156,6 @@ def topic_echo(s: _Session, args) -> int:
 
 
 def topic_hz(s: _Session, args) -> int:
-    from cosmos_cli.messages import message_class
     name = _topic_type(s, args.topic, args.spin_time * 5)
     if name is None:
         print(f'WARNING: topic [{args.topic}] does not appear to be published yet',
@@ -218,8 +218,6 @@ def topic_info(s: _Session, args) -> int:
 
 
 def topic_pub(s: _Session, args) -> int:
-    from cosmos_cli.messages import from_yaml, message_class, to_yaml
-    from rclpy.qos import QoSProfile
     cls = message_class(args.message_type)
     msg = from_yaml(cls, args.values)
     pub = s.node.create_publisher(cls, args.topic, QoSProfile(depth=10))
@@ -291,7 +289,6 @@ def _call(s: _Session, srv_type, name: str, request, timeout: float):
 
 
 def _parameter_value_text(value) -> str:
-    from rcl_interfaces.msg import ParameterType as T
     labels = {T.PARAMETER_BOOL: ('Boolean value is', 'bool_value'),
               T.PARAMETER_INTEGER: ('Integer value is', 'integer_value'),
               T.PARAMETER_DOUBLE: ('Double value is', 'double_value'),
@@ -311,8 +308,6 @@ def _parameter_value_text(value) -> str:
 
 
 def _get_value(s: _Session, node: str, name: str, timeout: float):
-    from rcl_interfaces.srv import GetParameters
-    from rcl_interfaces.msg import ParameterValue
     response = _call(s, GetParameters, f'{node}/get_parameters', GetParameters.Request(
         names=[name]), timeout)
     if response is None:
@@ -326,7 +321,6 @@ def _no_node(node: str) -> int:
 
 
 def param_list(s: _Session, args) -> int:
-    from rcl_interfaces.srv import ListParameters
     node = '/' + args.node.lstrip('/')
     response = _call(s, ListParameters, f'{node}/list_parameters', ListParameters.Request(),
                      args.timeout)
@@ -339,7 +333,6 @@ def param_list(s: _Session, args) -> int:
 
 
 def param_get(s: _Session, args) -> int:
-    from rcl_interfaces.msg import ParameterType
     node = '/' + args.node.lstrip('/')
     value = _get_value(s, node, args.name, args.timeout)
     if value is None:
@@ -350,8 +343,6 @@ def param_get(s: _Session, args) -> int:
 
 def parameter_value(text: str, current=None):
     """Return the rcl_interfaces/ParameterValue of a command-line VALUE (YAML, as ros2cli)."""
-    import yaml
-    from rcl_interfaces.msg import ParameterType as T, ParameterValue
     try:
         value = yaml.safe_load(text)
     except yaml.YAMLError:
@@ -385,10 +376,7 @@ def parameter_value(text: str, current=None):
 
 
 def param_set(s: _Session, args) -> int:
-    from rcl_interfaces.msg import Parameter
-    from rcl_interfaces.srv import SetParameters
     node = '/' + args.node.lstrip('/')
-    from rcl_interfaces.msg import ParameterType
     current = _get_value(s, node, args.name, args.timeout)
     if current is None:
         return _no_node(node)
@@ -418,7 +406,6 @@ def service_list(s: _Session, args) -> int:
 
 
 def service_call(s: _Session, args) -> int:
-    from cosmos_cli.messages import from_yaml, message_class
     srv = message_class(args.service_type)
     if not hasattr(srv, 'Request'):
         raise ValueError(f'type {args.service_type!r}: not a service type')

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from typing import Dict, Sequence
 
+from cosmos_nodes.lockstep import stamp_to_ns
 import numpy as np
 
 
@@ -21,7 +22,6 @@ def lambda0_inverse(coefficients) -> np.ndarray:
 
 def latest_at(messages, t_ns: int):
     """Return the last of the coefficients ``messages`` stamped at or before t_ns (sim ns)."""
-    from cosmos_nodes.lockstep import stamp_to_ns
     return max((m for m in messages if stamp_to_ns(m.header.stamp) <= t_ns),
                key=lambda m: stamp_to_ns(m.header.stamp))
 

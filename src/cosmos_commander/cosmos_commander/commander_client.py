@@ -22,7 +22,15 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 from cosmos_commander.specs import find_decision
 from cosmos_nodes.conversions import rotation_to_quaternion_msg
+from cosmos_nodes.lockstep import stamp_to_ns
+from cosmos_nodes.topics import STATUS_QOS
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from nav_msgs.msg import Path
 import numpy as np
+import pinocchio as pin
+import rclpy
+import yaml
 
 COMMANDER = '/task_commander'
 
@@ -33,7 +41,6 @@ def _point(msg, values) -> None:
 
 def pose_msg(position: Sequence[float], rotation: np.ndarray, frame: str = 'base_link'):
     """Return a geometry_msgs/PoseStamped of a contact-frame pose (``frame``; m)."""
-    from geometry_msgs.msg import PoseStamped
     msg = PoseStamped()
     msg.header.frame_id = frame
     _point(msg.pose.position, position)
@@ -44,7 +51,6 @@ def pose_msg(position: Sequence[float], rotation: np.ndarray, frame: str = 'base
 def wrench_msg(force: Sequence[float], torque: Sequence[float] = (0.0, 0.0, 0.0),
                frame: str = 'base_link'):
     """Return a geometry_msgs/WrenchStamped: the wrench the finger applies (N, N m)."""
-    from geometry_msgs.msg import WrenchStamped
     msg = WrenchStamped()
     msg.header.frame_id = frame
     _point(msg.wrench.force, force)
@@ -60,8 +66,6 @@ def path_msg(positions: Sequence[Sequence[float]], rotations: Sequence[np.ndarra
     ``times``: each pose's time from the first, s (its stamp; None: all zero, the commander
     goes at its speed_mps).
     """
-    from geometry_msgs.msg import PoseStamped
-    from nav_msgs.msg import Path
     msg = Path()
     msg.header.frame_id = frame
     for i, (p, R) in enumerate(zip(positions, rotations)):
@@ -92,8 +96,6 @@ def load_path_file(path: str, default_rotation: np.ndarray):
     ``t`` (s from the first pose) on every pose or on none; ``rpy`` (roll, pitch, yaw, rad)
     defaults to ``default_rotation``. ValueError names the file, the entry and the value.
     """
-    import pinocchio as pin
-    import yaml
     with open(path) as f:
         data = yaml.safe_load(f)
     if not isinstance(data, dict) or not isinstance(data.get('poses'), list) \
@@ -142,11 +144,6 @@ class CommanderClient:
 
         The publishers and the readers of ~/command_status and ~/status are made here.
         """
-        import rclpy
-        from cosmos_nodes.topics import STATUS_QOS
-        from diagnostic_msgs.msg import DiagnosticStatus
-        from geometry_msgs.msg import PoseStamped, WrenchStamped
-        from nav_msgs.msg import Path
         self.node = node
         self._spin = spin or (lambda s: rclpy.spin_once(node, timeout_sec=s))
         self.decisions: List = []
@@ -178,8 +175,6 @@ class CommanderClient:
         Returns (accepted, message), or None when the commander did not answer within
         ``timeout`` s (no commander, or no graph).
         """
-        from cosmos_nodes.lockstep import stamp_to_ns
-        from diagnostic_msgs.msg import DiagnosticStatus
         pub = self.publishers[command]
         if not self.spin_until(lambda: pub.get_subscription_count() > 0, timeout):
             return None

@@ -16,6 +16,11 @@ from dataclasses import dataclass, field
 import time
 from typing import Dict, List, Optional, Sequence, Tuple
 
+from cosmos_control import Mode
+from cosmos_interfaces.msg import DynamicCoefficients
+from cosmos_nodes.topics import CONTROL_QOS, SAFETY_STATE_QOS, SAFETY_STATE_TOPIC, TOPIC_TYPES
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import WrenchStamped
 import numpy as np
 
 #: The streams whose rate and age are shown: (topic, what sends it).
@@ -64,7 +69,6 @@ class GraphStatus:
     def from_messages(cls, safety, coefficients, wrench, streams: Sequence[Stream],
                       now: float) -> 'GraphStatus':
         """Read the latest /safety/state, /dynamics/coefficients and /force_sensor/wrench."""
-        from cosmos_control import Mode
         out = cls(streams=list(streams), collected_at=now)
         if safety is not None:
             values = {kv.key: kv.value for kv in safety.values}
@@ -139,11 +143,6 @@ class Listener:
     """The subscriptions the status is read from; ``status()`` reads what has come."""
 
     def __init__(self, node, window_s: float = 1.0) -> None:
-        from cosmos_interfaces.msg import DynamicCoefficients
-        from cosmos_nodes.topics import (CONTROL_QOS, SAFETY_STATE_QOS, SAFETY_STATE_TOPIC,
-                                         TOPIC_TYPES)
-        from diagnostic_msgs.msg import DiagnosticStatus
-        from geometry_msgs.msg import WrenchStamped
         self.node = node
         self.window_s = window_s
         self.latest: Dict[str, object] = {}

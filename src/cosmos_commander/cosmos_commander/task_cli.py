@@ -51,8 +51,21 @@ import sys
 import time
 from typing import Dict, List, Optional, Sequence
 
+from cosmos_commander.commander_client import CommanderClient, load_path_file
+from cosmos_commander.graph_status import collect, describe as describe_status
+from cosmos_commander.specs import find_decision, force_spec, motion_spec, Resender, with_gains
 from cosmos_control.task_validation import GAIN_FIELDS, POSITIVE_GAINS
+from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
+from cosmos_nodes.conversions import decode_task, quaternion_xyzw, vector3
+from cosmos_nodes.lockstep import stamp_to_ns
+from cosmos_nodes.topics import CONTROL_QOS, STATUS_QOS, TASK_QOS
+from diagnostic_msgs.msg import DiagnosticStatus
 import numpy as np
+import pinocchio as pin
+import rclpy
+from rclpy.parameter import parameter_value_to_python
+from rclpy.parameter_client import AsyncParameterClient
+from std_srvs.srv import Trigger
 
 MODE_NAMES = {'free_motion': 0, 'impact_transition': 1, 'contact': 2}
 #: Gains.msg fields a task may set (--gains NAME=VALUE).
@@ -272,8 +285,6 @@ def check_commander_options(args) -> None:
 
 def run_commander(node, args) -> int:
     """Carry out pose, wrench or path with the task commander; the exit status (main)."""
-    from cosmos_commander.commander_client import CommanderClient, load_path_file
-    import rclpy
     client = CommanderClient(node, lambda s: rclpy.spin_once(node, timeout_sec=s))
     if args.command == 'path':
         coeffs, _ = in_force(node, args.timeout)
@@ -329,8 +340,6 @@ APPROACH_WAIT_S = 120.0
 
 def tip_rotation(coeffs) -> np.ndarray:
     """Return the tip's rotation (3, 3, R0) of a DynamicCoefficients."""
-    import pinocchio as pin
-    from cosmos_nodes.conversions import quaternion_xyzw
     x, y, z, w = quaternion_xyzw(coeffs.tip_pose.orientation)
     return pin.Quaternion(w, x, y, z).toRotationMatrix()
 
@@ -338,7 +347,6 @@ def tip_rotation(coeffs) -> np.ndarray:
 def _rotation(rpy, default: np.ndarray) -> np.ndarray:
     if rpy is None:
         return default
-    import pinocchio as pin
     return pin.rpy.rpyToMatrix(*[float(v) for v in rpy])
 
 
@@ -355,9 +363,6 @@ def make_spec(args, coeffs, in_force, node_gains: Optional[Dict[str, float]] = N
     force (/dynamics/task); node_gains: the dynamics node's gain parameters, for the gains
     --gains leaves out.
     """
-    from cosmos_commander.specs import force_spec, motion_spec, with_gains
-    from cosmos_nodes.conversions import decode_task, quaternion_xyzw, vector3
-    import pinocchio as pin
     p_tip = vector3(coeffs.tip_pose.position)
     x, y, z, w = quaternion_xyzw(coeffs.tip_pose.orientation)
     R_tip = pin.Quaternion(w, x, y, z).toRotationMatrix()
@@ -414,9 +419,6 @@ def in_force(node, timeout: float):
     The coefficients give the tip pose and the gains in force; /dynamics/task (latched)
     the whole specification in force.
     """
-    import rclpy
-    from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
-    from cosmos_nodes.topics import CONTROL_QOS, TASK_QOS
     coefficients: List = []
     tasks: List = []
     subs = [node.create_subscription(DynamicCoefficients, '/dynamics/coefficients',
@@ -435,9 +437,6 @@ def in_force(node, timeout: float):
 
 def node_gain_parameters(node, timeout: float) -> Dict[str, float]:
     """Return the dynamics node's gain parameters (its parameter service)."""
-    import rclpy
-    from rclpy.parameter import parameter_value_to_python
-    from rclpy.parameter_client import AsyncParameterClient
     client = AsyncParameterClient(node, 'dynamics')
     if not client.wait_for_services(timeout_sec=timeout):
         raise TimeoutError(f'no parameter service of the dynamics node within {timeout} s')
@@ -457,12 +456,6 @@ def publish_until_decided(node, spec, timeout: float, republish_s: float = 1.0):
     the same specification (same stamp) goes out again every republish_s until it comes
     (specs.Resender: the dynamics node reads /task_spec volatile).
     """
-    import rclpy
-    from cosmos_commander.specs import find_decision, Resender
-    from cosmos_interfaces.msg import TaskSpec
-    from cosmos_nodes.lockstep import stamp_to_ns
-    from cosmos_nodes.topics import STATUS_QOS, TASK_QOS
-    from diagnostic_msgs.msg import DiagnosticStatus
     stamp = stamp_to_ns(spec.header.stamp)
     statuses: List = []
     node.create_subscription(DiagnosticStatus, '/dynamics/task_status', statuses.append,
@@ -483,7 +476,6 @@ def publish_until_decided(node, spec, timeout: float, republish_s: float = 1.0):
 
 def describe(coeffs, spec) -> str:
     """Return the specification (``spec``) and the gains in force, as 'show' prints them."""
-    from cosmos_nodes.conversions import decode_task, vector3
     task = decode_task(spec)
     K_f = np.asarray(coeffs.k_f).reshape(3, 3)
     K_vf = np.asarray(coeffs.k_vf).reshape(3, 3)
@@ -516,8 +508,6 @@ SERVICES = {'reset': '/safety/reset', 'tare': '/force_sensor/tare'}
 
 def call_trigger(node, service: str, timeout: float) -> int:
     """Call a std_srvs/Trigger service; print its answer; exit status 0, 2 refused, 1 none."""
-    import rclpy
-    from std_srvs.srv import Trigger
     client = node.create_client(Trigger, service)
     if not client.wait_for_service(timeout_sec=timeout):
         print(f'task_spec: no {service} within {timeout} s: is the graph up?', file=sys.stderr)
@@ -543,17 +533,12 @@ def main(argv: Optional[List[str]] = None) -> int:
     except OptionError as err:
         parser.error(str(err))
 
-    import rclpy
-    from cosmos_nodes.conversions import decode_task
-
     rclpy.init()
     node = rclpy.create_node('task_spec_cli')
     try:
         if args.command in SERVICES:
             return call_trigger(node, SERVICES[args.command], args.timeout)
         if args.command == 'status':
-            from cosmos_commander.graph_status import collect, describe as describe_status
-
             def spin(seconds: float) -> None:
                 end = time.monotonic() + seconds
                 while time.monotonic() < end:

@@ -15,9 +15,18 @@ from __future__ import annotations
 
 import argparse
 from collections import deque
+import signal
 import sys
 import time
 from typing import Deque, List, Optional, Tuple
+
+from cosmos_commander.graph_status import describe, Listener
+import rclpy
+from rclpy.signals import SignalHandlerOptions
+from rich.console import Group
+from rich.live import Live
+from rich.panel import Panel
+from rich.text import Text
 
 #: The characters of the force line, low to high.
 BARS = '▁▂▃▄▅▆▇█'
@@ -35,10 +44,6 @@ def sparkline(values, low: float, high: float, width: int = 40) -> str:
 
 def render(status, history: Deque[Tuple[float, float, float]]):
     """Return the rich renderable of one status and the force history."""
-    from cosmos_commander.graph_status import describe
-    from rich.console import Group
-    from rich.panel import Panel
-    from rich.text import Text
     lines = describe(status)
     parts: List = []
     safety = lines[0]
@@ -71,11 +76,6 @@ def main(argv: Optional[List[str]] = None) -> int:
         if not 0.05 <= value <= 600.0:
             parser.error(f'--{name} = {value}: must be in [0.05, 600] s')
 
-    import rclpy
-    from rclpy.signals import SignalHandlerOptions
-    from rich.live import Live
-
-    from cosmos_commander.graph_status import Listener
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node('watch')
     listener = Listener(node, window_s=1.0)
@@ -83,7 +83,6 @@ def main(argv: Optional[List[str]] = None) -> int:
 
     # Ctrl-C / SIGTERM set a flag that the loop reads: an exception raised by the signal
     # inside rclpy's take of a message comes out as a RuntimeError, not KeyboardInterrupt.
-    import signal
     stop = []
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.append(True))

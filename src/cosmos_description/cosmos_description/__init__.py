@@ -30,6 +30,7 @@ from typing import Dict, List, Tuple
 import xml.etree.ElementTree as ElementTree
 
 import numpy as np
+import yaml
 
 DEFAULT_ROBOT = 'puma560'
 
@@ -37,6 +38,7 @@ DEFAULT_ROBOT = 'puma560'
 def urdf_dir() -> Path:
     """Return the directory of the URDFs and robot configurations."""
     try:
+        # here: ament_index_python is optional (a source tree without a ROS workspace)
         from ament_index_python.packages import get_package_share_directory
         return Path(get_package_share_directory('cosmos_description')) / 'urdf'
     except (ImportError, LookupError, OSError):
@@ -107,7 +109,6 @@ def load_robot(name: str = DEFAULT_ROBOT) -> Robot:
     :raises ValueError: naming the file and the field for a missing robot, a missing or
         malformed field, or a load-cell joint the URDF does not have.
     """
-    import yaml
     directory = urdf_dir()
     path = directory / f'{name}.yaml'
     if not path.is_file():

@@ -35,8 +35,9 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import xml.etree.ElementTree as ElementTree
 
 import numpy as np
+import pinocchio as pin
 
-from . import package_share_dirs
+from . import package_share_dirs, urdf_dir
 
 #: the package whose robots/ the sources are in, as its package:// URIs name it
 PACKAGE = 'example-robot-data'
@@ -133,7 +134,6 @@ def puma_urdf() -> Path:
     path = Path(__file__).resolve().parents[3] / 'urdf' / 'puma560.urdf'
     if path.is_file():
         return path
-    from . import urdf_dir
     return urdf_dir() / 'puma560.urdf'
 
 
@@ -294,7 +294,6 @@ class Home:
 
 def reduced_model(urdf_path: Path):
     """Return the Pinocchio model of ``urdf_path`` with the load cells locked at 0."""
-    import pinocchio as pin
     full = pin.buildModelFromUrdf(str(urdf_path))
     ids = [full.getJointId(j) for j in LOAD_CELL_JOINTS]
     return pin.buildReducedModel(full, ids, pin.neutral(full))
@@ -302,7 +301,6 @@ def reduced_model(urdf_path: Path):
 
 def contact_pose(model, q: np.ndarray):
     """Return (position, rotation, 6 x n Jacobian LOCAL_WORLD_ALIGNED) of the contact frame."""
-    import pinocchio as pin
     data = model.createData()
     frame = model.getFrameId(CONTACT_FRAME)
     pin.framesForwardKinematics(model, data, q)
@@ -319,7 +317,6 @@ def solve_home(urdf_path: Path, q_start: Sequence[float], home_position: Sequenc
     The task is the full pose (home_position, HOME_ROTATION) of the contact frame; a redundant
     arm's null space pulls towards ``q_start`` (the posture) and away from the joint limits.
     """
-    import pinocchio as pin
     model = reduced_model(urdf_path)
     lower, upper = model.lowerPositionLimit.copy(), model.upperPositionLimit.copy()
     mid, half = 0.5 * (lower + upper), 0.5 * (upper - lower)

@@ -28,12 +28,17 @@ import sys
 import time
 from typing import List, Optional
 
+from cosmos_bringup.graph import compose_groups, COMPOSE_HELP, graph_nodes, robots
+from cosmos_bringup.hosts import (check_compose, DEFAULT_HOSTS, HostNetwork, HOSTS_HELP,
+                                  load_assignment)
+from cosmos_description import DEFAULT_ROBOT
+from cosmos_experiments import load, NAMES, report
+from cosmos_experiments.runner import run_experiment
+import rclpy
+from rclpy.signals import SignalHandlerOptions
+
 
 def build_parser() -> argparse.ArgumentParser:
-    from cosmos_bringup.graph import COMPOSE_HELP, robots
-    from cosmos_bringup.hosts import DEFAULT_HOSTS, HOSTS_HELP
-    from cosmos_description import DEFAULT_ROBOT
-    from cosmos_experiments import NAMES
     parser = argparse.ArgumentParser(
         prog='scripts/demo', description='Run the COSMOS experiments (Khatib & Burdick, '
         'section 6, and more) on a simulated arm (the PUMA 560 by default) through the ROS 2 '
@@ -77,7 +82,6 @@ def start_hosts(hosts, run_dir: str):
     Before rclpy starts: Fast DDS reads its profile once per process. RuntimeError when
     the namespaces cannot be made here.
     """
-    from cosmos_bringup.hosts import HostNetwork
     try:
         network = HostNetwork(list(hosts), run_dir).create()
     except RuntimeError as err:
@@ -90,7 +94,6 @@ def start_hosts(hosts, run_dir: str):
 
 
 def main(argv: Optional[List[str]] = None) -> int:
-    from cosmos_experiments import load, NAMES
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.list:
@@ -110,24 +113,16 @@ def main(argv: Optional[List[str]] = None) -> int:
         args.compose = args.compose or ['chain']
     else:
         names = args.names or list(NAMES)
-    from cosmos_bringup.graph import compose_groups, graph_nodes
     hosts = None
     try:
         compose = compose_groups(args.compose, graph_nodes(args.robot))
         if args.hosts is not None:
-            from cosmos_bringup.hosts import check_compose, load_assignment
             # the task commander too: the sessions that drive it place it on its host
             hosts = load_assignment(args.hosts, [
                 n[1] for n in graph_nodes(args.robot, commander=True)])
             check_compose(hosts, compose)
     except ValueError as err:
         parser.error(str(err))
-
-    import rclpy
-    from rclpy.signals import SignalHandlerOptions
-
-    from cosmos_experiments import report
-    from cosmos_experiments.runner import run_experiment
 
     run = args.run or datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
     out_dir = os.path.abspath(os.path.join(args.out, run))

@@ -12,8 +12,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+import os
 from typing import Tuple
 
+from cosmos_bringup.graph import share_dir
 import cosmos_control
 import numpy as np
 
@@ -81,9 +83,6 @@ class Setup:
 
     def paths(self) -> Tuple[str, ...]:
         """Return where the params files are installed (they follow config/cosmos.yaml)."""
-        import os
-
-        from cosmos_bringup.graph import share_dir
         return tuple(os.path.join(share_dir(), 'config', f) for f in self.params_files)
 
 

@@ -38,6 +38,7 @@ from cosmos_experiments import tasks
 from cosmos_experiments.design import FAST_SETUP, PAPER_SETUP, Setup
 from cosmos_experiments.report import pyplot, save
 from cosmos_experiments.step_response import analyse_steps, square_wave, summarise
+from cosmos_nodes.lockstep import stamp_to_ns
 import numpy as np
 
 NAME = 'dynamics_rate'
@@ -65,7 +66,6 @@ def coefficient_changes(messages, t0: float, t1: float) -> Dict[str, float]:
     The largest relative change of Lambda0 (Frobenius norm) and of g (N m) between
     consecutive /dynamics/coefficients: what a servo's copy is off by just before an update.
     """
-    from cosmos_nodes.lockstep import stamp_to_ns
     seen = {}
     for m in messages:
         t = stamp_to_ns(m.header.stamp) * 1e-9

@@ -27,6 +27,7 @@ from cosmos_experiments import tasks
 from cosmos_experiments.design import PAPER_SETUP
 from cosmos_experiments.report import pyplot, save
 from cosmos_nodes.lockstep import stamp_to_ns
+from cosmos_nodes.servo_node import beyond_paper_specs
 import numpy as np
 
 NAME = 'gain_change'
@@ -80,7 +81,6 @@ def run_one(ctx, run: str, q_home) -> dict:
 
 def ramp_ticks() -> float:
     """Return the ticks of the servos' default gain ramp at the paper's 200 Hz."""
-    from cosmos_nodes.servo_node import beyond_paper_specs
     ramp_s = next(p.default for p in beyond_paper_specs('translation') if p.name == 'gain_ramp_s')
     return ramp_s * PAPER_SETUP.servo_hz
 

@@ -25,6 +25,11 @@ import re
 import time
 from typing import Callable, Dict, Iterable, List, Optional, Set, Tuple
 
+from ament_index_python.packages import get_package_share_directory
+from mcap.writer import CompressionType, Writer
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+
 PRIMITIVE_TYPES = frozenset({
     'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16',
     'int32', 'uint32', 'int64', 'uint64', 'string', 'wstring'})
@@ -46,7 +51,6 @@ def split_type_name(type_name: str) -> Tuple[str, str, str]:
 
 def share_msg_file(type_name: str) -> str:
     """Return the .msg file of a type from the ament index (share/<pkg>/msg/<Type>.msg)."""
-    from ament_index_python.packages import get_package_share_directory
     package, namespace, name = split_type_name(type_name)
     return os.path.join(get_package_share_directory(package), namespace, name + '.msg')
 
@@ -136,7 +140,6 @@ class McapBag:
     """A rosbag2-compatible MCAP file being written (module docstring)."""
 
     def __init__(self, path: str, library: str = 'cosmos_experiments'):
-        from mcap.writer import CompressionType, Writer
         os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
         self.path = path
         self._file = open(path, 'wb')
@@ -213,8 +216,6 @@ class TopicRecorder:
         if now - self._last_discovery < min_interval_s:
             return
         self._last_discovery = now
-        from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,
-                               ReliabilityPolicy)
         for topic, types in self.node.get_topic_names_and_types():
             if topic in self._subscriptions or topic in self.exclude or len(types) != 1:
                 continue
@@ -250,7 +251,6 @@ class TopicRecorder:
 
     def messages(self, topic: str) -> list:
         """Return the recorded messages of a topic, deserialized, in arrival order."""
-        from rclpy.serialization import deserialize_message
         if topic not in self.types:
             return []
         cls = message_class(self.types[topic])

@@ -110,6 +110,8 @@ def write_summary(path: str, content: Dict) -> None:
 
 def pyplot():
     """matplotlib.pyplot with the non-interactive Agg backend."""
+    # here, not at the top: matplotlib is heavy and only the figures need it; the backend is
+    # chosen before pyplot is first imported
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt

@@ -19,14 +19,28 @@ from dataclasses import dataclass, field
 import json
 import math
 import os
+import signal
+import threading
 import time
 import traceback
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
-from cosmos_bringup.graph import start_observed_graph
-from cosmos_description import DEFAULT_ROBOT
+from cosmos_bringup.graph import (default_params_file, share_dir, simulator_parameters,
+                                  start_observed_graph)
+from cosmos_commander.coefficients import gains_in_force
+from cosmos_commander.metrics import unique_in_time
+from cosmos_description import DEFAULT_ROBOT, load_robot
 from cosmos_experiments.recording import McapBag, TopicRecorder
+from cosmos_experiments.tasks import select_robot
+from cosmos_nodes.conversions import wrench_to_array
+from cosmos_nodes.lockstep import decimation, ns_to_stamp, period_ns, stamp_to_ns
+from cosmos_nodes.topics import CONTROL_QOS
+from geometry_msgs.msg import WrenchStamped
 import numpy as np
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import JointState
 
 #: Wall time without any simulated progress after which a session is declared stuck.
 STALL_TIMEOUT_S = 30.0
@@ -140,8 +154,6 @@ def update_period_ns(params_files: Sequence[str], overrides: Dict[str, Dict[str,
     The shared rates (servo_rate_hz, dynamics_rate_hz) as config/cosmos.yaml, then the
     files, then the overrides' '/**' section set them (cosmos_nodes.lockstep).
     """
-    from cosmos_bringup.graph import default_params_file, simulator_parameters
-    from cosmos_nodes.lockstep import decimation, period_ns
     values = simulator_parameters([default_params_file(), *params_files], robot=robot)
     values.update(overrides.get('/**', {}))
     return period_ns(values) * decimation(values)
@@ -182,7 +194,8 @@ class Session:
         self._update_period_ns = update_period_ns(self.params_files, overrides, ctx.robot)
         if pace:
             sim = overrides.setdefault('puma_sim', {})
-            from cosmos_description import load_robot
+            # here: the simulator's module loads PyBullet (which prints on import), wanted only
+            # by a paced session
             from puma_sim.puma_sim_node import default_contributions
             sim['contributions'] = list(sim.get(
                 'contributions', default_contributions(load_robot(ctx.robot)))) + [PACE_TOPIC]
@@ -224,8 +237,6 @@ class Session:
 
     def _stop(self) -> None:
         # A second Ctrl-C must not cut the stopping of the processes short.
-        import signal
-        import threading
         main = threading.current_thread() is threading.main_thread()
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
         try:
@@ -297,7 +308,6 @@ class Session:
 
     def _second_update(self) -> bool:
         """Return True once the newest tick is at or after the dynamics node's second update."""
-        from cosmos_nodes.lockstep import stamp_to_ns
         joint_states = self.obs.joint_states
         return bool(joint_states) and (stamp_to_ns(joint_states[-1].header.stamp)
                                        >= self._update_period_ns)
@@ -311,7 +321,6 @@ class Session:
         (a multiple of the update period, learnt from the first two updates) its
         coefficients. Nothing of tick k + 1 exists before this process has answered k.
         """
-        from cosmos_nodes.lockstep import stamp_to_ns
         obs = self.obs
         if not obs.joint_states:
             return False
@@ -329,8 +338,6 @@ class Session:
             return
         if self._pace_held is not None and self._pace_held():
             return
-        from cosmos_nodes.topics import CONTROL_QOS
-        from sensor_msgs.msg import JointState
         if self._pace_pub is None:
             self._pace_pub = self.obs.node.create_publisher(JointState, PACE_TOPIC,
                                                             CONTROL_QOS)
@@ -360,9 +367,6 @@ class Session:
 
     def flush(self, timeout: float = 10.0) -> None:
         """Spin until the recorder holds every joint state the Observer has seen."""
-        from cosmos_nodes.lockstep import stamp_to_ns
-        from rclpy.serialization import deserialize_message
-        from sensor_msgs.msg import JointState
         target = self.sim_time
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
@@ -426,8 +430,6 @@ class Session:
         Returns the sim time (s) of the answer; ValueError with the node's reason when one
         is refused.
         """
-        from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-        from rcl_interfaces.srv import SetParameters
         client = self.obs.node.create_client(SetParameters, f'/{node}/set_parameters')
         try:
             self.run_until(client.service_is_ready, f'{node} parameter service')
@@ -445,8 +447,6 @@ class Session:
 
     def push(self, force_R0: Sequence[float]) -> None:
         """Publish /puma_sim/external_force: push the finger tip (N, R0) until replaced."""
-        from cosmos_nodes.lockstep import ns_to_stamp
-        from geometry_msgs.msg import WrenchStamped
         if self._ext_pub is None:
             self._ext_pub = self.obs.node.create_publisher(
                 WrenchStamped, '/puma_sim/external_force', 10)
@@ -464,7 +464,6 @@ class Session:
 
     def gains(self, direction) -> Dict[str, float]:
         """Return the force-loop gains in force along ``direction`` (gains_in_force)."""
-        from cosmos_commander.coefficients import gains_in_force
         return gains_in_force(self.obs.coefficients[-1], direction)
 
     # ------------------------------------------------------------------ recorded data
@@ -492,7 +491,6 @@ class Session:
 
     def revision_times(self) -> Dict[int, float]:
         """Revision -> simulated time (s) of the first coefficients carrying it."""
-        from cosmos_nodes.lockstep import stamp_to_ns
         times: Dict[int, float] = {}
         for msg in self.messages('/dynamics/coefficients'):
             rev = int(msg.task_revision)
@@ -503,9 +501,6 @@ class Session:
 
     def wrench_series(self, topic: str) -> Tuple[np.ndarray, np.ndarray]:
         """(t, wrench (N, 6)) of a WrenchStamped topic, one sample per simulated time."""
-        from cosmos_commander.metrics import unique_in_time
-        from cosmos_nodes.lockstep import stamp_to_ns
-        from cosmos_nodes.conversions import wrench_to_array
         msgs = self.messages(topic)
         if not msgs:
             return np.zeros(0), np.zeros((0, 6))
@@ -515,8 +510,6 @@ class Session:
 
     def joint_series(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(t, q (N, 6), qd (N, 6)) from /joint_states, one sample per simulated time."""
-        from cosmos_commander.metrics import unique_in_time
-        from cosmos_nodes.lockstep import stamp_to_ns
         msgs = self.messages('/joint_states')
         t = np.array([stamp_to_ns(m.header.stamp) * 1e-9 for m in msgs])
         q = np.array([list(m.position) for m in msgs])
@@ -554,7 +547,6 @@ class ExperimentContext:
         false: the simulator steps on its period timer whether or not the torques came), and
         no session is paced (pacing is a lockstep contribution).
         """
-        from cosmos_experiments.tasks import select_robot
         self.name = name
         self.robot = robot
         select_robot(robot)
@@ -628,7 +620,6 @@ BACKEND_FILES = {'pybullet': (), 'mujoco': ('cosmos_mujoco.yaml',)}
 
 def backend_paths(backend: str) -> Tuple[str, ...]:
     """Return the installed params files of ``backend`` (BACKEND_FILES)."""
-    from cosmos_bringup.graph import share_dir
     return tuple(os.path.join(share_dir(), 'config', f) for f in BACKEND_FILES[backend])
 
 

@@ -43,11 +43,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+from cosmos_commander.coefficients import gains_in_force, lambda0_inverse
 from cosmos_commander.metrics import norm_rows, rms, window
 from cosmos_control import coupled_force_error
 from cosmos_experiments import tasks
 from cosmos_experiments.design import FAST_SETUP, PAPER_SETUP, Setup
 from cosmos_experiments.report import pyplot, save
+from cosmos_nodes.lockstep import stamp_to_ns
 import numpy as np
 
 NAME = 'sliding'
@@ -127,8 +129,6 @@ def designed_k_f(messages):
 
     t: s (sim time); Lambda0^-1: (N, 6, 6), the inverse of each update's Lambda0 (R0).
     """
-    from cosmos_commander.coefficients import gains_in_force, lambda0_inverse
-    from cosmos_nodes.lockstep import stamp_to_ns
     latest = {stamp_to_ns(m.header.stamp) * 1e-9: m for m in messages}
     times = sorted(latest)
     return (np.array(times),

@@ -30,10 +30,12 @@ from typing import Dict, List, Tuple
 
 from cosmos_commander.commander_client import CommanderClient
 from cosmos_commander.metrics import rms
+from cosmos_control import inverse_kinematics
 from cosmos_control.path import PathLimits, plan_path
 from cosmos_experiments import tasks
 from cosmos_experiments.design import FAST_SETUP
 from cosmos_experiments.report import pyplot, save
+from cosmos_experiments.task_frame import incline_geometry
 # the commander's defaults (its parameters speed_mps, blend_radius_m)
 from cosmos_nodes.commander_node import BLEND_RADIUS_M, SPEED_MPS
 import numpy as np
@@ -81,8 +83,6 @@ def zigzag(cfg: Config, start: np.ndarray) -> np.ndarray:
 
 def scan(ctx, cfg: Config, name: str) -> Dict[str, object]:
     """One graph: touch with 5 N through the commander, follow the path, measure."""
-    from cosmos_control import inverse_kinematics
-    from cosmos_experiments.task_frame import incline_geometry
     q_home, p_home, R_home = tasks.home()
     if name == 'incline':
         top, normal, R_incline = incline_geometry()

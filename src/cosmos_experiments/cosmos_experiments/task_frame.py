@@ -43,7 +43,9 @@ from cosmos_experiments import tasks
 from cosmos_experiments.design import cylinder_point, FAST_SETUP, inverse_kinematics, rot_x, Setup
 from cosmos_experiments.report import pyplot, save
 from cosmos_experiments.runner import SafeHold
+from cosmos_nodes.lockstep import stamp_to_ns
 import numpy as np
+import pinocchio as pin
 
 NAME = 'task_frame'
 TITLE = 'Force control in task frames: inclined plane, cylinder (time-varying)'
@@ -67,7 +69,6 @@ QUICK = Config(incline_distance_m=0.03, cylinder_start_deg=-25.0, hold_s=0.2)
 
 def incline_geometry():
     """(top-face centre, unit normal, R0 <- incline) of the inclined plane (R0)."""
-    import pinocchio as pin
     roll, pitch, yaw = (float(v) for v in tasks.sim_param('incline.rpy'))
     R_incline = pin.rpy.rpyToMatrix(roll, pitch, yaw)
     normal = R_incline[:, 2]
@@ -195,7 +196,6 @@ def run_cylinder(ctx, cfg: Config) -> Dict[str, object]:
                                 axis=1)
     theta_d = theta0 + rate * np.clip(tp - t0, 0.0, duration)
     arc_error = radius * np.abs(theta - theta_d)
-    from cosmos_nodes.lockstep import stamp_to_ns
     ct = np.array([stamp_to_ns(m.header.stamp) * 1e-9 for m in coeff])
     zf = np.array([np.asarray(m.omega_tilde).reshape(6, 6)[:3, :3] for m in coeff])
     # the force direction in force: the eigenvector of the Omega_tilde block (= n n^T)

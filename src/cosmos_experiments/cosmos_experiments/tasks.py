@@ -12,10 +12,12 @@ from typing import Dict, Optional, Sequence, Tuple
 
 from cosmos_bringup.graph import simulator_parameters
 from cosmos_commander.specs import force_spec, motion_spec
-from cosmos_description import DEFAULT_ROBOT
+from cosmos_control import load_model, OperationalSpaceModel
+from cosmos_description import DEFAULT_ROBOT, load_robot
 from cosmos_experiments.design import inverse_kinematics
 from cosmos_nodes.conversions import wrench_to_array
 import numpy as np
+import pinocchio as pin
 
 DOWN = np.array([0.0, 0.0, -1.0])
 
@@ -55,8 +57,6 @@ def controller_model():
     Dynamics come from the graph: Session.coefficients() (the Observer's model, with the
     rotor inertias when the graph has them) or the dynamics node's /dynamics/coefficients.
     """
-    from cosmos_control import load_model, OperationalSpaceModel
-    from cosmos_description import load_robot
     robot = load_robot(_ROBOT[0])
     return OperationalSpaceModel(load_model(robot.urdf_path, robot.load_cell_joints),
                                  frame=robot.contact_frame)
@@ -171,7 +171,6 @@ def move_to(session, position, rotation, settle_s: float = 0.5, twist=None) -> i
     straight line, a rotation about one axis), each given 0.2 s, so no step is refused for
     its speed.
     """
-    import pinocchio as pin
     p0, R0 = session.tip_pose()
     position = np.asarray(position, dtype=float)
     turn = pin.log3(R0.T @ np.asarray(rotation, dtype=float))      # in the tip frame, rad

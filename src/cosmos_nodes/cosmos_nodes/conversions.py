@@ -23,6 +23,9 @@ from cosmos_control import (  # noqa: F401
     validate_task,
 )
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
+from cosmos_nodes.cdr import Layout
+from cosmos_nodes.lockstep import stamp_to_ns
+from cosmos_nodes.wire import Header, Stamp
 import numpy as np
 import pinocchio as pin
 
@@ -214,14 +217,12 @@ class SerializedCoefficients:
 
     def __init__(self, data: bytes) -> None:
         if SerializedCoefficients._layout is None:
-            from cosmos_nodes.cdr import Layout
             SerializedCoefficients._layout = Layout(
                 DynamicCoefficients, ('header.stamp.sec', 'header.stamp.nanosec',
                                       'reference_stamp.sec', 'reference_stamp.nanosec')
                 + self.SCALARS + self.ARRAYS)
         fields = self._layout.read(data)
         self.data = data
-        from cosmos_nodes.wire import Header, Stamp
         self.header = Header(Stamp(fields['header.stamp.sec'],
                                    fields['header.stamp.nanosec']))
         self.reference_stamp = Stamp(fields['reference_stamp.sec'],
@@ -279,7 +280,6 @@ def task_from_msg(msg) -> ServoTask:
     duration = float(msg.twist_duration_s)
     if not (np.isfinite(duration) and duration >= 0.0):
         raise ValueError(f'coefficients.twist_duration_s = {duration}: must be finite, >= 0')
-    from cosmos_nodes.lockstep import stamp_to_ns
     return ServoTask(int(msg.task_revision), Mode(mode), twist_duration_s=duration,
                      phase_revision=int(msg.phase_revision),
                      reference_ns=stamp_to_ns(msg.reference_stamp), **arrays)

@@ -7,10 +7,19 @@ without an exception (ros2/demos' main()).
 
 from __future__ import annotations
 
+import os
+import resource
+import signal
+import sys
 from typing import Callable, Optional, Sequence
 
 from cosmos_nodes.parameters import ParameterError
+import rclpy
+import rclpy.executors
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 
 def set_realtime_priority(priority: int) -> Optional[str]:
@@ -22,8 +31,6 @@ def set_realtime_priority(priority: int) -> Optional[str]:
     normal-priority receive thread would wait for it behind every other process. Returns
     None, or the reason it could not be done (the threads keep their scheduling).
     """
-    import os
-
     def every_thread(policy: int, value: int) -> None:
         for tid in os.listdir('/proc/self/task'):
             try:
@@ -44,7 +51,6 @@ def set_realtime_priority(priority: int) -> Optional[str]:
 
 
 def _rtprio_limit() -> str:
-    import resource
     soft, _ = resource.getrlimit(resource.RLIMIT_RTPRIO)
     return 'unlimited' if soft == resource.RLIM_INFINITY else str(soft)
 
@@ -57,12 +63,8 @@ def make_executor():
     rclpy's SingleThreadedExecutor, which rebuilds its wait set in Python on every callback
     and so costs several times more CPU per message (scripts/benchmark measures both).
     """
-    import os
-
-    import rclpy.executors
     choice = os.environ.get('COSMOS_EXECUTOR', 'events')
     if choice == 'events':
-        from rclpy.experimental import EventsExecutor
         return EventsExecutor()
     if choice == 'single':
         return rclpy.executors.SingleThreadedExecutor()
@@ -106,13 +108,6 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args=None) -> None:
     any of its nodes asks for (one process, one scheduling class). On Ctrl-C every node's
     on_shutdown() runs, in order.
     """
-    import signal
-    import sys
-
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.signals import SignalHandlerOptions
-
     # rclpy's own SIGINT handler would shut the context down before the node could send its
     # last message, and a KeyboardInterrupt raised inside a callback is logged as a fatal
     # error with a traceback. Instead SIGINT / SIGTERM set a flag, the spin loop ends, and the
