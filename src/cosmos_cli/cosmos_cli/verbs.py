@@ -20,7 +20,7 @@ import time
 from typing import Callable, List, Optional
 
 from cosmos_cli.messages import check_field, field, from_yaml, message_class, to_yaml
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterType as T, ParameterValue
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -289,6 +289,7 @@ def _call(s: _Session, srv_type, name: str, request, timeout: float):
 
 
 def _parameter_value_text(value) -> str:
+    T = ParameterType   # short, for the table
     labels = {T.PARAMETER_BOOL: ('Boolean value is', 'bool_value'),
               T.PARAMETER_INTEGER: ('Integer value is', 'integer_value'),
               T.PARAMETER_DOUBLE: ('Double value is', 'double_value'),
@@ -348,6 +349,7 @@ def parameter_value(text: str, current=None):
     except yaml.YAMLError:
         value = text
     out = ParameterValue()
+    T = ParameterType   # short, for the cases below
     # An integer for a parameter that is a double now: the double (ros2cli would send an
     # integer, and the node refuse it for its type).
     double_now = current is not None and current.type == T.PARAMETER_DOUBLE
