@@ -25,9 +25,9 @@ FLOORS = {
     'cosmos_bringup': 4,
     'cosmos_experiments': 5, 'cosmos_benchmark': 5,
 }
-#: Message packages and ROS client libraries, which the control library never imports.
-ROS_MODULES = ('rclpy', 'rcl_interfaces', 'rosidl', 'ament_index_python', 'cosmos_interfaces')
-ROS_SUFFIXES = ('_msgs', '_srvs', '_interfaces')
+#: What the control library may import besides the standard library: numpy and Pinocchio,
+#: itself and the robot's description (no rclpy, no message types, no other package).
+CONTROL_LIBRARY_IMPORTS = ('numpy', 'pinocchio', 'cosmos_control', 'cosmos_description')
 
 
 def project_modules(root: Path = ROOT) -> Dict[str, Path]:
@@ -139,17 +139,15 @@ def test_no_import_upward():
 
 
 def test_control_library_is_pure():
-    """cosmos_control: no ROS, no message types, no project package but the robot's."""
-    modules = project_modules()
+    """cosmos_control: the standard library, CONTROL_LIBRARY_IMPORTS, nothing else."""
     bad = sorted(
         f'{module}: {name}'
-        for module, path in modules.items() if package_of(module) == 'cosmos_control'
+        for module, path in project_modules().items() if package_of(module) == 'cosmos_control'
         for name in imported_names(module, path)
-        if name.split('.')[0].startswith(ROS_MODULES)
-        or name.split('.')[0].endswith(ROS_SUFFIXES)
-        or (resolve(name, modules) is not None
-            and package_of(name) not in ('cosmos_control', 'cosmos_description')))
-    assert not bad, 'the control library imports ROS or a project package:\n' + '\n'.join(bad)
+        if package_of(name) not in sys.stdlib_module_names
+        and package_of(name) not in CONTROL_LIBRARY_IMPORTS)
+    assert not bad, 'the control library imports beyond numpy and Pinocchio:\n' + '\n'.join(
+        bad)
 
 
 @pytest.mark.parametrize('extra', ['function', 'module'])
