@@ -19,9 +19,10 @@ from typing import Dict, Optional, Sequence, Tuple
 
 from cosmos_description import load_robot
 
-#: COSMOS's processors (Khatib & Burdick): the arm and its sensor processing, the
-#: low-level processors (servos), the high-level processor (the dynamic coefficients),
-#: the user-level program (task specifications).
+#: COSMOS's processors (Khatib & Burdick) and the arm: the arm (the simulator: the plant,
+#: its drives, the raw sensor readings), the low-level processors (the servos, the force
+#: sensor's processing), the high-level processor (the dynamic coefficients), the
+#: user-level program (task specifications).
 PROCESSORS = ('arm', 'low-level', 'high-level', 'user-level')
 #: When a graph has an executable: every graph; a redundant arm's (more than 6 joints);
 #: on request (CosmosGraph(commander=True), bringup's default).
