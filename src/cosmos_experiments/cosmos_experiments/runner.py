@@ -478,7 +478,7 @@ class Session:
         Return the share of real-time ticks stepped with a servo's torque of an earlier tick.
 
         From the simulator's last count on /diagnostics (once a simulated second,
-        puma_sim_node.realtime_counts), the later of the servos; None in lockstep or
+        puma_sim.pacing.realtime_counts), the later of the servos; None in lockstep or
         before the first count.
         """
         for status in reversed(self.obs.diagnostics):
