@@ -24,6 +24,8 @@ Pure numpy + Pinocchio (no ROS). Modules follow the paper:
 - ``nullspace``: the dynamically consistent inverse and null-space projector of a redundant
   arm and the joint-space posture servo with joint-limit avoidance (Khatib 1987).
 - ``servo_analysis``: the eq. 9 servo's peak speed on a step and its stability when sampled.
+- ``servo_tick``: one COSMOS servo's tick (reference, gains, phase, integrals, oscillation
+  response, the law of eq. 17/18/14): ServoTick, ServoSettings, ServoOutput.
 - ``task_validation``: whole-specification checks of a task (fields, limits, reachability
   and the eq. 9 servo's peak speed), DecodedTask; continues_task (a streamed reference).
 - ``safety``: the safe hold, drive-side torque and torque-rate limits, input monitors.
@@ -130,6 +132,7 @@ from .servo_analysis import (
     SAMPLED_PAIRS,
     sampled_servo_radius,
 )
+from .servo_tick import ServoOutput, ServoSettings, ServoTick
 from .task_specification import (
     force_frame_from_normal,
     rotation_from_quaternion,
@@ -171,7 +174,8 @@ __all__ = [
     'OPTIONAL_FIELDS', 'orientation_error', 'peak_speed', 'POSITIVE_GAINS', 'qd_products',
     'reach_bound', 'resolve_gains', 'rise_time_10_90', 'rotation_from_quaternion',
     'SAMPLED_PAIRS', 'sampled_servo_radius', 'SampleMonitor', 'saturate', 'SensingChain',
-    'SENSOR_SOURCES', 'servo_contribution', 'sigma_from_flags', 'TASK_MODES', 'TaskLimits',
+    'SENSOR_SOURCES', 'servo_contribution', 'ServoOutput', 'ServoSettings', 'ServoTick',
+    'sigma_from_flags', 'TASK_MODES', 'TaskLimits',
     'TaskReference', 'TaskSpecification', 'TorqueGuard', 'unified_torque', 'validate_rotation',
     'validate_task', 'wrench_to_base',
     'DEFAULT_POSTURE_GAINS', 'dynamically_consistent_inverse', 'joint_limit_acceleration',

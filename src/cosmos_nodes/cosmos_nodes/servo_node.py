@@ -17,33 +17,18 @@ The gains come with the coefficients: the dynamics node's choice for this update
 task's own, or its parameters with K_f and K_vf designed from eq. 19-21 at this
 configuration; cosmos_control.resolve_gains), as 3 x 3 matrices in R0 for the force gains.
 
-Mode impact_transition applies eq. 18 (pure dissipation along the force directions); when
-transition_duration_s > 0 the servo changes to eq. 17 / eq. 22 itself once contact has been
-sensed for that long (both servos see the same wrench stream, so they change on the same tick).
-With impact_transition_control false the first sensed contact goes straight to eq. 17.
-
-Beyond the paper (docs/beyond_paper.md; each rule a pure module of cosmos_control):
-- integral action in contact (cosmos_control.integral): the motion error along Omega and the
-  force error along Omega_tilde are integrated at the rates the coefficients carry
-  (ki_position / ki_orientation, k_if / k_im), from integral_delay_s after contact or a new
-  specification, clamped (integral_limit_*), reset outside contact;
-- contact loss (cosmos_control.transition): in contact with a force target, the force below
-  contact_threshold_n for contact_loss_time_s is contact lost: motion control towards the
-  lost surface at contact_loss_speed_mps for contact_loss_travel_m at most, re-contact
-  through eq. 18;
-- gain changes ramped over gain_ramp_s (cosmos_control.GainRamp; designed force gains at
-  once);
-- the oscillation monitor (cosmos_control.OscillationMonitor): on a sustained oscillation of
-  the force error, lower the force gains or request the hold (oscillation_action).
-
-The desired pose moves with the specification's twist_d from the tick it took effect (the
-stamp of the first coefficients that carry it): x_d(t) = pose_d + twist_d t
-(cosmos_control.moving_reference), for twist_duration_s when it is given, so one
-specification describes a constant-velocity motion (and where it stops). A streamed
-specification (a commander's moving reference) gives the time t counts from
-(reference_stamp); one that continues the task in force (the coefficients' phase_revision
-unchanged: cosmos_control.continues_task) changes the reference only, the contact phase,
-integrals, oscillation monitor and force-gain scale go on.
+The tick itself is pure, cosmos_control.ServoTick (servo_tick.py, its tests
+test_servo_tick.py): the desired pose moving with twist_d from the tick the specification
+took effect (x_d(t) = pose_d + twist_d t, for twist_duration_s; a streamed one from its
+reference_stamp), the gain ramp (gain_ramp_s), the phase: eq. 18 (pure dissipation along
+the force directions) from the first sensed contact for transition_duration_s, then eq. 17 /
+eq. 22 (both servos see the same wrench stream, so they change on the same tick; with
+impact_transition_control false the first contact goes straight to eq. 17), and beyond the
+paper (docs/beyond_paper.md) contact loss (contact_loss_*), integral action in contact
+(integral_*; the rates come with the coefficients) and the oscillation monitor
+(oscillation_*: lower the force gains, or request the hold). A specification that continues
+the task in force (the coefficients' phase_revision unchanged) changes the reference only.
+This node decodes and checks the inputs, calls ServoTick.step once a tick, and publishes.
 
 Safety (docs/safety.md): every input is checked on arrival (names, sizes, finite values
 within what the arm, the sensor and the model can give: JointStateCheck,
@@ -75,10 +60,8 @@ import dataclasses
 from typing import Optional
 
 from cosmos_control import applied_wrench_bound, control_laws as laws
-from cosmos_control import (GainRamp, ImpactTransition, IntegralAction, lost_contact_reference,
-                            Mode, moving_reference, OperationalSpaceModel, OscillationMonitor)
-from cosmos_control.oscillation import (ACTIONS as OSCILLATION_ACTIONS, MAX_LOWERINGS,
-                                        response as oscillation_response)
+from cosmos_control import OperationalSpaceModel, ServoSettings, ServoTick
+from cosmos_control.oscillation import ACTIONS as OSCILLATION_ACTIONS, MAX_LOWERINGS
 from cosmos_interfaces.msg import DynamicCoefficients
 from cosmos_nodes.conversions import coefficients_from_msg, task_from_msg
 from cosmos_nodes.diagnostics import Status
@@ -170,6 +153,15 @@ def input_safety_specs() -> list:
     ]
 
 
+def servo_settings(values, block: str) -> ServoSettings:
+    """Return the ServoSettings of the parameters ``values`` (the integral clamps by unit)."""
+    motion_unit, force_unit = INTEGRAL_UNITS[block]
+    return ServoSettings(**{f.name: values[f.name] for f in dataclasses.fields(ServoSettings)
+                            if f.name in values},
+                         integral_limit_motion=values[f'integral_limit_{motion_unit}'],
+                         integral_limit_force=values[f'integral_limit_{force_unit}'])
+
+
 class ServoNode(TickServo):
     """One low-level processor: the translation or the rotation rows of eq. 17."""
 
@@ -204,24 +196,8 @@ class ServoNode(TickServo):
         self.n = model.nv
         self.coefficient_bounds = self.kinematics.coefficient_bounds()
         self.wrench_bound = self.applied_wrench_bounds()
-        self.transition = ImpactTransition(self.params['transition_duration_s'],
-                                           self.params['contact_threshold_n'],
-                                           self.params['impact_transition_control'],
-                                           self.params['transition_end_speed_mps'],
-                                           self.params['contact_loss_time_s'])
-        motion_unit, force_unit = INTEGRAL_UNITS[block]
-        self.integral = IntegralAction(self.params[f'integral_limit_{motion_unit}'],
-                                       self.params[f'integral_limit_{force_unit}'],
-                                       self.params['integral_delay_s'])
-        self.ramp = GainRamp(self.params['gain_ramp_s'])
-        self.oscillation = OscillationMonitor(self.params['oscillation_window_s'],
-                                              self.params['oscillation_cycles'],
-                                              self.params['oscillation_band_n'])
-        self.force_scale = 1.0        # lowered by the oscillation monitor (lower_gains)
-        self.lowerings = 0            # how often, since the specification began
-        self.scaled = None            # (gains, scale, the scaled gains) of the last update
-        self.phase = None             # the phase of the last tick
-        self.p_lost = None            # m, R0: the contact point where contact was lost
+        # the tick's state and rule (phase, reference, ramp, integrals, oscillation, law)
+        self.core = ServoTick(block, self.kinematics, servo_settings(self.params, block))
         self._on_params({})
 
         self.joint_msg = None
@@ -234,8 +210,6 @@ class ServoNode(TickServo):
             self.declare_input(topic)     # all computed from the joint state of the same tick
         self.injected = -1            # fault_injection_exception_tick already raised for
         self.wrench_rate = np.zeros(6)
-        self.task = None              # conversions.ServoTask in force
-        self.task_start_ns = 0
 
         self.create_subscription(JointState, '/joint_states', self.guard(self.on_joint_state),
                                  CONTROL_QOS, raw=True)
@@ -272,20 +246,7 @@ class ServoNode(TickServo):
 
     def _on_params(self, changed) -> None:
         self.decimation = decimation(self.params)
-        self.transition.duration = self.params['transition_duration_s']
-        self.transition.threshold = self.params['contact_threshold_n']
-        self.transition.enabled = self.params['impact_transition_control']
-        self.transition.end_speed = self.params['transition_end_speed_mps']
-        self.transition.loss_time = self.params['contact_loss_time_s']
-        if hasattr(self, 'integral'):
-            motion_unit, force_unit = INTEGRAL_UNITS[self.block]
-            self.integral.motion_limit = self.params[f'integral_limit_{motion_unit}']
-            self.integral.force_limit = self.params[f'integral_limit_{force_unit}']
-            self.integral.delay = self.params['integral_delay_s']
-            self.ramp.ramp_s = self.params['gain_ramp_s']
-            self.oscillation.window = self.params['oscillation_window_s']
-            self.oscillation.cycles = self.params['oscillation_cycles']
-            self.oscillation.band = self.params['oscillation_band_n']
+        self.core.configure(servo_settings(self.params, self.block))
 
     # ------------------------------------------------------------------ inputs
     def on_shutdown(self) -> None:
@@ -401,112 +362,34 @@ class ServoNode(TickServo):
 
     def compute(self, tick: int, coeff_msg, c) -> bytes:
         """
-        Eq. 17 (or 18) for ``tick`` with the coefficients ``c`` of the message coeff_msg.
+        Eq. 17 (or 18, 14) for ``tick`` with the coefficients ``c`` of the message coeff_msg.
 
         Returns the contribution, a serialized sensor_msgs/JointState (effort, N m).
         """
-        js = self.joint_msg
-        # Names, sizes and finiteness were checked on arrival (joint_state_problem).
-        q = np.asarray(js.position, dtype=float)
-        qd = np.asarray(js.velocity, dtype=float)
-        dt = self.period_ns * 1e-9
-        if self.task is None or coeff_msg.task_revision != self.task.revision:
+        js, core = self.joint_msg, self.core
+        if core.needs_task(coeff_msg.task_revision):
             # Decoded first: a task that fails to decode changes nothing.
-            task = task_from_msg(coeff_msg)
-            if self.task is None or task.phase_revision != self.task.phase_revision:
-                self.transition.reset(Mode.CONTACT if task.mode is Mode.CONTACT
-                                      else Mode.APPROACH)
-                self.integral.reset()
-                self.oscillation.reset()
-                self.force_scale = 1.0
-                self.lowerings = 0
-            # else the next segment of a streamed reference (continues_task): the phase goes on
-            self.task = task
-            # x_d moves on with twist_d from the tick the specification took effect, or from
-            # its reference time when it is streamed
-            self.task_start_ns = task.reference_ns or stamp_to_ns(coeff_msg.header.stamp)
-        t = self.task
-        elapsed = max(0.0, (tick * self.period_ns - self.task_start_ns) * 1e-9)
-        position_d, rotation_d, twist_d = moving_reference(t.position_d, t.rotation_d,
-                                                           t.twist_d, elapsed,
-                                                           t.twist_duration_s)
-        designed = coeff_msg.force_gains == DynamicCoefficients.FORCE_GAINS_DESIGNED
-        gains_in_force = self.ramp.update(self.scaled_gains(c.gains), dt, designed)
-        gains = gains_in_force.block(self.block)
-        if gains.K_fdot != 0.0 and self.rate_subscription is None:
+            core.take_task(task_from_msg(coeff_msg), stamp_to_ns(coeff_msg.header.stamp))
+        # Names, sizes and finiteness of q, qd were checked on arrival (joint_state_problem),
+        # the wrench in on_wrench, the coefficients in decode_coefficients.
+        out = core.step(tick * self.period_ns, self.period_ns * 1e-9,
+                        np.asarray(js.position, dtype=float),
+                        np.asarray(js.velocity, dtype=float), c, self.wrench_values,
+                        self.wrench_rate,
+                        coeff_msg.force_gains == DynamicCoefficients.FORCE_GAINS_DESIGNED)
+        if out.gains.K_fdot != 0.0 and self.rate_subscription is None:
             self._subscribe_rate()      # the rate gain was changed from 0
-        position, rotation = self.kinematics.contact_pose(q)
-        twist = c.J0 @ qd
-        F_s = self.wrench_values      # checked on arrival (on_wrench)
-        mode = t.mode
-        if mode is not Mode.FREE_MOTION:
-            losses = self.transition.losses
-            mode = self.transition.update(F_s, c.Omega_tilde, dt, twist, t.wrench_d)
-            if self.transition.losses != losses:
-                self.p_lost = position
-            if mode is Mode.CONTACT_LOST:
-                position_d, twist_d = lost_contact_reference(
-                    position_d, twist_d, c.Omega_tilde, t.wrench_d, self.p_lost,
-                    self.params['contact_loss_speed_mps'], self.params['contact_loss_travel_m'],
-                    self.transition.elapsed)
-        reference = laws.TaskReference(mode, c.Omega, c.Omega_tilde, position_d, rotation_d,
-                                       twist_d, t.accel_d, t.wrench_d)
-        state = laws.EndEffectorState(position, rotation, twist, F_s, self.wrench_rate)
-        integral = None
-        if mode is Mode.CONTACT:
-            integral = self.contact_integral(reference, state, gains, dt)
-            self.watch_oscillation(tick, F_s, t.wrench_d, c.Omega_tilde, dt)
-        elif self.phase is Mode.CONTACT:
-            self.integral.reset()       # contact lost or left: start again at re-contact
-            self.oscillation.reset()
-        self.phase = mode
-        tau = laws.servo_contribution(self.block, c, reference, state, gains, integral)
-        if self.params['add_dynamics_compensation']:
-            tau = tau + laws.b_tilde_from_coefficients(c.B_tilde, c.C_tilde, qd) + c.g
-        tau = self.saturate(tick, tau)
-        out = self.writer.write(stamp_to_ns(js.header.stamp), effort=tau.tolist())
-        if self.status.message != mode.label:
-            self.status.report(Status.OK, mode.label, tick=tick, task_revision=t.revision)
-        return out
-
-    def scaled_gains(self, gains):
-        """Return the update's gains with the force gains lowered by force_scale."""
-        if self.force_scale == 1.0:
-            return gains
-        cached = self.scaled
-        if cached is None or cached[0] is not gains or cached[1] != self.force_scale:
-            k = self.force_scale
-            # the integral rates stay: their pole does not depend on K_f (integral.py)
-            lowered = dataclasses.replace(gains, K_f=gains.K_f * k, K_m=gains.K_m * k)
-            self.scaled = (gains, k, lowered)
-        return self.scaled[2]
-
-    def contact_integral(self, reference, state, gains, dt: float):
-        """Integrate this tick's motion and force errors of the block (in CONTACT)."""
-        rows = laws.BLOCK_ROWS[self.block]
-        Omega = reference.Omega[rows, rows]
-        Omega_tilde = reference.Omega_tilde[rows, rows]
-        motion_error = Omega @ laws.pose_error(reference, state, self.block)
-        force_error = Omega_tilde @ (reference.F_d[rows] - state.F_s[rows])
-        return self.integral.update(motion_error, force_error, gains, dt)
-
-    def watch_oscillation(self, tick: int, F_s, F_d, Omega_tilde, dt: float) -> None:
-        """Run the oscillation monitor; on an oscillation, act (oscillation_action)."""
-        action = self.params['oscillation_action']
-        if action == 'off' or not self.oscillation.update(F_s, F_d, Omega_tilde, dt):
-            return
-        swings = self.oscillation.count
-        self.oscillation.reset()
-        what = (f'force error oscillates ({swings} sign changes beyond '
-                f'{self.oscillation.band:g} N in {self.oscillation.window:g} s)')
-        if oscillation_response(action, self.lowerings) == 'hold':
-            self.holds.request(what)
-            return
-        self.lowerings += 1
-        self.force_scale *= self.params['oscillation_gain_factor']
-        self.integral.reset()
-        self.status.report(Status.WARN, f'{what}: force gains x{self.force_scale:g}',
-                           tick=tick, force_gain_scale=self.force_scale)
+        if out.hold is not None:
+            self.holds.request(out.hold)
+        if out.warning is not None:
+            self.status.report(Status.WARN, out.warning, tick=tick,
+                               force_gain_scale=core.force_scale)
+        tau = self.saturate(tick, out.torque)
+        msg = self.writer.write(stamp_to_ns(js.header.stamp), effort=tau.tolist())
+        if self.status.message != out.phase.label:
+            self.status.report(Status.OK, out.phase.label, tick=tick,
+                               task_revision=core.task.revision)
+        return msg
 
 
 def position_servo() -> ServoNode:

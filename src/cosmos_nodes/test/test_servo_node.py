@@ -15,7 +15,10 @@ from conftest import controller_model
 from cosmos_control import control_laws as laws
 from cosmos_control import (DEFAULT_FORCE_DESIGN, DEFAULT_GAINS, INTEGRAL_GAINS,
                             IntegralAction, Mode, resolve_gains)
+from cosmos_control.oscillation import MAX_LOWERINGS
 from cosmos_description import load_robot
+from cosmos_nodes.diagnostics import Status
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 from cosmos_nodes.conversions import (array_to_wrench, coefficients_to_msg, decode_task,
                                       rotation_to_quaternion_msg)
@@ -207,7 +210,6 @@ def test_coefficients_from_before_the_latest_hold_are_not_used(harness, urdf_pat
     # that had not heard of it (inputs.SafetyFollower.predates), and their task may be the
     # one the hold stopped: not taken, and out of the hold the servo requests the hold
     # again, naming why. Those of the latest count are taken.
-    from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
     osm = controller_model(urdf_path)
     c0 = osm.compute(Q0)
     task = decode_task(contact_task(c0.position, c0.rotation))
@@ -236,3 +238,42 @@ def test_coefficients_from_before_the_latest_hold_are_not_used(harness, urdf_pat
     assert servo.holds.count == 1 and list(servo.coeff_history) == [4]
     assert servo.holds.last_reason.startswith(
         '/dynamics/coefficients: computed before hold 1 (holds = 0)'), servo.holds.last_reason
+
+
+def test_what_the_tick_decides_is_reported_held_and_subscribed(harness, urdf_path):
+    # The node publishes what its ServoTick decides: the phase as the status, a lowering of
+    # the force gains as a warning (with the scale), the hold it asks for on a sustained
+    # oscillation; and it subscribes to the force rate once the rate gain is not 0.
+    osm = controller_model(urdf_path)
+    c0 = osm.compute(Q0)
+    task = decode_task(contact_task(c0.position, c0.rotation))
+    servo = harness.add(ServoNode('translation'))
+    answers, reports = [], []
+    servo.pub.publish = answers.append
+    report = servo.status.report
+    servo.status.report = lambda level, message, **values: (
+        reports.append((level, message, values)), report(level, message, **values))
+    gains = gains_at(c0, task, k_fdot=0.001)
+    assert servo.rate_subscription is None
+    for tick in range(200):
+        t_ns = tick * TICK_NS
+        if tick % 2 == 0:      # the dynamics node's updates (decimation 2)
+            servo.on_coefficients(coefficients_to_msg(
+                c0, task, task.spec.Omega, task.spec.Omega_tilde, 1,
+                joint_state(t_ns).header.stamp, gains))
+        servo.on_joint_state(joint_state(t_ns))
+        swing = stamped(t_ns, WrenchStamped())     # +-3 N about F_d's -10 N, every tick
+        array_to_wrench(np.array([0.0, 0.0, -13.0 if tick % 2 else -7.0, 0.0, 0.0, 0.2]),
+                        swing.wrench)
+        servo.on_wrench(swing)
+        if servo.holds.count:
+            break
+    assert len(answers) == tick + 1                      # every tick answered
+    assert servo.rate_subscription is not None           # k_fdot 0.001 s: the rate is read
+    lowered = [(m, v) for level, m, v in reports if level == Status.WARN]
+    assert [v['force_gain_scale'] for _, v in lowered] == [0.5 ** (k + 1)
+                                                          for k in range(MAX_LOWERINGS)]
+    assert all(m.startswith('force error oscillates') for m, _ in lowered)
+    assert reports[0][:2] == (Status.OK, 'contact') and reports[0][2]['task_revision'] == 1
+    assert servo.holds.count == 1 and servo.holds.last_reason.startswith(
+        'force error oscillates'), servo.holds.last_reason
