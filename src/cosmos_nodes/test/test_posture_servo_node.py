@@ -1,14 +1,15 @@
 """The posture servo node alone: its parameters and the robots it refuses (n <= 6)."""
 
+from cosmos_control.nullspace import DEFAULT_POSTURE_GAINS
 from cosmos_description import load_robot
 from cosmos_nodes.parameters import ParameterError
+from cosmos_nodes.posture_servo_node import PostureServoNode
 import pytest
 from rclpy.parameter import Parameter
 
 
 def make(overrides):
     """Return a posture servo of ``overrides`` (its robot's URDF; conftest.ros: the PUMA's)."""
-    from cosmos_nodes.posture_servo_node import PostureServoNode
     values = {'urdf_path': load_robot(overrides['robot']).urdf_path, **overrides}
     return PostureServoNode(parameter_overrides=[Parameter(k, value=v)
                                                  for k, v in values.items()])
@@ -31,7 +32,6 @@ def test_bad_gains_at_start_up_are_refused_naming_them(ros, name, value, field):
 
 
 def test_the_posture_defaults_are_the_home_pose_and_the_library_gains(ros):
-    from cosmos_control.nullspace import DEFAULT_POSTURE_GAINS
     node = make({'robot': 'panda'})
     try:
         assert node.params['posture_q'] == pytest.approx(load_robot('panda').home_q.tolist())

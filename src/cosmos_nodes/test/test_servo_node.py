@@ -17,14 +17,14 @@ from cosmos_control import (DEFAULT_FORCE_DESIGN, DEFAULT_GAINS, INTEGRAL_GAINS,
                             IntegralAction, Mode, resolve_gains)
 from cosmos_control.oscillation import MAX_LOWERINGS
 from cosmos_description import load_robot
-from cosmos_nodes.diagnostics import Status
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 from cosmos_nodes.conversions import (array_to_wrench, coefficients_to_msg, decode_task,
                                       rotation_to_quaternion_msg)
+from cosmos_nodes.diagnostics import Status
 from cosmos_nodes.lockstep import ns_to_stamp, stamp_to_ns
 from cosmos_nodes.servo_node import INTEGRAL_UNITS, ServoNode
 from cosmos_nodes.topics import CONTROL_QOS
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Quaternion, WrenchStamped
 import numpy as np
 import pytest
@@ -271,8 +271,8 @@ def test_what_the_tick_decides_is_reported_held_and_subscribed(harness, urdf_pat
     assert len(answers) == tick + 1                      # every tick answered
     assert servo.rate_subscription is not None           # k_fdot 0.001 s: the rate is read
     lowered = [(m, v) for level, m, v in reports if level == Status.WARN]
-    assert [v['force_gain_scale'] for _, v in lowered] == [0.5 ** (k + 1)
-                                                          for k in range(MAX_LOWERINGS)]
+    scales = [0.5 ** (k + 1) for k in range(MAX_LOWERINGS)]
+    assert [v['force_gain_scale'] for _, v in lowered] == scales
     assert all(m.startswith('force error oscillates') for m, _ in lowered)
     assert reports[0][:2] == (Status.OK, 'contact') and reports[0][2]['task_revision'] == 1
     assert servo.holds.count == 1 and servo.holds.last_reason.startswith(
