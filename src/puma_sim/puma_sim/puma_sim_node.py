@@ -27,35 +27,14 @@ reported, not counted. In the hold the simulator keeps stepping (in lockstep at 
 rate of the wall clock: there is no contribution to wait for). A joint inside its limit
 margin is first moved out by /safety/recover (at recovery_speed_rps, the others held).
 
-Publishes (stamp = simulated time t_k = k / servo_rate_hz):
-  /joint_states        sensor_msgs/JointState (rad, rad/s, applied N m)
-  /finger_sensor/raw   geometry_msgs/WrenchStamped, frame 'finger': load-cell forces
-                       r = k_s * deflection (N), the force the environment exerts on the tip
-                       (and the weight of the sprung mass, a tool's included: tool_mass_kg)
-  /wrist_sensor/raw    geometry_msgs/WrenchStamped, frame 'wrist_ft_sensor'
-  /puma_sim/contact    geometry_msgs/WrenchStamped, frame base_link: true contact force the
-                       tip applies to the environment (ground truth for metrics, never fed
-                       back to the controller)
-  /clock               rosgraph_msgs/Clock
-  /diagnostics
-  /safety/state        diagnostic_msgs/DiagnosticStatus (reliable, transient local): OK
-                       running / ERROR hold, message = the reason, values: state, tick, holds,
-                       bad samples per contribution, saturated and rate-limited ticks
-Services:
-  /safety/reset        std_srvs/Trigger: leave the hold (refused, with the reason, while a
-                       contribution is missing, stale or bad, or a joint is inside its
-                       limit margin)
-  /safety/recover      std_srvs/Trigger: in the hold only, move every joint inside its limit
-                       margin (or past its limit) inward at recovery_speed_rps until it is
-                       the margin plus RECOVERY_HYSTERESIS_RAD inside, the others held;
-                       /safety/state value 'recovery' says running, then done (still
-                       holding: /safety/reset next), stalled or aborted
-Subscribes:
-  contributions        sensor_msgs/JointState, effort = joint torques (N m)
-  /puma_sim/external_force  geometry_msgs/WrenchStamped (frame base_link): a force applied
-                       to the finger tip until replaced (zero-force experiment pushes).
-  /safety/hold_request diagnostic_msgs/DiagnosticStatus: name = requesting node, message =
-                       the reason; latches the hold
+Topics, QoS, services and diagnostics: docs/nodes/puma_sim.md. It publishes, stamped with
+the simulated time t_k = k / servo_rate_hz, /joint_states (rad, rad/s, applied N m), the
+sensors' raw readings /finger_sensor/raw (the load cells' k_s * deflection, N: the force the
+environment exerts on the tip) and /wrist_sensor/raw, the true contact force
+/puma_sim/contact (ground truth for metrics, never fed back), /clock, /diagnostics and
+/safety/state; it takes the contributions (effort = joint torques, N m),
+/puma_sim/external_force (the zero-force experiment's pushes) and /safety/hold_request, and
+serves /safety/reset and /safety/recover.
 """
 
 from __future__ import annotations
