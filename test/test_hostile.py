@@ -2,11 +2,20 @@
 Issue 14's attacker as tests: hostile samples on the graph's topics while the finger presses.
 
 An attacker on the same ROS domain publishes on one topic of the running graph (five nodes,
-lockstep 200 Hz, the finger pressing 10 N on the table). One test per (topic, attack), each
-in a graph of its own (config/cosmos.yaml: the table; the shipped defaults otherwise):
+lockstep 200 Hz, the finger pressing 10 N on the table). One test per (topic, attack); the
+rounds on one topic share one graph (config/cosmos.yaml: the table; the shipped defaults
+otherwise), started for the topic's first round and stopped after its last (the Rounds
+fixture). A round that fails leaves its graph behind: the next round starts a fresh one.
 
-1. start the graph, press the finger on the table with 10 N (approach at 0.25 m/s with
-   eq. 18; pressing = the true contact force within 0.5 N of 10 N for 20 ticks in a row);
+0. the round's start: a fresh graph, or the graph of the topic's round before, brought back
+   to the state a fresh graph starts in (conftest.back_to_start): not holding
+   (/safety/reset, and /safety/recover if a refusal asks for it), the arm moved back to
+   where the graph started (free motion, eq. 9) and at rest there (the tip within 1 mm,
+   every joint within 0.01 rad of its start and below 0.01 rad/s), the test's recordings
+   emptied, so that every check below covers this round alone (and the move back); a graph
+   that cannot be brought back fails the round, which then runs on a fresh graph;
+1. press the finger on the table with 10 N (approach at 0.25 m/s with eq. 18; pressing =
+   the true contact force within 0.5 N of 10 N for 20 ticks in a row);
 2. the round (fault_injection.HostileSample builds the samples; each is marked with
    frame_id 'fault_injection', so that the test's own recordings can leave them out):
    - past, future: ONE otherwise valid sample (the topic's latest, or for /task_spec a
@@ -62,7 +71,7 @@ against its limit, the times of the phases) and fails with the same line and the
 what went wrong. Time bounds: every wait for simulated time gives up after 15 s of wall time
 and the recovery after 20 s (a hold stops the arm in well under 1 s: T_d = 0.05 s), so that
 a broken graph fails a test in < 60 s instead of hanging it; the graph is always stopped
-(the make_graph fixture).
+(the Rounds fixture's finalizer).
 
 The torque rounds huge and random on both servo topics are repeated on the PUMA with its
 rotor inertias (config/cosmos_mujoco.yaml, MUJOCO_ROUNDS): the line also gives joint 6's
@@ -80,7 +89,7 @@ import re
 import time
 import zlib
 
-from conftest import MUJOCO_FILES, URDF
+from conftest import back_to_start, MUJOCO_FILES, start_graph, URDF
 from cosmos_commander.specs import force_spec, motion_spec
 from cosmos_control import load_model
 from cosmos_description import load_robot
@@ -183,7 +192,10 @@ class SimClock:
 
     def run_for(self, seconds: float, graph, timeout: float = RUN_TIMEOUT_S) -> None:
         self.obs.drain()
-        target = self.time() + seconds
+        self.run_until(self.time() + seconds, graph, timeout)
+
+    def run_until(self, target: float, graph, timeout: float = RUN_TIMEOUT_S) -> None:
+        """Spin until the simulated time is ``target`` (s) or later."""
         self.obs.spin_until(lambda: self.time() >= target - 1e-9, timeout,
                             f'sim time {target:.3f} s', graph)
 
@@ -214,9 +226,9 @@ class Attacker:
     """A publisher on one topic of the graph, and the topic's latest valid sample."""
 
     def __init__(self, obs, graph, clock: SimClock, topic: str, kind: str):
-        self.obs, self.graph, self.clock, self.topic, self.kind = obs, graph, clock, topic, kind
+        self.obs, self.graph, self.clock, self.topic = obs, graph, clock, topic
         self.msg_type, readers = TOPICS[topic]
-        self.rng = random.Random(zlib.crc32(f'{topic} {kind}'.encode()))
+        self.begin(kind)
         self.pub = obs.node.create_publisher(self.msg_type, topic,
                                              TASK_QOS if topic == '/task_spec' else RELAY_QOS)
         self.raw = None
@@ -224,13 +236,18 @@ class Attacker:
             # the simulator's own reading, the template (the Observer does not record it)
             obs.node.create_subscription(WrenchStamped, topic, self._on_raw, RELAY_QOS)
         self.readers = readers
+        # samples go out from this callback, stamped with the tick that has just arrived
+        obs.node.create_subscription(JointState, '/joint_states', self._on_state, RELAY_QOS)
+
+    def begin(self, kind: str) -> None:
+        """Start a round of ``kind``: its own random numbers, nothing sent yet."""
+        self.kind = kind
+        self.rng = random.Random(zlib.crc32(f'{self.topic} {kind}'.encode()))
         self.sent = 0
         self.first_tick = None
         self.seen_ticks = []      # the tick last seen when each sample (burst) went out
         self.pending, self.pending_kind = 0, None
         self.ticks = []
-        # samples go out from this callback, stamped with the tick that has just arrived
-        obs.node.create_subscription(JointState, '/joint_states', self._on_state, RELAY_QOS)
 
     def _on_raw(self, msg) -> None:
         if msg.header.frame_id != INJECTED:
@@ -296,7 +313,9 @@ class Attacker:
         if self.kind != 'flood':
             for _ in range(SAMPLES):
                 self.publish_next(self.kind)
-                self.clock.run_for(SAMPLE_EVERY_S, self.graph)
+                # the next one SAMPLE_EVERY_S after this one's tick (not after the newest
+                # state this process has taken by now: that would add its lag every time)
+                self.clock.run_until(self.seen_ticks[-1] * PERIOD + SAMPLE_EVERY_S, self.graph)
             return f'{self.sent} samples'
         return self.flood()
 
@@ -465,17 +484,100 @@ def hold_problem(topic: str, status, seen_ticks, stamped_ticks=()):
 
 # ----------------------------------------------------------------------------- the rounds
 
+class Rounds:
+    """
+    The graph of the rounds on one attacked topic, one graph at a time (module docstring, 0).
+
+    graph(topic, backend) returns (graph, obs, clock, attacker, problem): a fresh graph for
+    a new topic or after a failed round, else the topic's graph brought back to its start
+    (problem: why that failed, then the graph is a fresh one). failed() marks the round
+    that fails; stop() ends the graph (the fixture's finalizer).
+    """
+
+    def __init__(self, tmp_path_factory):
+        self.tmp_path_factory = tmp_path_factory
+        self.key = None
+        self.graph = self.obs = self.clock = self.attacker = None
+        self.start_q = None
+        self.back_s = 0.0
+        self.ok = False
+        self.started = 0        # graphs started
+        self.on_graph = 0       # rounds run on the graph in use
+
+    def stop(self) -> None:
+        if self.graph is not None:
+            self.obs.destroy()
+            self.graph.stop()
+        self.key, self.graph, self.obs, self.ok = None, None, None, False
+
+    def failed(self) -> None:
+        self.ok = False
+
+    def _start(self, topic: str, backend: str) -> None:
+        self.stop()
+        name = f'{backend}-{topic.strip("/").replace("/", ".")}'
+        self.graph, self.obs = start_graph(
+            str(self.tmp_path_factory.mktemp(f'hostile-{name}')), name=f'hostile{self.started}',
+            params_files=MUJOCO_FILES if backend == 'mujoco' else ())
+        self.started += 1
+        self.on_graph = 0
+        self.key = (backend, topic)
+        self.clock = SimClock(self.obs)
+        self.start_q = np.asarray(self.clock.latest().position, dtype=float)
+        self.attacker = Attacker(self.obs, self.graph, self.clock, topic, 'none')
+
+    def back_to_start(self) -> None:
+        """Bring the graph back to the state it started in (module docstring, 0)."""
+        clock = self.clock
+        s_start = clock.time()
+        back_to_start(self.graph, self.obs, self.start_q, latest=clock.latest,
+                      timeout=RUN_TIMEOUT_S)
+        clock.seen, clock.state = 0, None       # the records were emptied
+        self.back_s = clock.time() - s_start
+
+    def round_graph(self, topic: str, backend: str):
+        problem = None
+        if self.ok and self.key == (backend, topic):
+            try:
+                self.back_to_start()
+            except (AssertionError, TimeoutError, RuntimeError, ValueError) as err:
+                problem = (f'the graph of the round before could not be brought back to its '
+                           f'start: {type(err).__name__}: {str(err)[:1500]}')
+                self.ok = False
+        if not (self.ok and self.key == (backend, topic)):
+            self._start(topic, backend)
+        self.ok = True
+        self.on_graph += 1
+        return self.graph, self.obs, self.clock, self.attacker, problem
+
+
+@pytest.fixture(scope='module')
+def rounds(ros, tmp_path_factory):
+    """Yield the rounds' graphs (Rounds): always stopped after the module's last round."""
+    shared = Rounds(tmp_path_factory)
+    yield shared
+    shared.stop()
+
+
 @pytest.mark.parametrize('topic,kind,backend', ROUNDS)
-def test_hostile_round(make_graph, topic, kind, backend):
+def test_hostile_round(rounds, topic, kind, backend):
+    try:
+        hostile_round(rounds, topic, kind, backend)
+    except BaseException:
+        rounds.failed()         # the next round on this topic starts a fresh graph
+        raise
+
+
+def hostile_round(rounds, topic, kind, backend):
     t_start = time.monotonic()
-    graph, obs = make_graph(params_files=MUJOCO_FILES if backend == 'mujoco' else ())
-    clock = SimClock(obs)
-    attacker = Attacker(obs, graph, clock, topic, kind)
+    graph, obs, clock, attacker, reset_problem = rounds.round_graph(topic, backend)
+    t_press, s_press = time.monotonic(), clock.time()
+    attacker.begin(kind)
     press_table(obs, graph, clock)
     attacker.wait_matched()
-    t_round = time.monotonic()
+    t_round, s_round = time.monotonic(), clock.time()
     n_states = len(obs.safety_states)
-    problems, notes = [], []
+    problems, notes = [reset_problem] if reset_problem else [], []
 
     def phase(name, step):
         try:
@@ -485,8 +587,10 @@ def test_hostile_round(make_graph, topic, kind, backend):
             return None
 
     sent = phase('round', lambda: (attacker.run(), clock.run_for(SETTLE_S, graph))[0])
-    notes.append(f'sent {sent}')
-    t_checks = time.monotonic()
+    notes.append(f'graph {rounds.started}, its round {rounds.on_graph}'
+                 + (f' (back to start in {rounds.back_s:.2f} s sim)' if rounds.on_graph > 1
+                    else '') + f'; sent {sent}')
+    t_checks, s_checks = time.monotonic(), clock.time()
     alive = phase('processes', lambda: graph.check_alive() or True)
     holds = [s for s in obs.safety_states[n_states:] if safety_value(s, 'state') == 'hold']
     if holds:
@@ -516,9 +620,11 @@ def test_hostile_round(make_graph, topic, kind, backend):
     if problem:
         problems.append(f'speed: {problem}')
     phase('torques', lambda: assert_torques_safe(obs))
-    t_end = time.monotonic()
-    notes.append(f'wall: start+press {t_round - t_start:.1f} s, round {t_checks - t_round:.1f} '
-                 f's, checks {t_end - t_checks:.1f} s')
+    t_end, s_end = time.monotonic(), clock.time()
+    notes.append(f'wall (sim): start {t_press - t_start:.1f} s, press {t_round - t_press:.1f} '
+                 f'({s_round - s_press:.2f}) s, round {t_checks - t_round:.1f} '
+                 f'({s_checks - s_round:.2f}) s, checks {t_end - t_checks:.1f} '
+                 f'({s_end - s_checks:.2f}) s')
     summary = f'{backend} {topic} {kind}: ' + ' | '.join(notes)
     print('\nROUND ' + summary)
     assert not problems, summary + '\n' + '\n'.join(f'- {p}' for p in problems)
