@@ -1,28 +1,42 @@
 """
 Random and malformed task specifications through the node that gates them (dynamics).
 
-The dynamics node runs as its own process, as in the graph; this test publishes its joint
+Property (hypothesis): the node never crashes, answers every specification, rejects exactly
+those the library's validate_task rejects (same limits, same model, same joint positions:
+the library test checks validate_task against an oracle of its own) with the same message
+naming a task_spec field, and accepts every valid one. The test publishes the node's joint
 states (a fixed configuration) and TaskSpec messages, one at a time, and reads every
-decision on /dynamics/task_status. Property (hypothesis): the node never crashes, answers
-every specification, rejects exactly those the library's validate_task rejects (same limits,
-same model, same joint positions: the library test checks validate_task against an oracle of
-its own) with the same message naming a task_spec field, and accepts every valid one.
+decision on /dynamics/task_status; the node's parameters are config/cosmos.yaml's, as in
+the graph. Twice:
+
+- 1000 examples against a DynamicsNode in this process (one executor spins it and the
+  test's node, in an rclpy context of their own that discovers no other process);
+- 25 of them (the first the same derandomized search draws) against the dynamics node as
+  its own process (`ros2 run`, as in the graph), over DDS.
 """
 
 from __future__ import annotations
 
+import os
+import time
+
 from conftest import simulator_params, start_graph, URDF
+from cosmos_bringup.graph import default_params_file
 from cosmos_commander.specs import find_decision, Resender
 from cosmos_control import load_model, OperationalSpaceModel, TaskLimits, validate_task
 from cosmos_description import load_robot
-from cosmos_interfaces.msg import TaskSpec
+from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 from cosmos_nodes.conversions import GAIN_FIELDS, rotation_to_quaternion_msg, task_fields
+from cosmos_nodes.dynamics_node import DynamicsNode
 from cosmos_nodes.lockstep import ns_to_stamp, stamp_to_ns
-from cosmos_nodes.topics import CONTROL_QOS
+from cosmos_nodes.topics import CONTROL_QOS, STATUS_QOS, TASK_QOS
+from diagnostic_msgs.msg import DiagnosticStatus
 from hypothesis import event, given, HealthCheck, settings, strategies as st
 import numpy as np
 import pinocchio as pin
 import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
 
 JOINT_NAMES = load_robot().arm_joints
@@ -33,10 +47,18 @@ ROBOT = load_robot()
 KIN = OperationalSpaceModel(load_model(URDF, ROBOT.load_cell_joints), frame=ROBOT.contact_frame)
 P0, R0 = KIN.contact_pose(Q)
 NAN, INF = float('nan'), float('inf')
+IN_PROCESS_EXAMPLES = 1000
+OVER_DDS_EXAMPLES = 25
 
 
 class Feeder:
-    """Publishes joint states at Q (one tick per call) and collects task decisions."""
+    """
+    Publishes joint states at Q (one tick per call) and collects task decisions.
+
+    obs: the test's side (an Observer, or an InProcess): .node, .task_pub, .task_status,
+    .coefficients, .executor, .spin_until(predicate, timeout, what, graph); graph: what
+    check_alive() checks (the graph, or the in-process node's executor).
+    """
 
     def __init__(self, graph, obs):
         self.graph, self.obs = graph, obs
@@ -64,30 +86,103 @@ class Feeder:
         resend = Resender(self.obs.task_pub, spec)      # the first send is due at once
 
         def answered() -> bool:
-            if find_decision(self.obs.task_status, stamp) is not None:
+            if find_decision(self.obs.task_status[-3:], stamp) is not None:
                 return True
             resend.poll()
             return False
         self.obs.spin_until(answered, 20.0, f'decision on spec {stamp}', self.graph)
-        return find_decision(self.obs.task_status, stamp)
+        return find_decision(self.obs.task_status[-3:], stamp)
 
-
-@pytest.fixture(scope='module')
-def feeder(ros, tmp_path_factory):
-    graph, obs = start_graph(str(tmp_path_factory.mktemp('fuzz')), order=['dynamics'],
-                             wait=False, name='fuzz')
-    try:
-        feeder = Feeder(graph, obs)
+    def start(self) -> 'Feeder':
+        """Wait until the node reads our specifications and has our joint state."""
+        obs, graph = self.obs, self.graph
         obs.spin_until(lambda: obs.task_pub.get_subscription_count() > 0, 60.0,
                        'dynamics subscribed', graph)
         for _ in range(600):                 # until the node has our joint state
             if obs.coefficients:
                 break
-            feeder.step()
+            self.step()
             obs.executor.spin_once(timeout_sec=0.05)
             graph.check_alive()
         assert obs.coefficients, 'dynamics published no coefficients for our joint states'
-        yield feeder
+        return self
+
+
+class InProcess:
+    """
+    A DynamicsNode and the test's node in this process, one executor spinning both.
+
+    Their rclpy context is their own, with config/cosmos.yaml as its arguments (the graph's
+    params file) and automatic discovery off: they see each other and no other process.
+    """
+
+    def __init__(self):
+        old_range = os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE')
+        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'OFF'     # read by rclpy.init
+        self.context = rclpy.Context()
+        try:
+            rclpy.init(context=self.context,
+                       args=['fuzz', '--ros-args', '--params-file', default_params_file()])
+        finally:
+            if old_range is None:
+                os.environ.pop('ROS_AUTOMATIC_DISCOVERY_RANGE', None)
+            else:
+                os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = old_range
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.dynamics = DynamicsNode(context=self.context)
+        self.node = rclpy.create_node('fuzz_feeder', context=self.context)
+        for node in (self.dynamics, self.node):
+            self.executor.add_node(node)
+        self.task_pub = self.node.create_publisher(TaskSpec, '/task_spec', TASK_QOS)
+        self.task_status, self.coefficients = [], []
+        self.node.create_subscription(DiagnosticStatus, '/dynamics/task_status',
+                                      self.task_status.append, STATUS_QOS)
+        self.node.create_subscription(DynamicCoefficients, '/dynamics/coefficients',
+                                      self.coefficients.append, CONTROL_QOS)
+        # an exception a callback raised (the node logs it and holds: a process's crash)
+        self.failures = []
+        on_error = self.dynamics.on_callback_error
+
+        def record(err: Exception) -> None:
+            self.failures.append(err)
+            on_error(err)
+        self.dynamics.on_callback_error = record
+
+    def spin_until(self, predicate, timeout: float, what: str, graph=None) -> None:
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            if time.monotonic() > deadline:
+                raise TimeoutError(f'{what}: not reached within {timeout} s wall time')
+            self.executor.spin_once(timeout_sec=0.01)
+            self.check_alive()
+
+    def check_alive(self) -> None:
+        """Fail if a callback of the node raised (the process's crash, in this process)."""
+        assert not self.failures, f'dynamics: exception in a callback: {self.failures[0]!r}'
+
+    def destroy(self) -> None:
+        for node in (self.node, self.dynamics):
+            self.executor.remove_node(node)
+            node.destroy_node()
+        self.executor.shutdown()
+        rclpy.try_shutdown(context=self.context)
+
+
+@pytest.fixture(scope='module')
+def in_process():
+    side = InProcess()
+    try:
+        yield Feeder(side, side).start()
+    finally:
+        side.destroy()
+
+
+@pytest.fixture(scope='module')
+def over_dds(ros, tmp_path_factory):
+    graph, obs = start_graph(str(tmp_path_factory.mktemp('fuzz')), order=['dynamics'],
+                             wait=False, name='fuzz')
+    try:
+        yield Feeder(graph, obs).start()
     finally:
         obs.destroy()
         graph.stop()
@@ -179,11 +274,8 @@ def library_decision(msg: TaskSpec):
     return None
 
 
-@settings(max_examples=1000, deadline=None, derandomize=True, database=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture,
-                                 HealthCheck.too_slow])
-@given(spec=specs())
-def test_every_specification_is_decided_as_the_library_decides(feeder, spec):
+def check_decision(feeder, spec: TaskSpec) -> None:
+    """Check the property (module docstring) for one specification."""
     expected = library_decision(spec)
     event('accepted' if expected is None else 'rejected: ' + expected.split(' ')[0])
     status = feeder.decide(spec)
@@ -193,3 +285,19 @@ def test_every_specification_is_decided_as_the_library_decides(feeder, spec):
     else:
         assert 'rejected' in status.message and 'task_spec.' in status.message
         assert expected in status.message, (expected, status.message)
+
+
+FUZZ = {'deadline': None, 'derandomize': True, 'database': None,
+        'suppress_health_check': [HealthCheck.function_scoped_fixture, HealthCheck.too_slow]}
+
+
+@settings(max_examples=IN_PROCESS_EXAMPLES, **FUZZ)
+@given(spec=specs())
+def test_every_specification_is_decided_as_the_library_decides(in_process, spec):
+    check_decision(in_process, spec)
+
+
+@settings(max_examples=OVER_DDS_EXAMPLES, **FUZZ)
+@given(spec=specs())
+def test_the_dynamics_process_decides_as_the_library_decides(over_dds, spec):
+    check_decision(over_dds, spec)
