@@ -6,8 +6,9 @@ Composition: several nodes in one process (`ros2 run cosmos_bringup container ..
 - composed as `chain` (simulator, force sensor, both servos in one process; the dynamics
   node in its own) and as `all`, the graph has the same nodes, each with the same
   publishers and subscriptions, topic types and QoS as the graph of one process per node,
-  and every node says `ready:` in its process's log. The lockstep results, composed or not,
-  are compared in src/cosmos_experiments/test/test_compose_lockstep.py.
+  and every node says `ready:` in its process's log (the graph of one process per node is
+  started once for both); the lockstep results, composed or not, are compared in
+  src/cosmos_experiments/test/test_compose_lockstep.py.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import os
 import subprocess
 import time
 
-from conftest import REPO
+from conftest import REPO, start_graph
 from cosmos_nodes.topics import TOPIC_TYPES
 import pytest
 
@@ -85,13 +86,21 @@ def endpoints(obs, graph, settle_s: float = 2.0):
     raise AssertionError(f'the endpoints did not settle: {last}')
 
 
-@pytest.mark.parametrize('group, processes', [('chain', 2), ('all', 1)])
-def test_a_composed_graph_has_the_same_nodes_topics_and_qos(make_graph, group, processes):
-    graph, obs = make_graph()
-    split = endpoints(obs, graph)
-    graph.stop()
-    obs.destroy()
+@pytest.fixture(scope='module')
+def split_endpoints(ros, tmp_path_factory):
+    """Return the endpoints of the graph of one process per node (started, then stopped)."""
+    graph, obs = start_graph(str(tmp_path_factory.mktemp('split')), name='split')
+    try:
+        return endpoints(obs, graph)
+    finally:
+        obs.destroy()
+        graph.stop()
 
+
+@pytest.mark.parametrize('group, processes', [('chain', 2), ('all', 1)])
+def test_a_composed_graph_has_the_same_nodes_topics_and_qos(split_endpoints, make_graph,
+                                                            group, processes):
+    split = split_endpoints
     graph, obs = make_graph(compose=[group])
     assert len(graph.processes) == processes, [p.name for p in graph.processes]
     container = next(p for p in graph.processes if len(p.nodes) > 1)

@@ -7,6 +7,15 @@ limit (TorqueGuard: |dGamma| <= rate * dt, dt the simulated time between the two
 no process crashed; the fault is named (on /safety/state or /diagnostics); and once the
 fault is gone /safety/reset brings the arm back under control (it holds its pose to 1 mm).
 Tolerances: 1e-9 N m of rounding on the limits.
+
+The bad samples and the bad sensor and coefficient samples (six scenarios with the shipped
+configuration) share one graph (conftest.SharedGraph): before each, conftest.back_to_start
+brings it back to where it started (not holding, the arm at rest at its start
+configuration, the records emptied: each checks its own records); after a failed one the
+next gets a fresh graph. The others start graphs of their own (the singularity and joint
+limit too: after the six on their graph, its first target after the turn through the
+wrist was refused in two runs of two, 0.43 and 0.47 rad from the dynamics node's pose,
+while on a fresh graph, run beside it, it passed).
 """
 
 from __future__ import annotations
@@ -16,7 +25,7 @@ import math
 import random
 import time
 
-from conftest import URDF
+from conftest import BackToStart, SharedGraph, URDF
 from cosmos_commander.specs import force_spec, motion_spec
 from cosmos_control import load_model
 from cosmos_description import load_robot
@@ -117,6 +126,27 @@ def assert_under_control(obs, graph, seconds: float = 0.5) -> None:
     figures = control_figures(obs, graph, seconds)
     assert figures['drift_m'] < 1e-3 or figures['towards_reference'], figures
     assert figures['step_error_m'] < 1e-3, figures
+
+
+def real_latest(obs) -> JointState:
+    """Return the simulator's newest joint state (not one this test published)."""
+    return next(js for js in reversed(obs.joint_states) if js.header.frame_id != INJECTED)
+
+
+@pytest.fixture(scope='module')
+def default_shared(ros, tmp_path_factory):
+    """Yield the graph of the scenarios with the shipped configuration (SharedGraph)."""
+    reset = BackToStart(real_latest)
+    shared = SharedGraph(str(tmp_path_factory.mktemp('safety')), reset=reset,
+                         on_start=reset.on_start)
+    yield shared
+    shared.close()
+
+
+@pytest.fixture
+def default_graph(default_shared, request):
+    """Yield the shared graph (graph, observer), back where it started (docstring)."""
+    yield from default_shared.scenario(request)
 
 
 def inject_until(obs, graph, pub, make_bad, seen, tries: int = 40) -> None:
@@ -250,8 +280,8 @@ BAD_KINDS = ('nan', 'inf', 'wrong_length', 'stale')
                                                'wrong_length': 'expected 6', 'stale': 'tick'},
      ('nan', 'inf', 'stale')),
 ])
-def test_bad_samples_are_dropped_counted_and_named(make_graph, topic, reader, word, holds):
-    graph, obs = make_graph()
+def test_bad_samples_are_dropped_counted_and_named(default_graph, topic, reader, word, holds):
+    graph, obs = default_graph
     safety = Safety(obs, graph)
     store = obs.joint_states if topic == '/joint_states' else obs.torques[topic]
     pub = obs.node.create_publisher(JointState, topic, 10)
@@ -306,10 +336,10 @@ def spoil(template, kind: str, tick: int):
      {'nan': 'must be finite', 'inf': 'must be finite', 'wrong_length': 'values: expected',
       'stale': 'backwards'}),
 ])
-def test_bad_sensor_and_coefficient_samples_are_named(make_graph, topic, reader, words):
+def test_bad_sensor_and_coefficient_samples_are_named(default_graph, topic, reader, words):
     from fault_injection import wrench
     from cosmos_interfaces.msg import DynamicCoefficients
-    graph, obs = make_graph()
+    graph, obs = default_graph
     safety = Safety(obs, graph)
     is_wrench = topic != '/dynamics/coefficients'
     pub = obs.node.create_publisher(WrenchStamped if is_wrench else DynamicCoefficients,
