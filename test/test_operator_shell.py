@@ -9,6 +9,11 @@ reason and changes nothing, a good one is taken; `topic pub` of a hold request l
 safe hold and `service call /safety/reset` brings the arm back. `scripts/task_spec status`
 shows the safety state, the task and every stream; `tare` and `reset` call their services,
 and a refused reset says why; `scripts/watch` redraws the status until Ctrl-C.
+
+The scenarios in lockstep share one graph (conftest.SharedGraph; the one in real time for
+`hz` has its own, after them): before each, every process is up, the simulator is not
+holding (/safety/reset if it is) and the dynamics node's kp_position is the value it
+started with; the tare comes last.
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ import os
 import subprocess
 import time
 
-from conftest import REPO
+from conftest import get_parameters, REPO, reset_hold, set_parameters, SharedGraph
 from cosmos_description import load_robot
 from cosmos_nodes.topics import CONTROL_QOS, HOLD_REQUEST_TOPIC, SAFETY_RESET_SERVICE
 import pytest
@@ -48,8 +53,41 @@ def ros2_while_spinning(obs, graph, *args, timeout: float = 60.0):
     return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
 
 
-def test_the_lists_and_infos_show_the_graph(make_graph):
-    graph, obs = make_graph()
+class ShellReset:
+    """The known state of the shared graph (module docstring)."""
+
+    def __init__(self):
+        self.kp_position = None       # the dynamics node's, when the graph started
+
+    def __call__(self, graph, obs) -> None:
+        reset_hold(graph, obs)
+        kp, = get_parameters(obs, graph, 'dynamics', 'kp_position')
+        if kp != self.kp_position:
+            assert set_parameters(obs, graph, 'dynamics',
+                                  kp_position=self.kp_position) == [(True, '')]
+
+    def on_start(self, graph, obs) -> None:
+        self.kp_position, = get_parameters(obs, graph, 'dynamics', 'kp_position')
+
+
+@pytest.fixture(scope='module')
+def shell(ros, tmp_path_factory):
+    """Yield the lockstep scenarios' graph (SharedGraph): stopped after the module."""
+    reset = ShellReset()
+    shared = SharedGraph(str(tmp_path_factory.mktemp('shell')), reset=reset,
+                         on_start=reset.on_start)
+    yield shared
+    shared.close()
+
+
+@pytest.fixture
+def shell_graph(shell, request):
+    """Yield the shared graph (graph, observer) in its known state (module docstring)."""
+    yield from shell.scenario(request)
+
+
+def test_the_lists_and_infos_show_the_graph(shell_graph):
+    graph, obs = shell_graph
     topics = ros2('topic', 'list', '-t')
     assert topics.returncode == 0, topics.stderr
     lines = set(topics.stdout.splitlines())
@@ -78,8 +116,8 @@ def test_the_lists_and_infos_show_the_graph(make_graph):
     assert missing.returncode == 1 and "Unable to find node '/no_such_node'" in missing.stderr
 
 
-def test_echo_once_prints_a_joint_state_and_a_field(make_graph):
-    graph, obs = make_graph()
+def test_echo_once_prints_a_joint_state_and_a_field(shell_graph):
+    graph, obs = shell_graph
     echo = ros2_while_spinning(obs, graph, 'topic', 'echo', '/joint_states', '--once',
                                '--timeout', '20')
     assert echo.returncode == 0, echo.stderr
@@ -95,26 +133,8 @@ def test_echo_once_prints_a_joint_state_and_a_field(make_graph):
     assert bad.returncode == 2 and "'stamps' is not a field" in bad.stderr, bad
 
 
-def test_hz_of_joint_states_in_real_time_is_the_simulators_rate(make_graph):
-    # In real time at 200 Hz the simulator publishes a joint state per tick of its timer;
-    # the rate it keeps is measured here too, from the stamps it sends (ticks of simulated
-    # time per second of wall time while hz ran), so a loaded host does not fail the tool.
-    graph, obs = make_graph({'/**': {'lockstep': False}})
-    obs.run_for(0.2, graph)
-    wall0, sim0 = time.monotonic(), obs.sim_time
-    hz = ros2_while_spinning(obs, graph, 'topic', 'hz', '/joint_states', '--timeout', '5')
-    wall1, sim1 = time.monotonic(), obs.sim_time
-    assert hz.returncode == 0, hz.stderr
-    rates = [float(line.split()[-1]) for line in hz.stdout.splitlines()
-             if line.startswith('average rate:')]
-    assert rates, hz.stdout
-    kept = (sim1 - sim0) * 200.0 / (wall1 - wall0)      # the simulator's ticks per second
-    assert abs(rates[-1] - kept) <= 0.1 * kept, (kept, hz.stdout)
-    assert kept <= 200.0 * 1.1, kept
-
-
-def test_param_set_is_judged_by_the_node(make_graph):
-    graph, obs = make_graph()
+def test_param_set_is_judged_by_the_node(shell_graph):
+    graph, obs = shell_graph
     before = ros2('param', 'get', '/dynamics', 'kp_position')
     assert before.returncode == 0 and before.stdout.startswith('Double value is: '), before
     refused = ros2('param', 'set', '/dynamics', 'kp_position', '-5')
@@ -133,8 +153,8 @@ def test_param_set_is_judged_by_the_node(make_graph):
     assert unknown.returncode == 1 and unknown.stdout.strip() == 'Parameter not set.'
 
 
-def test_a_published_hold_request_holds_and_the_reset_service_releases(make_graph):
-    graph, obs = make_graph()
+def test_a_published_hold_request_holds_and_the_reset_service_releases(shell_graph):
+    graph, obs = shell_graph
     pub = ros2_while_spinning(
         obs, graph, 'topic', 'pub', '--once', HOLD_REQUEST_TOPIC,
         'diagnostic_msgs/msg/DiagnosticStatus', '{name: operator, message: shell test}')
@@ -166,6 +186,35 @@ def test_bad_input_is_named(args, code, message):
     assert message in result.stderr, result.stderr
 
 
+def test_watch_redraws_the_status_and_stops_on_ctrl_c(shell_graph):
+    import signal
+    graph, obs = shell_graph
+    proc = subprocess.Popen([os.path.join(REPO, 'scripts', 'watch'), '--period', '0.25'],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        obs.run_for(1.0, graph)
+        # Ctrl-C after 8 s of redraws, and only once its node is up: on a loaded host the
+        # start of the process (its imports) alone can take that long (rich draws to a
+        # pipe at the end only, so the output cannot tell)
+        start = time.monotonic()
+        while time.monotonic() < start + 8.0 or 'watch' not in obs.node.get_node_names():
+            assert time.monotonic() < start + 60.0 and proc.poll() is None, \
+                'scripts/watch: no node after 60 s'
+            obs.run_for(0.05, graph)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 0, err
+    assert 'safety: running' in out, out
+    assert '/joint_states' in out and ' Hz, last ' in out, out
+    bad = subprocess.run([os.path.join(REPO, 'scripts', 'watch'), '--period', '0.01'],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and '--period = 0.01: must be in [0.05, 600] s' in bad.stderr
+
+
 TASK_SPEC = os.path.join(REPO, 'scripts', 'task_spec')
 
 
@@ -181,8 +230,8 @@ def task_spec(obs, graph, *args: str) -> subprocess.CompletedProcess:
     return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
 
 
-def test_task_spec_status_tare_and_reset(make_graph):
-    graph, obs = make_graph()
+def test_task_spec_status_tare_and_reset(shell_graph):
+    graph, obs = shell_graph
     status = task_spec(obs, graph, 'status')
     assert status.returncode == 0, status.stderr
     lines = status.stdout.splitlines()
@@ -215,25 +264,19 @@ def test_task_spec_status_tare_and_reset(make_graph):
     obs.spin_until(lambda: not obs.holding, 20.0, 'running again', graph)
 
 
-def test_watch_redraws_the_status_and_stops_on_ctrl_c(make_graph):
-    import signal
-    graph, obs = make_graph()
-    proc = subprocess.Popen([os.path.join(REPO, 'scripts', 'watch'), '--period', '0.25'],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        obs.run_for(1.0, graph)
-        deadline = time.monotonic() + 8.0
-        while time.monotonic() < deadline:
-            obs.run_for(0.05, graph)
-        proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=20)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
-    assert proc.returncode == 0, err
-    assert 'safety: running' in out, out
-    assert '/joint_states' in out and ' Hz, last ' in out, out
-    bad = subprocess.run([os.path.join(REPO, 'scripts', 'watch'), '--period', '0.01'],
-                         capture_output=True, text=True, timeout=60)
-    assert bad.returncode == 2 and '--period = 0.01: must be in [0.05, 600] s' in bad.stderr
+def test_hz_of_joint_states_in_real_time_is_the_simulators_rate(make_graph):
+    # In real time at 200 Hz the simulator publishes a joint state per tick of its timer;
+    # the rate it keeps is measured here too, from the stamps it sends (ticks of simulated
+    # time per second of wall time while hz ran), so a loaded host does not fail the tool.
+    graph, obs = make_graph({'/**': {'lockstep': False}})
+    obs.run_for(0.2, graph)
+    wall0, sim0 = time.monotonic(), obs.sim_time
+    hz = ros2_while_spinning(obs, graph, 'topic', 'hz', '/joint_states', '--timeout', '5')
+    wall1, sim1 = time.monotonic(), obs.sim_time
+    assert hz.returncode == 0, hz.stderr
+    rates = [float(line.split()[-1]) for line in hz.stdout.splitlines()
+             if line.startswith('average rate:')]
+    assert rates, hz.stdout
+    kept = (sim1 - sim0) * 200.0 / (wall1 - wall0)      # the simulator's ticks per second
+    assert abs(rates[-1] - kept) <= 0.1 * kept, (kept, hz.stdout)
+    assert kept <= 200.0 * 1.1, kept
