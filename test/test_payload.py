@@ -88,9 +88,14 @@ def settled(obs, t0):
     joint axis: |qdd| from the joint states' velocity differences, |qd|^2 centripetal, both
     summed over the joints (every joint's contribution at full reach).
     """
-    states = obs.since(obs.joint_states, t0)
+    states, stamps = [], []
+    for js in obs.since(obs.joint_states, t0):
+        t = js.header.stamp.sec + 1e-9 * js.header.stamp.nanosec
+        if not stamps or t > stamps[-1]:  # a re-sent tick repeats its stamp (dt 0)
+            states.append(js)
+            stamps.append(t)
     qd = np.array([js.velocity for js in states])
-    dt = np.diff([js.header.stamp.sec + 1e-9 * js.header.stamp.nanosec for js in states])
+    dt = np.diff(stamps)
     qdd = np.abs(np.diff(qd, axis=0)) / dt[:, None]
     accel = REACH_M * (qdd.sum(axis=1).max() + (np.abs(qd).sum(axis=1) ** 2).max())
     return CARRIED_KG * accel
