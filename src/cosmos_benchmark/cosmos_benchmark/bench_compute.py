@@ -27,9 +27,18 @@ from __future__ import annotations
 import argparse
 from collections import deque
 import json
+import os
+import subprocess
 import sys
+import tempfile
 import time
 from typing import Dict, Sequence
+
+from cosmos_benchmark.bench_graph import graph_overrides
+from cosmos_bringup.container import factories
+from cosmos_bringup.graph import CosmosGraph, node_environment, NODES
+import rclpy
+from rclpy.serialization import deserialize_message, serialize_message
 
 #: The tick's serial chain (docs/design.md, 'Lockstep'): the simulator, the force sensor,
 #: then the two servos, which split, run side by side.
@@ -61,11 +70,6 @@ def compute_limit_us(work_us: Dict[str, float], compose: Sequence[Sequence[str]]
 
 def run(rate_hz: float, decimation: int, ticks: int, warmup: int, ros_args) -> dict:
     """Build the five nodes, deliver in-process for warmup + ticks ticks; return the costs."""
-    import rclpy
-    from rclpy.serialization import deserialize_message, serialize_message
-
-    from cosmos_bringup.container import factories
-    from cosmos_bringup.graph import NODES
     names = [n[1] for n in NODES]      # the PUMA's five (FACTORIES has the posture servo too)
     rclpy.init(args=['bench_compute'] + list(ros_args))
     nodes = []
@@ -145,12 +149,6 @@ def measure(rate_hz: float, dynamics_hz: float, log_dir: str, ticks: int = 3000,
     The parameters are those of a lockstep benchmark run (bench_graph.graph_overrides over
     the shipped params file); the process's output goes to <log_dir>/compute.log.
     """
-    import os
-    import subprocess
-    import tempfile
-
-    from cosmos_benchmark.bench_graph import graph_overrides
-    from cosmos_bringup.graph import CosmosGraph, node_environment
     work = tempfile.mkdtemp(prefix='compute_', dir=log_dir)
     graph = CosmosGraph(overrides=graph_overrides(rate_hz, dynamics_hz, True), log_dir=work)
     out = os.path.join(work, 'compute.json')

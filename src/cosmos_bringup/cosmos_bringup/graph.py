@@ -31,6 +31,8 @@ from cosmos_bringup.hosts import (check_compose, DEFAULT_HOSTS, host_of, HostNet
 from cosmos_commander.observer import Observer
 from cosmos_description import DEFAULT_ROBOT, urdf_dir
 from cosmos_nodes.topics import CONTROL_QOS, TOPIC_TYPES
+# the simulator's parameter table (its module loads no physics engine: puma_sim.backends)
+from puma_sim.parameters import parameter_specs
 import rclpy
 from rclpy.signals import SignalHandlerOptions
 import yaml
@@ -112,9 +114,6 @@ def simulator_parameters(params_files: Optional[Sequence[str]] = None,
     'puma_sim' sections in order, as ROS 2 resolves them without `-p`: what a graph
     started with these files runs with (the scene's geometry, the home pose).
     """
-    # here, not at the top: the simulator's module loads its physics engine (PyBullet, which
-    # prints on import), wanted only where a graph's simulator parameters are read
-    from puma_sim.puma_sim_node import parameter_specs
     given: Dict[str, object] = {}
     for path in params_files or [default_params_file()]:
         with open(path) as f:

@@ -63,6 +63,7 @@ import math
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple, Union
 
+from cosmos_control.payload import tool_problem
 import numpy as np
 import pinocchio as pin
 
@@ -128,7 +129,6 @@ def attach_payload(model: pin.Model, frame: str, mass: float, cog: Sequence[floa
     :raises ValueError: naming the field, the value and the limit; a frame not in the
         model, or one fixed to the world (nothing would carry the payload).
     """
-    from .payload import tool_problem
     problem = tool_problem(mass, cog)
     if problem is not None:
         raise ValueError(problem)

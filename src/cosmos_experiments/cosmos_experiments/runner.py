@@ -37,6 +37,7 @@ from cosmos_nodes.lockstep import decimation, ns_to_stamp, period_ns, stamp_to_n
 from cosmos_nodes.topics import CONTROL_QOS
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
+from puma_sim.parameters import default_contributions
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from rclpy.serialization import deserialize_message
@@ -194,9 +195,6 @@ class Session:
         self._update_period_ns = update_period_ns(self.params_files, overrides, ctx.robot)
         if pace:
             sim = overrides.setdefault('puma_sim', {})
-            # here: the simulator's module loads PyBullet (which prints on import), wanted only
-            # by a paced session
-            from puma_sim.puma_sim_node import default_contributions
             sim['contributions'] = list(sim.get(
                 'contributions', default_contributions(load_robot(ctx.robot)))) + [PACE_TOPIC]
         self.overrides = _plain(overrides)    # numpy values -> YAML-safe numbers
