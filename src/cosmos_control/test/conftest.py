@@ -2,7 +2,7 @@
 
 import math
 
-from cosmos_control import load_model, OperationalSpaceModel
+from cosmos_control import load_model, OperationalSpaceModel, validate_task
 from cosmos_description import load_robot, Robot
 import numpy as np
 import pinocchio as pin
@@ -120,3 +120,15 @@ def sampled_growth(kp, kv, T, steps=2000):
         if size > 1e6:
             break
     return size
+
+
+def contact_task(**changes):
+    """Return a validated contact task pressing 5 N down (z_f = -z0), sliding along x0."""
+    fields = {'mode': 2, 'force_frame': [1.0, 0.0, 0.0, 0.0], 'sigma_f': [1, 1, 0],
+              'moment_frame': [0.0, 0.0, 0.0, 1.0], 'sigma_r': [1, 1, 1],
+              'position_d': [0.55, -0.15, 0.25], 'orientation_d': [1.0, 0.0, 0.0, 0.0],
+              'twist_d': [0.05, 0.0, 0.0, 0.0, 0.0, 0.0], 'accel_d': [0.0] * 6,
+              'wrench_d': [0.0, 0.0, -5.0, 0.0, 0.0, 0.0], 'use_gains': False,
+              'gains': {}, 'twist_duration_s': 0.05}
+    fields.update(changes)
+    return validate_task(fields)

@@ -2,7 +2,8 @@
 
 import dataclasses
 
-from cosmos_control import continues_task, load_model, OperationalSpaceModel, validate_task
+from conftest import contact_task
+from cosmos_control import continues_task, load_model, OperationalSpaceModel
 from cosmos_control.commands import (BASE_FRAME, check_reachable, finite_vector, frame_names,
                                      frame_pose, project_out, streamed_reference, to_base,
                                      wrench_selection)
@@ -107,23 +108,12 @@ def test_a_streamed_segment_moves_along_the_force_only_by_the_approach():
     assert np.array_equal(t, twist) and np.array_equal(a, accel)
 
 
-def _task(**changes):
-    fields = {'mode': 2, 'force_frame': [1.0, 0.0, 0.0, 0.0], 'sigma_f': [1, 1, 0],
-              'moment_frame': [0.0, 0.0, 0.0, 1.0], 'sigma_r': [1, 1, 1],
-              'position_d': [0.55, -0.15, 0.25], 'orientation_d': [1.0, 0.0, 0.0, 0.0],
-              'twist_d': [0.05, 0.0, 0.0, 0.0, 0.0, 0.0], 'accel_d': [0.0] * 6,
-              'wrench_d': [0.0, 0.0, -5.0, 0.0, 0.0, 0.0], 'use_gains': False,
-              'gains': {}, 'twist_duration_s': 0.05}
-    fields.update(changes)
-    return validate_task(fields)
-
-
 def test_a_segment_that_moves_only_the_reference_continues_the_task():
-    first = _task()
-    assert continues_task(first, _task(position_d=[0.56, -0.14, 0.25],
-                                       twist_d=[0.0, 0.05, 0.0, 0.0, 0.0, 0.0],
-                                       accel_d=[0.1, 0.0, 0.0, 0.0, 0.0, 0.0],
-                                       twist_duration_s=0.0))
+    first = contact_task()
+    assert continues_task(first, contact_task(position_d=[0.56, -0.14, 0.25],
+                                              twist_d=[0.0, 0.05, 0.0, 0.0, 0.0, 0.0],
+                                              accel_d=[0.1, 0.0, 0.0, 0.0, 0.0, 0.0],
+                                              twist_duration_s=0.0))
     assert not continues_task(None, first)
 
 
@@ -132,11 +122,11 @@ def test_a_segment_that_moves_only_the_reference_continues_the_task():
     {'wrench_d': [0.0, 0.0, -6.0, 0.0, 0.0, 0.0]}, {'sigma_r': [1, 1, 0]},
     {'force_rise_time_s': 0.02}, {'environment_stiffness': 1e4}])
 def test_a_new_mode_selection_wrench_or_design_is_a_new_task(changes):
-    assert not continues_task(_task(), _task(**changes))
+    assert not continues_task(contact_task(), contact_task(**changes))
 
 
 def test_own_gains_must_match_too():
-    first = _task()
+    first = contact_task()
     with_gains = dataclasses.replace(first, gains={'kp_position': 100.0})
     assert not continues_task(first, with_gains)
     assert continues_task(with_gains, dataclasses.replace(with_gains,

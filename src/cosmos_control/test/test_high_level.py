@@ -1,7 +1,8 @@
 """The high-level processor's per-update rules (cosmos_control.high_level), without ROS."""
 
+from conftest import contact_task
 from cosmos_control import (commanded_force, DEFAULT_FORCE_DESIGN, DEFAULT_GAINS,
-                            resolve_gains, TaskLimits, validate_task)
+                            resolve_gains, TaskLimits)
 from cosmos_control.high_level import (Decisions, describe_gains, reference_age_problem,
                                        SingularityWatch, TASK_LIMIT_PARAMETERS, task_limits,
                                        TaskInForce, update_due)
@@ -12,20 +13,8 @@ PERIOD = 0.005      # s, the 200 Hz servo
 PARAMS = {**DEFAULT_GAINS, **DEFAULT_FORCE_DESIGN, 'force_gains': 'designed'}
 
 
-def contact(**changes):
-    """Return a contact task pressing 5 N down (z_f = -z0) and sliding along x0."""
-    fields = {'mode': 2, 'force_frame': [1.0, 0.0, 0.0, 0.0], 'sigma_f': [1, 1, 0],
-              'moment_frame': [0.0, 0.0, 0.0, 1.0], 'sigma_r': [1, 1, 1],
-              'position_d': [0.55, -0.15, 0.25], 'orientation_d': [1.0, 0.0, 0.0, 0.0],
-              'twist_d': [0.05, 0.0, 0.0, 0.0, 0.0, 0.0], 'accel_d': [0.0] * 6,
-              'wrench_d': [0.0, 0.0, -5.0, 0.0, 0.0, 0.0], 'use_gains': False,
-              'gains': {}, 'twist_duration_s': 0.05}
-    fields.update(changes)
-    return validate_task(fields)
-
-
 def free(**changes):
-    return contact(mode=0, wrench_d=[0.0] * 6, **changes)
+    return contact_task(mode=0, wrench_d=[0.0] * 6, **changes)
 
 
 def test_updates_are_due_every_decimation_ticks():
@@ -67,16 +56,16 @@ def test_revisions_phases_and_the_force_before():
     assert (state.revision, state.phase_revision, state.gains_to_log) == (1, 1, 1)
     assert np.array_equal(state.force_before, np.zeros(3))
     assert not state.needs_hold(holding=False) and state.needs_hold(holding=True)
-    press = contact()
+    press = contact_task()
     assert not state.put(press, streamed=True, decided=True)     # a new task: no continuation
     assert (state.revision, state.phase_revision, state.gains_to_log) == (2, 2, 2)
     assert np.array_equal(state.force_before, commanded_force(hold))
     # the next segment of a streamed reference continues it: same phase, gains not logged
-    assert state.put(contact(position_d=[0.56, -0.15, 0.25]), streamed=True, decided=True)
+    assert state.put(contact_task(position_d=[0.56, -0.15, 0.25]), streamed=True, decided=True)
     assert (state.revision, state.phase_revision, state.gains_to_log) == (3, 2, 2)
     assert np.array_equal(state.force_before, commanded_force(hold))
     # the same change unstreamed is a task afresh, whose force step starts from 5 N down
-    assert not state.put(contact(position_d=[0.57, -0.15, 0.25]), streamed=False,
+    assert not state.put(contact_task(position_d=[0.57, -0.15, 0.25]), streamed=False,
                          decided=False)
     assert (state.revision, state.phase_revision, state.gains_to_log) == (4, 4, 2)
     np.testing.assert_array_equal(state.force_before, commanded_force(press))
@@ -98,7 +87,7 @@ def test_the_matrices_and_gains_of_an_update(osm, robot):
     state.put(free(), streamed=False, decided=True)
     Omega, Omega_tilde = state.matrices()
     assert np.array_equal(Omega, np.eye(6)) and np.array_equal(Omega_tilde, np.zeros((6, 6)))
-    task = contact()
+    task = contact_task()
     state.put(task, streamed=False, decided=True)
     Omega, Omega_tilde = state.matrices()
     assert np.array_equal(Omega, task.spec.Omega)
