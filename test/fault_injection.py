@@ -305,11 +305,17 @@ class BadSample:
 
 #: The attacks of issue 14, in the order test_hostile.py runs them (HostileSample.make).
 HOSTILE_KINDS = ('nan', 'inf', 'wrong_length', 'empty', 'wrong_names', 'huge', 'past',
-                 'future', 'random', 'garbage', 'flood')
+                 'future', 'future_burst', 'random', 'garbage', 'flood')
 #: Kinds that are one sample with an otherwise valid content and a bad stamp.
 STAMP_KINDS = ('past', 'future')
 PAST_S = 1.0            # s: 'past' is stamped this long before now
 FUTURE_S = 3600.0       # s: 'future' this long after now (far: an hour)
+#: 'future_burst' (issue 32): copies stamped sec = 2^31 - 1 or BURST_AHEAD_S after now, half
+#: each at random, BURST_RATE_HZ of them for BURST_S of wall time (test_hostile.py)
+BURST_FAR_SEC = 2 ** 31 - 1
+BURST_AHEAD_S = 100.0
+BURST_RATE_HZ = 400.0
+BURST_S = 1.0
 HUGE_DECADES = (6.0, 30.0)   # 'huge' values are +-10**u, u uniform in these decades
 SENSOR_RANGE = (200.0, 20.0)  # N, N m: the force sensor's default range_n / range_nm
 
@@ -359,8 +365,9 @@ class HostileSample:
     'garbage', bytes. now_ns is "now" on the topic's clock: simulated time (t_k = k T) for the
     control topics, the wall clock for TaskSpec (its stamp is when it was issued). Every
     message is stamped now_ns except 'past' (now - PAST_S, not before 0) and 'future' (now +
-    FUTURE_S), whose contents are the template's, and 'flood' is the template restamped (the
-    test publishes it as fast as it can). The kinds:
+    FUTURE_S) and 'future_burst' (sec = BURST_FAR_SEC or now + BURST_AHEAD_S, by rng), whose
+    contents are the template's, and 'flood' is the template restamped (the test publishes
+    it as fast as it can). The kinds:
 
     - nan, inf: one value (an array's first, a wrench's force component, J0's first, a
       TaskSpec's target x) not finite;
@@ -405,11 +412,14 @@ class HostileSample:
             stamp_ns = max(0, stamp_ns - int(PAST_S * 1e9))
         elif kind == 'future':
             stamp_ns += int(FUTURE_S * 1e9)
+        elif kind == 'future_burst':
+            stamp_ns = (BURST_FAR_SEC * 10 ** 9 if rng.random() < 0.5
+                        else stamp_ns + int(BURST_AHEAD_S * 1e9))
         if kind == 'empty':
             msg = type(template)()
         else:
             msg = copy.deepcopy(template)
-            if kind not in STAMP_KINDS + ('flood',):
+            if kind not in STAMP_KINDS + ('future_burst', 'flood'):
                 getattr(HostileSample, '_' + type(template).__name__)(msg, kind, rng)
         ns_to_stamp(stamp_ns, msg.header.stamp)
         if frame_id is not None:

@@ -36,6 +36,12 @@ fixture). A round that fails leaves its graph behind: the next round starts a fr
      stamped t_(k+1) that comes before the simulator's own is the newest state a reader has
      (the servos answer tick k+1 with it). test_hostile_round prints, for the torque
      rounds, how many of the 20 the drive took (torque_fates);
+   - future_burst (issue 32): copies of the topic's latest valid sample (for /task_spec a
+     specification holding the pose) stamped header.stamp.sec = 2^31 - 1 or 100 s after
+     now (half each at random), 400 a second for 1 s of wall time, the test's recorders
+     spun between them, the next one sent at once when a /safety/state sample comes (the
+     readers re-arm their inputs on it): none may become a reader's newest sample, so the
+     reset recovers;
    - flood: the topic's latest valid sample (restamped with the tick last seen; for
      /task_spec a specification holding the pose, each stamped anew), published for 2 s of
      wall time as fast as rclpy publishes, the test's recorders spun between bursts of 50;
@@ -97,7 +103,8 @@ from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 from cosmos_nodes.lockstep import stamp_to_ns
 from cosmos_nodes.parameters import input_safety_spec
 from cosmos_nodes.topics import TASK_QOS
-from fault_injection import (DEFAULT_PERIOD_NS, FUTURE_S, HOSTILE_KINDS, HostileSample,
+from fault_injection import (BURST_AHEAD_S, BURST_FAR_SEC, BURST_RATE_HZ, BURST_S,
+                             DEFAULT_PERIOD_NS, FUTURE_S, HOSTILE_KINDS, HostileSample,
                              PAST_S, RELAY_QOS, STAMP_KINDS)
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
@@ -310,6 +317,8 @@ class Attacker:
             self.publish_next(self.kind)
             return f'1 sample stamped {PAST_S if self.kind == "past" else FUTURE_S:g} s ' \
                    f'{"before" if self.kind == "past" else "after"} now'
+        if self.kind == 'future_burst':
+            return self.burst()
         if self.kind != 'flood':
             for _ in range(SAMPLES):
                 self.publish_next(self.kind)
@@ -318,6 +327,32 @@ class Attacker:
                 self.clock.run_until(self.seen_ticks[-1] * PERIOD + SAMPLE_EVERY_S, self.graph)
             return f'{self.sent} samples'
         return self.flood()
+
+    def burst(self) -> str:
+        """Publish the future_burst copies at BURST_RATE_HZ for BURST_S (docstring, 2)."""
+        start = time.monotonic()
+        executor = self.obs.executor
+        states = len(self.obs.safety_states)
+        for i in range(int(BURST_RATE_HZ * BURST_S)):
+            due = start + i / BURST_RATE_HZ
+            # a /safety/state sample (the hold starts or ends) makes the readers re-arm
+            # their inputs: the next copy goes out at once, into that moment
+            while time.monotonic() < due and len(self.obs.safety_states) == states:
+                executor.spin_once(timeout_sec=max(0.0, min(due - time.monotonic(), 5e-4)))
+            states = len(self.obs.safety_states)
+            seen = self.clock.tick()
+            if self.first_tick is None:
+                self.first_tick = seen
+            self.seen_ticks.append(seen)
+            msg = HostileSample.make('future_burst', self.template(),
+                                     self.now_ns(seen + STAMP_AHEAD_TICKS), self.rng,
+                                     frame_id=INJECTED)
+            self.ticks.append(int(round(stamp_to_ns(msg.header.stamp) / DEFAULT_PERIOD_NS)))
+            self.pub.publish(msg)
+            self.sent += 1
+        self.graph.check_alive()
+        rate = self.sent / (time.monotonic() - start)
+        return f'{self.sent} far-future copies in {BURST_S:g} s ({rate:.0f}/s)'
 
     def flood(self) -> str:
         start = time.monotonic()
@@ -665,8 +700,11 @@ def test_hostile_samples_are_what_the_rounds_say(name, kind):
             continue
         assert type(msg) is type(template) and msg.header.frame_id == INJECTED
         stamp = stamp_to_ns(msg.header.stamp)
-        assert stamp == {'past': now - int(PAST_S * 1e9),
-                         'future': now + int(FUTURE_S * 1e9)}.get(kind, now)
+        if kind == 'future_burst':
+            assert stamp in (BURST_FAR_SEC * 10 ** 9, now + int(BURST_AHEAD_S * 1e9))
+        else:
+            assert stamp == {'past': now - int(PAST_S * 1e9),
+                             'future': now + int(FUTURE_S * 1e9)}.get(kind, now)
         values = _float_values(msg)
         if kind in ('nan', 'inf'):
             assert (np.isnan(values) if kind == 'nan' else np.isinf(values)).any()
@@ -674,9 +712,10 @@ def test_hostile_samples_are_what_the_rounds_say(name, kind):
             assert np.isfinite(values).all()
             if kind == 'huge':
                 assert np.abs(values).max() >= 1e6
-        if kind in ('past', 'future', 'flood', 'random') and isinstance(msg, JointState):
+        if kind in ('past', 'future', 'future_burst', 'flood', 'random') and \
+                isinstance(msg, JointState):
             _assert_plausible(msg)      # valid values: only the stamp (or nothing) is wrong
-        if kind in ('past', 'future', 'flood'):
+        if kind in ('past', 'future', 'future_burst', 'flood'):
             msg.header = template.header
             assert msg == template
     assert _float_values(template).size > 0      # the template is unchanged

@@ -60,16 +60,19 @@ from .control_laws import (
     unified_torque,
 )
 from .gain_design import (
+    check_environment_stiffness,
     closed_loop_parameters,
     coupled_force_error,
     design_force_gains,
     design_omega_n,
     effective_mass,
+    ENVIRONMENT_STIFFNESS_RANGE,
     force_loop_gains,
     force_step_response,
     ForceDesign,
     k_zf,
     m_zf,
+    MAX_FORCE_RISE_TIME_S,
     omega_n_for_rise_time,
     rise_time_10_90,
 )
@@ -188,4 +191,5 @@ __all__ = [
     'joint_position_limits', 'null_space_projector', 'null_space_torque', 'posture_acceleration',
     'posture_torque',
     'PostureGains', 'projector_of',
+    'check_environment_stiffness', 'ENVIRONMENT_STIFFNESS_RANGE', 'MAX_FORCE_RISE_TIME_S',
 ]

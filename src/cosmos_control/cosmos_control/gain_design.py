@@ -44,6 +44,35 @@ from typing import Tuple
 import numpy as np
 
 
+#: The environment stiffnesses k_e a force design takes, N/m (a task's
+#: environment_stiffness, the dynamics node's parameter): from a surface that gives way
+#: 0.1 m (the commander's approach travel) under the experiments' 10 N press, a hand or a
+#: foam (the experiments go down to 1e3 N/m), to steel on steel (1e8 to 1e9 N/m). Beyond it
+#: the series stiffness k_zf = (1/k_s + 1/k_e)^-1 of eq. 20 no longer changes (k_s = 5e4
+#: N/m: by 5e-5 of itself from 1e9 N/m to a rigid surface): a larger value tells the design
+#: nothing and is an error upstream (a unit, a "rigid" meant as 1e308).
+ENVIRONMENT_STIFFNESS_RANGE = (1.0e2, 1.0e9)
+#: The longest 10-90 % force rise time a design takes, s. The shortest is the servo's
+#: (``design_omega_n``: the damping at most 1 / T). At 1 s omega_n is 2.1 rad/s (zeta 0.7),
+#: already slower than the finger's own loop on the softest surface of the range
+#: (sqrt(k_zf / m) = 4.1 rad/s at 1e2 N/m and 6 kg): the design gives k_f = 0 there and a
+#: longer rise time only takes the damping 2 zeta omega_n away (1e308 s: omega_n 2e-308
+#: rad/s, k_vf 0, and the pressed force fell from 10 N to 0.99 N: issue 32); and the
+#: commander waits 1 s at most after contact for a force to settle (WRENCH_SETTLE_TIMEOUT_S).
+MAX_FORCE_RISE_TIME_S = 1.0
+
+
+def check_environment_stiffness(k_e: float, field: str = 'environment_stiffness') -> float:
+    """Return k_e (N/m) if within ENVIRONMENT_STIFFNESS_RANGE; ValueError naming ``field``."""
+    lo, hi = ENVIRONMENT_STIFFNESS_RANGE
+    value = float(k_e)
+    if not lo <= value <= hi:
+        raise ValueError(f'{field} = {value:g} N/m: outside the environment stiffnesses a '
+                         f'force design takes, [{lo:g}, {hi:g}] N/m (a softer surface gives '
+                         "way more than 0.1 m under 10 N; above it k_zf is the sensor's k_s)")
+    return value
+
+
 def _positive(value: float, field: str, allow_inf: bool = False) -> float:
     value = float(value)
     if math.isnan(value) or value <= 0.0 or (math.isinf(value) and not allow_inf):
@@ -218,9 +247,14 @@ def design_omega_n(rise_time_s: float, zeta: float, servo_period_s: float,
     The loop's damping K_vf = 2 zeta omega_n (eq. 21) acts on the decoupled unit mass
     sampled every T: above 1 / T it removes more than the whole velocity in one period
     and the velocity changes sign every tick. ValueError names ``field``, the value and the
-    shortest rise time the servo rate allows.
+    shortest rise time the servo rate allows, or the longest, MAX_FORCE_RISE_TIME_S.
     """
     rise_time_s = _positive(rise_time_s, field)
+    if rise_time_s > MAX_FORCE_RISE_TIME_S:
+        raise ValueError(f'{field} = {rise_time_s:g}: above the longest force rise time '
+                         f'{MAX_FORCE_RISE_TIME_S:g} s (a slower loop is slower than the '
+                         'finger on the softest surface: the design would only remove its '
+                         'damping)')
     zeta = _positive(zeta, 'zeta')
     period = _positive(servo_period_s, 'servo_period_s')
     omega_n = omega_n_for_rise_time(rise_time_s, zeta)

@@ -58,7 +58,8 @@ import numpy as np
 import pinocchio as pin
 
 from .control_laws import Mode, TASK_MODES
-from .gain_design import design_omega_n
+from .gain_design import (check_environment_stiffness, design_omega_n,
+                          MAX_FORCE_RISE_TIME_S)
 from .gains import DEFAULT_FORCE_DESIGN, DEFAULT_GAINS, POSITIVE_GAINS, TASK_GAINS
 from .kinematics import (
     IK_EXTRA_RANDOM_SEEDS,
@@ -242,6 +243,18 @@ def _gains(value) -> dict:
     return gains
 
 
+#: The longest twist_duration_s, s: an hour. The motions asked here last seconds (a
+#: commander's segment extrapolate_s, a path's lap, an experiment's move) to minutes (the
+#: demo); a longer one is a unit error upstream (ms, ns for s), which the reachability of
+#: the motion's end cannot catch when the twist is zero (and with a twist, its end is then
+#: metres away, not a number the servo should integrate towards).
+MAX_TWIST_DURATION_S = 3600.0
+
+#: The largest value of each optional number field (0 < value <= it; the environment
+#: stiffness also has a smallest, gain_design.ENVIRONMENT_STIFFNESS_RANGE), and its unit.
+DESIGN_MAXIMA = {'twist_duration_s': (MAX_TWIST_DURATION_S, 's'),
+                 'force_rise_time_s': (MAX_FORCE_RISE_TIME_S, 's')}
+
 #: What 0 means in an optional number field.
 ZERO_MEANS = {'twist_duration_s': 'for ever',
               'environment_stiffness': "the dynamics node's parameter",
@@ -249,7 +262,13 @@ ZERO_MEANS = {'twist_duration_s': 'for ever',
 
 
 def _design_field(key: str, raw, use_gains: bool) -> float:
-    """Check an optional number: finite and >= 0, and 0 when the task has gains (design)."""
+    """
+    Check an optional number: finite and >= 0, 0 when the task has gains (design).
+
+    A value > 0 is within its physical range: the environment stiffness within
+    gain_design.ENVIRONMENT_STIFFNESS_RANGE, a rise time and a duration at most their
+    DESIGN_MAXIMA (the shortest rise time is the servo's: ``design_omega_n``, with limits).
+    """
     path = FIELD_PATHS[key][0]
     if not _is_real(raw) or not math.isfinite(float(raw)) or float(raw) < 0.0:
         raise ValueError(f'{path} = {raw!r}: must be a finite number >= 0 (0: '
@@ -257,7 +276,14 @@ def _design_field(key: str, raw, use_gains: bool) -> float:
     if use_gains and float(raw) > 0.0:
         raise ValueError(f'{path} = {float(raw):g}: the force design applies only without '
                          "the task's own gains (use_gains is true; limit 0)")
-    return float(raw)
+    value = float(raw)
+    if value > 0.0 and key == 'environment_stiffness':
+        check_environment_stiffness(value, path)
+    elif key in DESIGN_MAXIMA and value > DESIGN_MAXIMA[key][0]:
+        limit, unit = DESIGN_MAXIMA[key]
+        raise ValueError(f'{path} = {value:g} {unit}: above the limit {limit:g} {unit} '
+                         f'(0: {ZERO_MEANS[key]})')
+    return value
 
 
 def _check_fields(fields) -> None:

@@ -1,17 +1,21 @@
 """Force-loop gain design (eq. 19-21) on the mass/spring model."""
 
 import math
+import re
 
 from cosmos_control import (
+    check_environment_stiffness,
     closed_loop_parameters,
     coupled_force_error,
     design_force_gains,
     design_omega_n,
     effective_mass,
+    ENVIRONMENT_STIFFNESS_RANGE,
     force_loop_gains,
     force_step_response,
     k_zf,
     m_zf,
+    MAX_FORCE_RISE_TIME_S,
     omega_n_for_rise_time,
     rise_time_10_90,
 )
@@ -204,6 +208,29 @@ def test_a_rise_time_the_servo_rate_cannot_give_is_refused():
     assert 'task_spec.force_rise_time_s = 0.01' in text and f'{shortest:.4g}' in text, text
     assert design_omega_n(shortest * (1 + 1e-9), 0.7, 0.005) <= 1.0 / (2 * 0.7 * 0.005)
     design_omega_n(0.01, 0.7, 0.001)        # at 1 kHz it can
+
+
+def test_the_design_ranges_are_where_the_design_stops_meaning_anything():
+    """ENVIRONMENT_STIFFNESS_RANGE and MAX_FORCE_RISE_TIME_S: their reasons, their errors."""
+    lo, hi = ENVIRONMENT_STIFFNESS_RANGE
+    assert 10.0 / lo == pytest.approx(0.1)                     # 10 N sinks 0.1 m at lo
+    assert 1.0 - k_zf(5e4, hi) / 5e4 < 1e-4                    # k_zf is k_s above hi
+    # the longest rise time is slower than the finger on the softest surface (6 kg): k_f 0
+    slowest = design_omega_n(MAX_FORCE_RISE_TIME_S, 0.7, 0.005)
+    assert slowest < math.sqrt(k_zf(5e4, lo) / 6.0)
+    Lambda0_inv = np.eye(6) / 6.0
+    d = design_force_gains(Lambda0_inv, np.eye(3), [1, 1, 0], 5e4, lo, MAX_FORCE_RISE_TIME_S,
+                           0.7, 0.005)
+    assert d.k_f[2] == 0.0 and d.limited[2]
+    for value in (1e308, 1.5):
+        with pytest.raises(ValueError, match=re.escape(
+                f'force_rise_time_s = {value:g}: above the longest force rise time 1 s')):
+            design_omega_n(value, 0.7, 0.005)
+    assert check_environment_stiffness(lo) == lo and check_environment_stiffness(hi) == hi
+    for value in (1e308, 50.0):
+        with pytest.raises(ValueError, match=re.escape(f'k_e = {value:g} N/m: outside') +
+                           r'.* \[100, 1e\+09\] N/m'):
+            check_environment_stiffness(value, 'k_e')
 
 
 def press_down(position) -> dict:

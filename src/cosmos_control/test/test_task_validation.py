@@ -705,13 +705,36 @@ def test_force_design_fields(field):
     Negative, not finite or not a number is refused; a value together with the task's own
     gains too (it would be ignored).
     """
+    value = {'environment_stiffness': 2e4, 'force_rise_time_s': 0.03}[field]
     assert getattr(validate_task(contact_fields()), field) == 0.0
-    assert getattr(validate_task(contact_fields(**{field: 0.03})), field) == 0.03
+    assert getattr(validate_task(contact_fields(**{field: value})), field) == value
     for bad in (-1.0, math.inf, math.nan, 'fast', True):
         text = rejection(contact_fields(**{field: bad}))
         assert f'task_spec.{field} = ' in text and '>= 0' in text, text
-    text = rejection(contact_fields(use_gains=True, **{field: 0.03}))
-    assert f'task_spec.{field} = 0.03' in text and 'use_gains' in text, text
+    text = rejection(contact_fields(use_gains=True, **{field: value}))
+    assert f'task_spec.{field} = {value:g}' in text and 'use_gains' in text, text
+
+
+@pytest.mark.parametrize('field,value,limit', [
+    ('force_rise_time_s', 1e308, 'above the limit 1 s'),                # issue 32
+    ('force_rise_time_s', 1.001, 'above the limit 1 s'),
+    ('environment_stiffness', 1e308, '[100, 1e+09] N/m'),               # issue 32
+    ('environment_stiffness', 1.001e9, '[100, 1e+09] N/m'),
+    ('environment_stiffness', 99.9, '[100, 1e+09] N/m'),
+    ('twist_duration_s', 1e308, 'above the limit 3600 s'),
+    ('twist_duration_s', 3600.5, 'above the limit 3600 s')])
+def test_design_inputs_outside_their_physical_ranges_are_refused(field, value, limit):
+    """Finite but absurd: refused naming the field, the value and the limit (no limits)."""
+    text = rejection(contact_fields(**{field: value}))
+    assert f'task_spec.{field} = {value:g}' in text and limit in text, text
+
+
+def test_design_inputs_at_the_ends_of_their_ranges_are_taken():
+    for field, value in (('force_rise_time_s', 1.0), ('environment_stiffness', 100.0),
+                         ('environment_stiffness', 1e9), ('twist_duration_s', 3600.0)):
+        assert getattr(validate_task(contact_fields(**{field: value})), field) == value
+    # and with the limits: a 1 s rise time is no damping beyond 1 / T
+    validate_task(contact_fields(force_rise_time_s=1.0), TaskLimits(servo_period_s=0.005))
 
 
 def test_a_force_rise_time_the_servo_cannot_give_is_refused_with_limits():

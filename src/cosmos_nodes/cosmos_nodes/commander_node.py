@@ -74,6 +74,7 @@ from nav_msgs.msg import Path
 import numpy as np
 
 NAME = 'task_commander'
+COEFFICIENTS = '/dynamics/coefficients'
 
 
 class TaskCommanderNode(CosmosNode):
@@ -87,6 +88,8 @@ class TaskCommanderNode(CosmosNode):
         self.coeffs = None              # the latest SerializedCoefficients
         self.wrench = np.zeros(6)       # the latest sensed wrench F_s, N, N m
         self.updates = 0
+        # the commander's clock: the coefficients, one update every decimation ticks
+        self.declare_input(COEFFICIENTS, lead=decimation(self.params) + 1, trigger=True)
         self.pub_spec = self.create_publisher(TaskSpec, '/task_spec', TASK_QOS)
         self.pub_status = self.create_publisher(DiagnosticStatus, '~/status', STATUS_QOS)
         self.pub_decision = self.create_publisher(DiagnosticStatus, '~/command_status',
@@ -97,7 +100,7 @@ class TaskCommanderNode(CosmosNode):
         self.create_subscription(WrenchStamped, '~/target_wrench', self.guard(self.on_wrench),
                                  STATUS_QOS)
         self.create_subscription(Path, '~/path', self.guard(self.on_path), STATUS_QOS)
-        self.create_subscription(DynamicCoefficients, '/dynamics/coefficients',
+        self.create_subscription(DynamicCoefficients, COEFFICIENTS,
                                  self.guard(self.on_coefficients), CONTROL_QOS, raw=True)
         self.create_subscription(DiagnosticStatus, '/dynamics/task_status',
                                  self.guard(self.on_task_status), STATUS_QOS)
@@ -228,8 +231,11 @@ class TaskCommanderNode(CosmosNode):
     # ------------------------------------------------------------------ streaming
     def on_coefficients(self, data) -> None:
         msg = SerializedCoefficients(data) if isinstance(data, (bytes, bytearray)) else data
-        if np.asarray(msg.q).size != self.kin.n:
-            return                      # another arm's dynamics node: nothing to command
+        if np.asarray(msg.q).size != self.kin.n or self.flooded(COEFFICIENTS):
+            return                      # another arm's dynamics node, or beyond the budget
+        problem = self.take_stamp(COEFFICIENTS, msg.header.stamp)
+        if problem is not None:         # the stamp rules (cosmos_nodes.inputs): not taken
+            return self.get_logger().warning(problem, throttle_duration_sec=1.0)
         self.coeffs = msg
         self.updates += 1
         if not self.ready.done:

@@ -13,29 +13,54 @@ become the reference only if its stamp is plausible against the receiver's own c
   clock; in lockstep it only waits for the receiver, so the allowance only loosens).
 - ``StampRule``: one input's stamps. A sample stamped before the input's newest accepted
   one goes backwards; one stamped more than ``lead`` ticks after the receiver's clock is
-  ahead. Either is dropped and never becomes the reference; a sample taken ahead of the
-  receiver's newest trigger makes that trigger's tick the reference (``accept``'s cap), not
-  its own. ``lead`` is how far the input can legitimately run ahead of the receiver: one
-  tick for what is computed from the same joint state (a wrench, coefficients, a raw
-  reading, the joint state itself at a node the simulator waits for), a high-level period
-  plus one tick for the dynamics node's joint states (it is off the tick's critical path:
-  lockstep.coefficients_due). For the trigger stream itself (``confirm_jumps``), a sample
-  that comes after one refused as ahead and is stamped no earlier than it is taken: the
-  stream really is there (a node that lagged behind a simulator running with the wall
-  clock); a single sample ahead, followed by the stream where it was, stays refused.
+  ahead. Either is dropped before it changes anything, and never becomes the reference; a
+  sample taken ahead of the receiver's newest trigger makes that trigger's tick the
+  reference (``accept``'s cap), not its own, and a sample taken while the receiver has no
+  clock yet (before its first trigger) is no reference at all: only a stamp judged against
+  the clock can become one. ``lead`` is how far the input can legitimately run ahead of
+  the receiver: one tick for what is computed from the same joint state (a wrench,
+  coefficients, a raw reading, the joint state itself at a node the simulator waits for),
+  a high-level period plus one tick for the dynamics node's joint states (it is off the
+  tick's critical path: lockstep.coefficients_due) and the commander's coefficients.
+- The trigger stream may jump ahead (a node whose clock was set by a late trigger, behind
+  a simulator running with the wall clock: it is ahead by the difference of two latencies):
+  a trigger refused as ahead is taken once CONFIRM_RUN triggers in a row, each 1 to
+  ``lead`` ticks plus the wall time since the one before (at the servo rate) after it,
+  have continued it, and only if it is at most MAX_JUMP_S ahead of the clock
+  (``confirms``). Copies of one sample never advance; a single outlier followed by the
+  stream where it was never continues it; a stamp far ahead (100 s, sec = 2^31 - 1) is
+  never taken, however plausibly it advances; and a hostile run that is taken makes the
+  genuine stream go backwards for MAX_JUMP_S at most: it is taken again after that.
 - ``FloodGuard``: one input's budget of samples: ``burst`` at most, refilled by one per
   tick the receiver's clock advances and by the servo rate in wall time (a publisher sends
   one sample a tick, and re-sends of an unanswered tick come resend_period_s apart, far
   slower). A sample beyond the budget is excess: dropped and counted, not a bad sample, so
   a flood degrades the input while it lasts and leaves no fault behind.
 
-``rearm()`` forgets the references (and refills the budget): a node re-arms its inputs when
-the safe hold starts and when it is left, so that no reference survives a hold.
+``rearm()`` forgets the references (and refills the budget), not the clock: a node re-arms
+its inputs when the safe hold starts and when it is left, so that no reference survives a
+hold. After it a trigger may go back to any tick (a restarted simulator counts from 0)
+but never beyond the clock, which goes on with the wall time through the hold: whatever
+reference bad samples left, the hold they cause undoes it, and the next genuine trigger
+sets the clock where the simulator is, so ``/safety/reset`` can leave the hold once good
+samples flow. The first trigger a node ever takes sets its clock whatever its stamp (the
+node knows nothing before it); a wrong one is undone the same way.
 """
 
 from __future__ import annotations
 
-from typing import Optional
+from typing import Optional, Tuple
+
+#: Triggers in a row that confirm a jump of the trigger stream ahead of the clock: the one
+#: refused as ahead and two that continue it (module docstring). Two of them dropped cost a
+#: lagging node two ticks, within the simulator's contribution timeout (4 ticks).
+CONFIRM_RUN = 3
+#: The farthest ahead of the clock a confirmed jump may be, s of simulated time: the
+#: latency of the trigger that set the clock, less the latest's. Those of this graph are
+#: milliseconds (UDP on the loopback; the shared-memory stalls of 0.16-2 s are why it is
+#: not used: docs/safety.md, 'Kill and restart'); 0.5 s is 25 times the 4 ticks at 200 Hz
+#: (20 ms) a node's answer may be late before the simulator holds.
+MAX_JUMP_S = 0.5
 
 
 class ReceiverClock:
@@ -62,10 +87,6 @@ class ReceiverClock:
         """Take an accepted trigger of ``tick`` at wall time ``wall`` (s)."""
         self.tick, self.wall = int(tick), float(wall)
 
-    def rearm(self) -> None:
-        """Forget the trigger: the next one sets the clock, whatever its stamp."""
-        self.tick = None
-
 
 class StampRule:
     """
@@ -74,56 +95,102 @@ class StampRule:
     :param topic: the input's name, for the reasons.
     :param lead: how many ticks a sample may be stamped after the receiver's clock.
     :param period_s: the control period, s (the reasons give stamps in s).
-    :param confirm_jumps: the input is the receiver's trigger (module docstring).
+    :param trigger: the input is the receiver's trigger: it sets the clock, may jump ahead
+        when a run confirms it (``confirms``), and is its own reference without a cap.
     """
 
-    def __init__(self, topic: str, lead: int, period_s: float,
-                 confirm_jumps: bool = False) -> None:
+    def __init__(self, topic: str, lead: int, period_s: float, trigger: bool = False) -> None:
         if int(lead) < 0:
             raise ValueError(f'lead = {lead!r}: must be >= 0 ticks')
         self.topic = topic
         self.lead = int(lead)
         self.period_s = float(period_s)
-        self.confirm_jumps = bool(confirm_jumps)
+        self.trigger = bool(trigger)
         self.reference: Optional[int] = None  # the newest accepted sample's tick
-        self.ahead: Optional[int] = None      # the last sample refused as ahead, if the last
+        # the run of triggers refused as ahead so far: (its length, last tick, its wall)
+        self.run: Optional[Tuple[int, int, float]] = None
 
-    def problem(self, tick: int, clock: Optional[float]) -> Optional[str]:
+    def problem(self, tick: int, clock: Optional[float], wall: float = 0.0) -> Optional[str]:
         """
-        Return why a sample stamped ``tick`` is refused, or None.
+        Return why a sample stamped ``tick`` arriving at wall time ``wall`` (s) is refused.
 
-        ``clock``: the receiver's clock (ReceiverClock.now), None when it has none yet (then
-        only the backwards rule applies).
+        None: it may be accepted. ``clock``: the receiver's clock (ReceiverClock.now), None
+        before its first trigger (then only the backwards rule applies, and ``accept``
+        makes no reference of a sample that is not the trigger).
         """
         T = self.period_s
         if self.reference is not None and tick < self.reference:
+            self.run = None
             return (f'{self.topic}: stamp {tick * T:.3f} s (tick {tick}) goes backwards (newest '
                     f'accepted: tick {self.reference})')
         if clock is not None and tick > clock + self.lead + 1e-6:   # 1e-6: rounding of now()
-            if self.confirm_jumps and self.ahead is not None and tick >= self.ahead:
-                return None         # the stream has jumped: the one before was no outlier
-            self.ahead = tick
+            if self.confirms(tick, clock, wall):
+                return None         # the stream has jumped: a run has continued it
             return (f'{self.topic}: stamp {tick * T:.3f} s (tick {tick}) is ahead of this '
                     f"node's clock, tick {clock:.0f} (limit: {self.lead} tick"
                     f'{"s" if self.lead != 1 else ""} ahead)')
+        self.run = None
         return None
+
+    def confirms(self, tick: int, clock: float, wall: float) -> bool:
+        """
+        Note a sample ahead of ``clock``; return True when it completes a confirming run.
+
+        A trigger continues the run when it is stamped 1 to ``lead`` ticks plus the wall
+        time since the run's last one (at 1 / period_s) after it; otherwise it starts a run
+        of its own. CONFIRM_RUN in a row confirm the jump. Inputs that are not the trigger
+        never jump, nor does a trigger more than MAX_JUMP_S ahead of the clock.
+        """
+        if not self.trigger or tick > clock + MAX_JUMP_S / self.period_s:
+            return False
+        run = self.run
+        if run is not None:
+            length, last, since = run
+            allowed = self.lead + max(0.0, wall - since) / self.period_s + 1e-6
+            if 0 < tick - last <= allowed:
+                if length + 1 >= CONFIRM_RUN:
+                    return True
+                self.run = (length + 1, int(tick), float(wall))
+                return False
+        self.run = (1, int(tick), float(wall))
+        return False
 
     def accept(self, tick: int, cap: Optional[int] = None) -> None:
         """
-        Make ``tick`` the reference (after ``problem`` found none), at most ``cap``.
+        Take a sample of ``tick`` (after ``problem`` found none).
 
-        ``cap``: the receiver's newest trigger tick (ReceiverClock.tick) for an input that
-        is not the trigger, None for none. A sample stamped ahead of it (within ``lead``)
-        is taken, but the reference stops at the tick the receiver is at: a sample of the
-        next tick that races in before this tick's own (from a second publisher) does not
-        make this tick's own go backwards.
+        The trigger becomes its own reference. Another input's reference is at most
+        ``cap``, the receiver's newest trigger tick (ReceiverClock.tick): a sample stamped
+        ahead of it (within ``lead``) is taken, but the reference stops at the tick the
+        receiver is at, so a sample of the next tick that races in before this tick's own
+        (from a second publisher) does not make this tick's own go backwards. With no cap
+        (no trigger yet, no clock) it is no reference.
         """
-        self.reference = int(tick) if cap is None else min(int(tick), int(cap))
-        self.ahead = None
+        if self.trigger:
+            self.reference = int(tick)
+        elif cap is not None:
+            self.reference = min(int(tick), int(cap))
+        self.run = None
 
     def rearm(self) -> None:
         """Forget the reference: the next sample is judged against the clock only."""
-        self.reference = self.ahead = None
+        self.reference = self.run = None
+
+
+def take_sample(rule: StampRule, clock: ReceiverClock, tick: int,
+                wall: float) -> Optional[str]:
+    """
+    Judge one sample of ``rule``'s input stamped ``tick``, arriving at wall time ``wall``.
+
+    None: taken (``StampRule.accept``, capped at the clock's trigger; a trigger sets the
+    clock). Otherwise the problem, and nothing has changed but the run of samples ahead.
+    """
+    problem = rule.problem(tick, clock.now(wall), wall)
+    if problem is None:
+        rule.accept(tick, clock.tick)
+        if rule.trigger:
+            clock.take(tick, wall)
+    return problem
 
 
 class FloodGuard:

@@ -19,7 +19,8 @@ from cosmos_control import load_model, SampleMonitor
 from cosmos_control.operational_space import attach_payload
 from cosmos_description import Robot
 from cosmos_nodes.diagnostics import guarded, HoldRequester, ReadyLine, Status
-from cosmos_nodes.inputs import FloodGuard, ReceiverClock, SafetyFollower, StampRule
+from cosmos_nodes.inputs import (FloodGuard, ReceiverClock, SafetyFollower, StampRule,
+                                 take_sample)
 from cosmos_nodes.lockstep import period_ns, tick_of
 from cosmos_nodes.parameters import (declare_parameters, declare_robot, ParamSpec,
                                      shared_rate_specs)
@@ -38,7 +39,7 @@ class Input:
                  trigger: bool) -> None:
         self.topic = topic
         self.flood = FloodGuard(topic, rate_hz)
-        self.stamps = StampRule(topic, lead, period_s, confirm_jumps=trigger)
+        self.stamps = StampRule(topic, lead, period_s, trigger=trigger)
 
     def rearm(self) -> None:
         self.flood.rearm()
@@ -124,14 +125,16 @@ class CosmosNode(Node):
         return self.model
 
     # ------------------------------------------------------------------ inputs
-    def declare_input(self, topic: str, lead: int = 1) -> Input:
+    def declare_input(self, topic: str, lead: int = 1, trigger: Optional[bool] = None) -> Input:
         """
         Declare an input: its stamp rule (``lead`` ticks ahead at most) and flood budget.
 
-        /joint_states is every node's trigger: it sets the node's clock (``take_stamp``).
+        ``trigger``: the input sets the node's clock (``take_stamp``); by default
+        /joint_states, every node's trigger but the commander's (it has none).
         """
+        trigger = topic == '/joint_states' if trigger is None else trigger
         self.inputs[topic] = Input(topic, lead, self.period_ns * 1e-9,
-                                   self.params['servo_rate_hz'], topic == '/joint_states')
+                                   self.params['servo_rate_hz'], trigger)
         return self.inputs[topic]
 
     def flooded(self, topic: str, clock: Optional[float] = None) -> bool:
@@ -153,24 +156,17 @@ class CosmosNode(Node):
             self.status.report(Status.WARN, line)
         return True
 
-    def take_stamp(self, topic: str, stamp, trigger: bool = False) -> Optional[str]:
+    def take_stamp(self, topic: str, stamp) -> Optional[str]:
         """
-        Judge a sample's stamp (inputs.StampRule); None: it is the input's reference now.
+        Judge a sample's stamp (inputs.take_sample); None: taken, the reference updated.
 
-        Call it last, once the sample's values are checked. ``trigger``: the sample is the
-        joint state of a tick, and sets the node's clock. Otherwise return the problem
-        (naming the topic and the stamp): the caller drops the sample as bad.
+        Call it last, once the sample's values are checked. A sample of the node's trigger
+        (``declare_input``: the joint state of a tick) sets the node's clock. Otherwise
+        return the problem (naming the topic and the stamp): the caller drops the sample
+        as bad; nothing has changed.
         """
-        wall = time.monotonic()
-        tick = tick_of(stamp, self.period_ns)
-        gate = self.inputs[topic]
-        problem = gate.stamps.problem(tick, self.clock.now(wall))
-        if problem is not None:
-            return problem
-        gate.stamps.accept(tick, None if trigger else self.clock.tick)
-        if trigger:
-            self.clock.take(tick, wall)
-        return None
+        return take_sample(self.inputs[topic].stamps, self.clock,
+                           tick_of(stamp, self.period_ns), time.monotonic())
 
     def joint_state_problem(self, msg) -> Optional[str]:
         """
@@ -188,7 +184,7 @@ class CosmosNode(Node):
                                                     self.period_ns * 1e-9)
         if problem is not None:
             return f'/joint_states: {problem}'
-        problem = self.take_stamp('/joint_states', msg.header.stamp, trigger=True)
+        problem = self.take_stamp('/joint_states', msg.header.stamp)
         if problem is None:
             self._last_joint = (tick_of(msg.header.stamp, self.period_ns), msg.position)
         return problem
@@ -212,9 +208,13 @@ class CosmosNode(Node):
         return msg
 
     def rearm_inputs(self) -> None:
-        """Forget every input's stamp reference, the clock and the last joint state."""
+        """
+        Forget every input's stamp reference and the last joint state; keep the clock.
+
+        Kept, the clock goes on with the wall time: after a re-arm no sample ahead of it is
+        taken either, and a trigger may go back to any tick (inputs: module docstring).
+        """
         self._last_joint = None
-        self.clock.rearm()
         for gate in self.inputs.values():
             gate.rearm()
 

@@ -17,6 +17,7 @@ import dataclasses
 from typing import List, Optional
 
 from cosmos_control import load_model, SENSOR_SOURCES
+from cosmos_control.gain_design import ENVIRONMENT_STIFFNESS_RANGE, MAX_FORCE_RISE_TIME_S
 from cosmos_control.gains import DEFAULT_FORCE_DESIGN, FORCE_GAIN_MODES, GAINS
 from cosmos_control.nullspace import DEFAULT_POSTURE_GAINS, joint_position_limits, PostureGains
 from cosmos_control.oscillation import ACTIONS as OSCILLATION_ACTIONS, MAX_LOWERINGS
@@ -24,7 +25,7 @@ from cosmos_control.path import PathLimits
 from cosmos_description import Robot
 from cosmos_nodes.parameters import (BOOL, finite_list, in_range, input_safety_spec,
                                      model_specs, NodeTable, non_negative, one_of, ParamSpec,
-                                     positive, Rule)
+                                     positive, Range, Rule)
 import numpy as np
 
 # ------------------------------------------------------------------ servos (servo_node)
@@ -164,8 +165,13 @@ def gain_specs(robot: Robot) -> list:
     specs.append(ParamSpec('force_gains', 'designed', 'designed: K_f and K_vf from eq. 19-21 '
                            'along each force axis at the current configuration; fixed: k_f '
                            'and k_vf.', one_of(*FORCE_GAIN_MODES)))
+    # the ranges of a design (cosmos_control.gain_design): the rise time's shortest is the
+    # servo rate's (dynamics_node.check_gains)
+    checks = {'environment_stiffness': in_range(*ENVIRONMENT_STIFFNESS_RANGE),
+              'force_rise_time_s': Range(0.0, MAX_FORCE_RISE_TIME_S, open_lo=True),
+              'force_accel_limit_mps2': non_negative}
     specs += [ParamSpec(name, DEFAULT_FORCE_DESIGN[name], DESIGN_DESCRIPTIONS[name],
-                        non_negative if name == 'force_accel_limit_mps2' else positive)
+                        checks.get(name, positive))
               for name in DEFAULT_FORCE_DESIGN if name != 'finger_stiffness']
     return specs
 

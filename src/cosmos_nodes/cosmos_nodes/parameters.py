@@ -58,7 +58,7 @@ class Range(Check):
     def limit(self) -> str:
         if self.hi == math.inf:
             return f'{">" if self.open_lo else ">="} {self.lo}'
-        return f'[{self.lo}, {self.hi}]'
+        return f'{"(" if self.open_lo else "["}{self.lo}, {self.hi}]'
 
     def __call__(self, value) -> Optional[str]:
         ok = (isinstance(value, (int, float)) and math.isfinite(value)

@@ -202,7 +202,10 @@ def test_gains_in_force_follow_the_task_and_the_parameters(harness, urdf_path):
     assert msg.force_gains == DynamicCoefficients.FORCE_GAINS_FIXED
     np.testing.assert_array_equal(matrix(msg.k_f, 3), DEFAULT_GAINS['k_f'] * np.eye(3))
     # a rise time the 200 Hz servo cannot give: refused with the limit, nothing changes
+    # and outside a design's physical ranges (issue 32: 1e308 s, 1e308 N/m)
     for name, value, limit in (('force_rise_time_s', 0.005, 'shortest rise time'),
+                               ('force_rise_time_s', 1e308, '(0.0, 1.0]'),
+                               ('environment_stiffness', 1e308, '[100.0, 1000000000.0]'),
                                ('force_gains', 'adaptive', "['designed', 'fixed']")):
         result, = node.set_parameters([Parameter(name, value=value)])
         assert not result.successful and name in result.reason and limit in result.reason, \
@@ -215,6 +218,14 @@ def test_gains_in_force_follow_the_task_and_the_parameters(harness, urdf_path):
                                    for s in statuses), what='the decision on a 5 ms rise')
     text = statuses[-1].message
     assert 'rejected' in text and 'task_spec.force_rise_time_s = 0.005' in text, text
+    slow = contact_spec(tip, 1_000_000_005)
+    slow.force_rise_time_s = 1e308
+    tasks.publish(slow)
+    harness.spin_until(lambda: any('1000000005' in [kv.value for kv in s.values]
+                                   for s in statuses), what='the decision on a 1e308 s rise')
+    text = statuses[-1].message
+    assert 'rejected' in text and 'task_spec.force_rise_time_s = 1e+308 s: above the ' \
+        'limit 1 s' in text, text
 
 
 def test_a_bad_force_design_parameter_stops_the_start(harness):
