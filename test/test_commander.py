@@ -14,9 +14,14 @@ k_p = 400 1/s^2 on the light effective mass across the table, docs/commander.md)
   0.3 N RMS of 5 N (the README's surface-scan targets); the commander's own force figure
   agrees with the true force.
 - While a path is followed, every malformed message kind is refused on
-  ~/command_status naming its field, the value and the limit, and the path goes on to its
-  end and keeps the same 1 mm.
+  ~/command_status naming its field, the value and the limit (a pose out of reach and a
+  path too fast for the limits as busy: planning comes after the busy check; idle after
+  the path, for what is wrong with them), and the path goes on to its end and keeps the
+  same 1 mm.
 - `task_spec pose` lifts the tip off in free motion to its target.
+- A Path of 10000 poses sent while a path is followed is refused at once as busy (never
+  planned), and the path goes on to its end, 'done', within the 1 mm, the tip never faster
+  than max_speed_mps, without a safe hold.
 - The command line refuses a path file with a bad value and an unknown frame, naming them.
 """
 
@@ -24,6 +29,7 @@ from __future__ import annotations
 
 import math
 import os
+import time
 
 from conftest import REPO, run_task_spec, start_graph
 from cosmos_commander.commander_client import (CommanderClient, load_path_file, path_msg,
@@ -156,13 +162,15 @@ def test_malformed_messages_are_refused_and_the_path_goes_on(commander_graph):
         ('target_pose', pose_msg(p_tip, R_tip, frame='nowhere'), 'header.frame_id'),
         ('target_pose', pose_msg([float('nan'), 0.0, 0.3], R_tip), 'pose.position'),
         ('target_pose', bad_quaternion, 'pose.orientation'),
-        ('target_pose', pose_msg([1.5, 0.0, 0.3], R_tip), 'out of reach'),
+        # the reach and the timing are checked by the planning, which a busy commander
+        # does not start: refused as busy, then (below) for what is wrong with them
+        ('target_pose', pose_msg([1.5, 0.0, 0.3], R_tip), 'in progress'),
         ('target_wrench', wrench_msg([0.0, float('inf'), -5.0]), 'wrench.force'),
         ('target_wrench', wrench_msg([0.0, 0.0, -5.0], frame='nowhere'), 'header.frame_id'),
         ('path', path_msg([], []), 'path.poses'),
         ('path', nan_path, 'path.poses[1].pose.position'),
         ('path', mixed, 'path.poses[2].header.frame_id'),
-        ('path', fast, 'header.stamp'),
+        ('path', fast, 'in progress'),
     ]
     for command, msg, field in cases:
         text = refused(client, command, msg)
@@ -173,6 +181,8 @@ def test_malformed_messages_are_refused_and_the_path_goes_on(commander_graph):
     error, force, _ = path_errors(obs, start, points, R_tip, ended)
     assert rms(error) <= 1e-3, (rms(error), error.max())
     assert rms(force - FORCE_N) <= 0.3, rms(force - FORCE_N)
+    assert 'out of reach' in refused(client, 'target_pose', pose_msg([1.5, 0.0, 0.3], R_tip))
+    assert 'header.stamp' in refused(client, 'path', fast)
 
 
 def test_pose_lifts_off_in_free_motion_and_bad_commands_are_refused(
@@ -195,3 +205,44 @@ def test_pose_lifts_off_in_free_motion_and_bad_commands_are_refused(
     out = task_spec(graph, obs, 'pose', '--position', '0.5', '0', '0.3', '--frame', 'nowhere',
                     '--rpy', '0', '0', '0', expect=2)
     assert "header.frame_id = 'nowhere'" in out, out
+
+
+def test_a_big_path_during_a_path_is_refused_at_once_and_the_path_goes_on(commander_graph):
+    graph, obs = commander_graph
+    client = CommanderClient(obs.node, lambda s: obs.executor.spin_once(timeout_sec=s))
+    p_tip, R_tip = obs.tip_pose()
+    holds = len([s for s in obs.safety_states if s.message])
+    # a 4 cm square where the tip is (in contact or not: the test order decides), 3.2 s
+    points = p_tip + 0.04 * np.array([[-1.0, 0.0, 0.0], [-1.0, -1.0, 0.0], [0.0, -1.0, 0.0],
+                                      [0.0, 0.0, 0.0]])
+    answer = client.path(points, [R_tip] * len(points), timeout=30.0)
+    assert answer is not None and answer[0], answer
+    assert client.spin_until(lambda: client.latest_status().get('state') == 'moving', 30.0)
+    angles = np.linspace(0.0, 6.0 * np.pi, 10000)
+    big = path_msg(p_tip + 0.02 * np.column_stack((np.cos(angles) - 1.0, np.sin(angles),
+                                                   np.zeros_like(angles))),
+                   [R_tip] * len(angles))
+    began = time.monotonic()
+    text = refused(client, 'path', big)
+    wall_s = time.monotonic() - began
+    assert 'a path is in progress' in text, text
+    assert client.latest_status().get('state') == 'moving', client.latest_status()
+    ended = client.wait_idle(300.0)
+    assert ended is not None and ended['last_result'] == 'path: done', ended
+    error, _, _ = path_errors(obs, p_tip, points, R_tip, ended)
+    assert rms(error) <= 1e-3, (rms(error), error.max())
+    # the tip's speed, from the joint states of the path (1 kHz)
+    t0 = float(ended['start_time_s'])
+    t1 = t0 + float(ended['duration_s'])
+    states = [js for js in obs.joint_states if t0 <= stamp_to_ns(js.header.stamp) * 1e-9 <= t1]
+    tips = np.array([obs.tip_pose(js)[0] for js in states])
+    times = np.array([stamp_to_ns(js.header.stamp) * 1e-9 for js in states])
+    speed = np.linalg.norm(np.diff(tips, axis=0), axis=1) / np.diff(times)
+    assert speed.max() <= PathLimits().max_speed_mps, speed.max()   # the commander's default
+    assert not obs.holding, obs.hold_reason
+    assert len([s for s in obs.safety_states if s.message]) == holds
+    # the Path's deserialization and checks on the executor's thread may delay an update
+    # past extrapolate_s: the motion then resumes from rest (interruptions), never ahead
+    print(f'big path refused in {wall_s:.3f} s of wall time; tip speed max {speed.max():.4f}'
+          f' m/s; in-plane RMS {rms(error) * 1e3:.3f} mm, max {error.max() * 1e3:.3f} mm; '
+          f"interruptions {ended['interruptions']}")

@@ -13,10 +13,21 @@ where the motion starts (``start_pose``). ``CommanderMotion`` carries it out, on
   it at contact_threshold_n or more is contact (eq. 17, 22: the servos take over);
   approach_travel_m without contact ends the motion in free motion (failed);
 - the motion is done once its interpolant is over, not approaching, and for a wrench the
-  sensed force has settled on it (``settled``); a last segment holds its end;
+  sensed force has settled on it (``settled``); a last segment holds its end; a motion the
+  tip does not follow (tracking error beyond max_tracking_error_m) ends 'stopped' with the
+  error, a last segment holding where the tip is, never 'done';
 - the dynamics node's decision on the first segment decides the command
   (``on_task_status``); a refused segment later, the safe hold or an exception stop the
-  motion where it is (``stop``).
+  motion where it is (``stop``);
+- the motion's progress is its own time along the interpolant (``Motion.tau``), moved on by
+  the updates, not read off the clock: after a gap between updates longer than
+  extrapolate_s (a stalled process, lost coefficients) the servos have moved the last
+  segment on for extrapolate_s and held it there, and the motion resumes from that point,
+  from rest, its rate r (0 to 1: the reference moves at r times the interpolant's speed)
+  rising at dr/dt = max_accel_mps2 (1 - r^2) / max_speed_mps. The streamed reference is
+  then r xdot(tau) and r^2 xddot(tau) + dr/dt xdot(tau) (chain rule), within the speed,
+  acceleration and angular-speed limits the interpolant keeps (|xddot| <= max_accel_mps2,
+  |xdot| <= max_speed_mps); it never jumps ahead, whatever the gap.
 
 The node decodes and checks the messages, gives this object plain values (the update's
 time, the sensed wrench, the tip's position), and publishes what it returns: the segments
@@ -34,7 +45,8 @@ from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .commands import check_reachable, project_out, streamed_reference, wrench_selection
+from .commands import (check_reachable, project_out, safe_norm, streamed_reference,
+                       wrench_selection)
 from .control_laws import Mode
 from .operational_space import OperationalSpaceModel
 from .path import PathInterpolant, PathLimits, PathSample, plan_path
@@ -49,6 +61,12 @@ TIMED_START_M = 1e-3
 WRENCH_SETTLE_BAND = 0.1
 WRENCH_SETTLE_S = 0.1
 WRENCH_SETTLE_TIMEOUT_S = 1.0
+#: The default largest tracking error (m, in the motion directions) of a motion that goes
+#: on; beyond it the motion could not be followed and stops where the tip is.
+MAX_TRACKING_ERROR_M = 0.05
+#: A resuming motion's rate r within this of 1 is 1 (the speed then differs by this
+#: fraction of it).
+RATE_SNAP = 1e-6
 
 Pose = Tuple[np.ndarray, np.ndarray]
 #: A decision on a command: (command, its message's stamp in ns, accepted, text).
@@ -82,6 +100,11 @@ class Motion:
     first_ns: int = 0               # ns, clock of the node: its first segment's stamp
     contact_ns: Optional[int] = None  # the update contact was sensed at (a wrench)
     last_sample: Optional[PathSample] = None  # the interpolant's sample at the latest update
+    tau: float = 0.0                # s, the motion's time along its interpolant (progress)
+    rate: float = 1.0               # r, dtau/dt (below 1 while resuming from an interruption)
+    last_ns: Optional[int] = None   # the latest update's stamp
+    anchor: Optional[Tuple[int, float]] = None  # (update ns, tau) since r is 1: tau exact
+    interruptions: int = 0          # gaps between updates longer than extrapolate_s
     errors: List[float] = field(default_factory=list)         # m, per update
     force_errors: List[float] = field(default_factory=list)   # N, per update in contact
 
@@ -122,15 +145,18 @@ class MotionSettings:
     contact_threshold_n: float
     extrapolate_s: float
     update_period_s: float          # the dynamics node's update period, s
+    max_speed_mps: float = PathLimits.max_speed_mps       # a resuming motion's rate rise
+    max_accel_mps2: float = PathLimits.max_accel_mps2
+    max_tracking_error_m: float = MAX_TRACKING_ERROR_M    # beyond: the motion stops
 
     @classmethod
     def of(cls, params: Mapping[str, float], update_period_s: float) -> 'MotionSettings':
         """Return the settings from a mapping of parameter names to values."""
-        return cls(*(float(params[name]) for name in _PARAMETER_FIELDS),
-                   update_period_s=float(update_period_s))
+        return cls(update_period_s=float(update_period_s),
+                   **{name: float(params[name]) for name in _PARAMETER_FIELDS})
 
 
-#: The fields of MotionSettings that are parameters of the commander, in order.
+#: The fields of MotionSettings that are parameters of the commander.
 _PARAMETER_FIELDS = tuple(f.name for f in fields(MotionSettings) if f.name != 'update_period_s')
 
 
@@ -195,10 +221,11 @@ class MotionPlanner:
         otherwise Mode.CONTACT (eq. 17, 22). A zero wrench: free motion where it starts.
         """
         hold = plan_path([start[0]], [start[1]], self.limits, self.speed_mps)
-        if np.linalg.norm(np.r_[force, moment]) == 0.0:
+        if not np.any(np.r_[force, moment]):
             return Motion('wrench', hold, None, False)
         R_f, sigma_f, R_r, sigma_r = wrench_selection(force, moment)
-        direction = force / np.linalg.norm(force) if np.linalg.norm(force) > 0.0 else None
+        magnitude = safe_norm(force)    # no overflow near the float range
+        direction = (force / magnitude if magnitude > 0.0 else None)
         contact = direction is not None and \
             float(np.asarray(sensed)[:3] @ direction) >= contact_threshold_n
         approach = direction is not None and not contact
@@ -249,7 +276,8 @@ class CommanderMotion:
 
     ``force``: the wrench in force (None: free motion); ``reference``: (p, R) the last
     segment ends at (R0); ``pending``: (command, its stamp, its first segment's stamp or
-    None) awaiting the dynamics node's decision on that segment.
+    None) awaiting the dynamics node's decision on that segment; ``planning``: the command
+    being planned (off the streaming thread; None: none), which makes the commander busy.
     """
 
     def __init__(self) -> None:
@@ -260,23 +288,27 @@ class CommanderMotion:
         self.last_result = ''           # how the last motion ended
         self.pending: Optional[Tuple[str, int, Optional[int]]] = None
         self.pending_motion: Optional[Motion] = None
+        self.planning: Optional[str] = None
 
     def forget_task(self) -> None:
         """Forget the wrench in force and the reference: a task from elsewhere is in force."""
         self.force, self.reference = None, None
 
-    def progress(self, now_ns: Optional[int]) -> float:
-        """Return how far the motion is, 0 to 1, at the update ``now_ns`` (not started: 0)."""
+    def progress(self) -> float:
+        """Return how far the motion is along its interpolant, 0 to 1 (not started: 0)."""
         m = self.motion
-        if m is None or m.start_ns is None or now_ns is None:
+        if m is None or m.last_sample is None:
             return 0.0
-        return m.interpolant.sample((now_ns - m.start_ns) * 1e-9).progress
+        return m.last_sample.progress
 
-    def check_idle(self, now_ns: Optional[int]) -> None:
-        """Refuse a command while a motion is in progress (ValueError says how far it is)."""
+    def check_idle(self) -> None:
+        """Refuse a command while one is planned or in progress (ValueError: how far)."""
+        if self.planning is not None:
+            raise ValueError(f'a {self.planning} is being planned (commands are taken one at '
+                             'a time)')
         m = self.motion
         if m is not None:
-            raise ValueError(f'a {m.command} is in progress ({100 * self.progress(now_ns):.0f} '
+            raise ValueError(f'a {m.command} is in progress ({100 * self.progress():.0f} '
                              '% done; commands are taken one at a time)')
 
     def accept(self, name: str, motion: Motion, stamp_ns: int, first_ns: int) -> None:
@@ -304,7 +336,10 @@ class CommanderMotion:
             return None
         if m.start_ns is None:
             m.start_ns = now_ns
-        sample = m.last_sample = m.interpolant.sample((now_ns - m.start_ns) * 1e-9)
+        # the same update again (coefficients sent twice): the motion does not move on
+        fresh = m.last_ns is None or now_ns > m.last_ns
+        rate_dot = self.advance(m, now_ns, settings)
+        sample = m.last_sample = m.interpolant.sample(m.tau)
         u = None if m.force is None else m.force.direction
         if m.approach:
             if float(sensed[:3] @ u) >= settings.contact_threshold_n:
@@ -313,21 +348,61 @@ class CommanderMotion:
                 return self.finish(m, sample, 'no contact within approach_travel_m = '
                                    f'{settings.approach_travel_m:g} m: holding in free '
                                    'motion', failed=True)
-            else:
+            elif fresh:
                 m.along = min(m.along + settings.approach_speed_mps * settings.update_period_s,
                               settings.approach_travel_m)
-        if (now_ns - m.start_ns) * 1e-9 >= m.interpolant.duration and not m.approach \
+        if m.tau >= m.interpolant.duration and not m.approach \
                 and self.settled(m, now_ns, sensed):
             return self.finish(m, sample, 'done')
+        # the reference moved on at r times the interpolant's rate (module doc)
         position, twist, accel = streamed_reference(
-            sample.position, sample.twist, sample.accel, u, m.along,
+            sample.position, m.rate * sample.twist,
+            m.rate ** 2 * sample.accel + rate_dot * sample.twist, u, m.along,
             settings.approach_speed_mps if m.approach else 0.0)
         segment = Segment(position, sample.rotation, twist, accel, settings.extrapolate_s,
                           m.force)
         self.reference = (np.asarray(position, dtype=float),
                           np.asarray(sample.rotation, dtype=float))
         self.track(m, position, u, p_tip, sensed)
+        if m.errors[-1] > settings.max_tracking_error_m:
+            return self.finish(m, sample, 'stopped, the motion could not be followed: tracking '
+                               f'error {m.errors[-1]:.4g} m beyond max_tracking_error_m = '
+                               f'{settings.max_tracking_error_m:g} m', hold_at=p_tip)
         return Step(segment, self.status(m, sample))
+
+    @staticmethod
+    def advance(m: Motion, now_ns: int, settings: MotionSettings) -> float:
+        """
+        Move the motion's time ``m.tau`` on to the update ``now_ns``; return dr/dt (1/s).
+
+        Module doc: by the time between updates while the rate r is 1 (exactly: from the
+        anchor); after a gap longer than extrapolate_s from where the servos held the last
+        segment (extrapolate_s at r times the rate), from rest; r then rises at
+        max_accel_mps2 (1 - r^2) / max_speed_mps.
+        """
+        if m.last_ns is None:
+            m.last_ns, m.anchor = now_ns, (now_ns, m.tau)
+            return 0.0
+        dt = (now_ns - m.last_ns) * 1e-9
+        m.last_ns = now_ns
+        if dt <= 0.0:
+            return 0.0
+        slope = settings.max_accel_mps2 / settings.max_speed_mps
+        if dt > settings.extrapolate_s:
+            m.tau = min(m.tau + m.rate * settings.extrapolate_s, m.interpolant.duration)
+            m.rate, m.anchor = 0.0, None
+            m.interruptions += 1
+            return slope
+        if m.anchor is not None:
+            m.tau = m.anchor[1] + (now_ns - m.anchor[0]) * 1e-9
+            return 0.0
+        rate = min(1.0, m.rate + slope * (1.0 - m.rate ** 2) * dt)
+        m.tau += 0.5 * (m.rate + rate) * dt
+        m.rate = rate
+        if rate >= 1.0 - RATE_SNAP:
+            m.rate, m.anchor = 1.0, (now_ns, m.tau)
+            return 0.0
+        return slope * (1.0 - rate ** 2)
 
     def settled(self, m: Motion, now_ns: int, sensed: np.ndarray) -> bool:
         """
@@ -348,11 +423,20 @@ class CommanderMotion:
         return (since >= WRENCH_SETTLE_S and abs(force - f_d) <= WRENCH_SETTLE_BAND * f_d) \
             or since >= WRENCH_SETTLE_TIMEOUT_S
 
-    def finish(self, m: Motion, sample: PathSample, result: str, failed: bool = False) -> Step:
-        """End the motion with a last segment holding its end (failed: in free motion)."""
+    def finish(self, m: Motion, sample: PathSample, result: str, failed: bool = False,
+               hold_at: Optional[np.ndarray] = None) -> Step:
+        """
+        End the motion with a last segment holding its end (failed: in free motion).
+
+        ``hold_at``: a point (R0, m; the tip) the last segment holds instead, in the motion
+        directions (along the force the force loop keeps deciding).
+        """
         u = None if m.force is None else m.force.direction
         position, _, _ = streamed_reference(sample.position, np.zeros(6), np.zeros(6), u,
                                             m.along)
+        if hold_at is not None:
+            hold_at = np.asarray(hold_at, dtype=float)
+            position = hold_at if u is None else hold_at + ((position - hold_at) @ u) * u
         segment = Segment(position, sample.rotation, np.zeros(6), np.zeros(6), 0.0,
                           None if failed else m.force)
         self.reference = (np.asarray(position, dtype=float),
@@ -435,7 +519,8 @@ class CommanderMotion:
             values.update(command=m.command, length_m=f'{m.interpolant.length:.6g}',
                           duration_s=f'{m.interpolant.duration:.6g}',
                           progress=f'{0.0 if sample is None else sample.progress:.6g}',
-                          start_time_s=f'{(m.start_ns or 0) * 1e-9:.9f}')
+                          start_time_s=f'{(m.start_ns or 0) * 1e-9:.9f}',
+                          interruptions=str(m.interruptions))
             if m.errors:
                 e = np.asarray(m.errors)
                 values.update(tracking_error_m=f'{e[-1]:.6g}',
@@ -448,7 +533,7 @@ class CommanderMotion:
         return values
 
 
-__all__ = ['CommanderMotion', 'Decision', 'ForceTask', 'Motion', 'MotionPlanner',
-           'MotionSettings', 'REACH_CHECK_STEP_M', 'Segment', 'start_pose', 'Step',
-           'TIMED_START_M', 'WRENCH_SETTLE_BAND', 'WRENCH_SETTLE_S',
+__all__ = ['CommanderMotion', 'Decision', 'ForceTask', 'MAX_TRACKING_ERROR_M', 'Motion',
+           'MotionPlanner', 'MotionSettings', 'RATE_SNAP', 'REACH_CHECK_STEP_M', 'Segment',
+           'start_pose', 'Step', 'TIMED_START_M', 'WRENCH_SETTLE_BAND', 'WRENCH_SETTLE_S',
            'WRENCH_SETTLE_TIMEOUT_S']

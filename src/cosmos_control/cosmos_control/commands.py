@@ -10,6 +10,11 @@ anything moves is stated here, without ROS:
   (tf2 is not available from the wheels), so "5 cm below the tool" means below where the
   tool is when the message arrives.
 - ``finite_vector``, ``to_base``: every value finite; poses and wrenches into R0.
+- ``check_wrench_limits``: a desired wrench within max_force_n and max_moment_nm, component
+  by component and in magnitude, before any frame is computed from it (``safe_norm``: a
+  norm that does not overflow for finite values near the float range).
+- ``path_rotations``: a path's positions finite and its quaternions of unit norm, all poses
+  at once (numpy; a Path of thousands of poses in milliseconds), before anything is planned.
 - ``wrench_selection``: the selection derived from a desired wrench (section 2): force
   control along the force's direction (z_f along it, sigma_f = (1, 1, 0)), free motion
   across it; moment control about the moment's axis likewise; none where it is zero.
@@ -27,7 +32,7 @@ import numpy as np
 from .kinematics import (IK_ORIENTATION_TOLERANCE, IK_POSITION_TOLERANCE,
                          inverse_kinematics)
 from .operational_space import OperationalSpaceModel
-from .task_specification import force_frame_from_normal
+from .task_specification import force_frame_from_normal, QUATERNION_NORM_TOLERANCE
 
 #: The frame R0 of every specification.
 BASE_FRAME = 'base_link'
@@ -45,6 +50,74 @@ def finite_vector(field: str, values, size: int) -> np.ndarray:
     if not np.isfinite(array).all():
         raise ValueError(f'{field} = {array.tolist()}: every value must be finite')
     return array
+
+
+def safe_norm(vector) -> float:
+    """Return the Euclidean norm of a finite vector without overflow (scaled by max |v_i|)."""
+    v = np.asarray(vector, dtype=float)
+    scale = float(np.max(np.abs(v))) if v.size else 0.0
+    if scale == 0.0 or not np.isfinite(scale):
+        return scale
+    return scale * float(np.linalg.norm(v / scale))
+
+
+def check_wrench_limits(force, moment, max_force_n: float, max_moment_nm: float,
+                        field: str = 'wrench') -> None:
+    """
+    Refuse a desired wrench beyond the limits (ValueError naming the field, value, limit).
+
+    ``force``, ``moment``: (3,) finite, N and N m, in the message's frame: each component
+    against its limit (naming it, e.g. ``wrench.force.z``), then the magnitude (which no
+    frame changes). Called before any frame or selection is computed from the wrench.
+    """
+    for name, vector, limit, limit_name, unit in (
+            ('force', force, max_force_n, 'max_force_n', 'N'),
+            ('torque', moment, max_moment_nm, 'max_moment_nm', 'N m')):
+        for axis, value in zip('xyz', np.asarray(vector, dtype=float)):
+            if abs(value) > limit:
+                raise ValueError(f'{field}.{name}.{axis} = {value:g} {unit} exceeds '
+                                 f'{limit_name} {limit:g} {unit}')
+        magnitude = safe_norm(vector)
+        if magnitude > limit:
+            raise ValueError(f'{field}.{name}: magnitude {magnitude:.6g} {unit} exceeds '
+                             f'{limit_name} {limit:g} {unit}')
+
+
+def path_rotations(positions, quaternions, field: str = 'path') -> np.ndarray:
+    """
+    Check a path's poses at once; return their rotations (N, 3, 3) (R_frame <- pose).
+
+    ``positions`` (N, 3) m, ``quaternions`` (N, 4) in ROS order (x, y, z, w), both in the
+    path's frame. ValueError names the first pose whose position is not finite or whose
+    quaternion is not finite or not of unit norm within QUATERNION_NORM_TOLERANCE (the
+    rule of task_specification.rotation_from_quaternion, vectorised).
+    """
+    p = np.asarray(positions, dtype=float).reshape(-1, 3)
+    quat = np.asarray(quaternions, dtype=float).reshape(-1, 4)
+    bad = ~np.isfinite(p).all(axis=1)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise ValueError(f'{field}.poses[{i}].pose.position = {p[i].tolist()}: every value '
+                         'must be finite')
+    bad = ~np.isfinite(quat).all(axis=1)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise ValueError(f'{field}.poses[{i}].pose.orientation: quaternion must be finite, '
+                         f'got {quat[i].tolist()!r}')
+    scale = np.max(np.abs(quat), axis=1)
+    norm = scale * np.linalg.norm(quat / np.where(scale > 0.0, scale, 1.0)[:, None], axis=1)
+    bad = np.abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise ValueError(f'{field}.poses[{i}].pose.orientation: quaternion norm {norm[i]:.6g} '
+                         f'differs from 1 by more than the limit {QUATERNION_NORM_TOLERANCE:g}'
+                         f' (got {quat[i].tolist()!r})')
+    x, y, z, w = (quat / norm[:, None]).T
+    return np.stack([
+        np.stack([1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)], -1),
+        np.stack([2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)], -1),
+        np.stack([2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)], -1),
+    ], axis=1)
 
 
 def frame_names(model: OperationalSpaceModel) -> List[str]:
@@ -87,7 +160,7 @@ def wrench_selection(force: np.ndarray, moment: np.ndarray, x_hint=None):
     """
     frames = []
     for vector in (force, moment):
-        if float(np.linalg.norm(vector)) > ZERO_WRENCH:
+        if safe_norm(vector) > ZERO_WRENCH:
             frames += [force_frame_from_normal(vector, x_hint=x_hint), np.array([1, 1, 0])]
         else:
             frames += [np.eye(3), np.array([1, 1, 1])]
@@ -147,5 +220,6 @@ def streamed_reference(position: np.ndarray, twist: np.ndarray, accel: np.ndarra
     return position, twist, accel
 
 
-__all__ = ['BASE_FRAME', 'check_reachable', 'finite_vector', 'frame_names', 'frame_pose',
-           'project_out', 'streamed_reference', 'to_base', 'wrench_selection', 'ZERO_WRENCH']
+__all__ = ['BASE_FRAME', 'check_reachable', 'check_wrench_limits', 'finite_vector',
+           'frame_names', 'frame_pose', 'path_rotations', 'project_out', 'safe_norm',
+           'streamed_reference', 'to_base', 'wrench_selection', 'ZERO_WRENCH']

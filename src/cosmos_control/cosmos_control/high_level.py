@@ -7,6 +7,8 @@ publishes; what it decides in between is here, without ROS or message types:
 - ``update_due``: which joint states get coefficients (every decimation-th control tick);
 - ``task_limits``: the TaskLimits a specification is judged by, from the node's parameters;
 - ``reference_age_problem``: a streamed specification's reference too far from now;
+- ``reference_jump_problem``: a streamed segment whose reference moves from the one in force
+  faster than the speed limits (a commander that jumped ahead);
 - ``TaskInForce``: the specification in force and its revisions (a streamed segment
   continues its task, continues_task), what the one before commanded, the hold of the
   current pose during and after the simulator's safe hold, and per update Omega and
@@ -27,6 +29,7 @@ import numpy as np
 
 from .control_laws import Mode
 from .gains import commanded_force, GainsInForce, resolve_gains
+from .path import LIMIT_ROUNDING
 from .task_validation import continues_task, DecodedTask, TaskLimits
 
 #: the node parameters a TaskLimits takes (its fields, the servo period aside)
@@ -73,6 +76,40 @@ def reference_age_problem(reference_ns: int, now_ns: Optional[int],
         return (f'task_spec.reference_stamp = {reference_ns * 1e-9:.6f} s: {abs(age):.4g} s '
                 f'{"before" if age > 0 else "after"} the latest joint state (limit '
                 f'max_reference_age_s = {limit_s:g} s)')
+    return None
+
+
+def reference_jump_problem(previous: Optional[DecodedTask], previous_ns: Optional[int],
+                           task: DecodedTask, reference_ns: int,
+                           limits: TaskLimits) -> Optional[str]:
+    """
+    Return why a streamed segment's reference jumps, or None.
+
+    ``task`` (TaskSpec.reference_stamp ``reference_ns``) continues ``previous``, the
+    streamed task in force (its reference stamp ``previous_ns``; continues_task): its
+    reference moves from x_d, R_d of ``previous`` to its own in reference_ns - previous_ns,
+    at an implied speed |dx_d| / dt and angular speed |angle(R_prev^T R_d)| / dt that must be
+    within max_speed_mps and max_angular_speed_rps (the limits of twist_d; relative rounding
+    LIMIT_ROUNDING). A segment that moves at the same reference time (dt <= 0) jumps. Not
+    streamed, nothing streamed before, or a new task: None (its first target is checked as
+    any specification's).
+    """
+    if reference_ns == 0 or previous_ns is None or not continues_task(previous, task):
+        return None
+    dt = (reference_ns - previous_ns) * 1e-9
+    moved = float(np.linalg.norm(task.position_d - previous.position_d))
+    cos_turn = (float(np.trace(previous.rotation_d.T @ task.rotation_d)) - 1.0) / 2.0
+    turned = float(np.arccos(np.clip(cos_turn, -1.0, 1.0)))
+    for field, change, limit, name, unit in (
+            ('task_spec.pose_d.position', moved, limits.max_speed_mps, 'max_speed_mps', 'm/s'),
+            ('task_spec.pose_d.orientation', turned, limits.max_angular_speed_rps,
+             'max_angular_speed_rps', 'rad/s')):
+        if change > 0.0 and (dt <= 0.0 or change / dt > limit * (1.0 + LIMIT_ROUNDING)):
+            speed = f'{change / dt:.4g} {unit}' if dt > 0.0 else 'without time'
+            return (f'{field}: the streamed reference moves {change:.4g} '
+                    f'{unit.split("/")[0]} in {max(dt, 0.0):.4g} s from the previous segment '
+                    f'(reference_stamp {previous_ns * 1e-9:.6f} s), {speed}, beyond {name} = '
+                    f'{limit:g} {unit}')
     return None
 
 

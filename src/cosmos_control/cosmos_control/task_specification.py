@@ -171,11 +171,14 @@ def force_frame_from_normal(n: ArrayLike, field: str = 'normal',
         raise ValueError(f'{field}: expected a 3-vector, got {n!r}') from None
     if z.shape != (3,) or not np.all(np.isfinite(z)):
         raise ValueError(f'{field}: expected a finite 3-vector, got {n!r}')
-    norm = float(np.linalg.norm(z))
+    # scaled by max |z_i| first: the norm of a finite vector near the float range would
+    # overflow to inf (and z / inf = 0, no direction)
+    scale = float(np.max(np.abs(z)))
+    norm = scale * float(np.linalg.norm(z / scale)) if scale > 0.0 else 0.0
     if norm < MIN_DIRECTION_NORM:
         raise ValueError(
             f'{field}: direction norm {norm:.3g} is below the limit {MIN_DIRECTION_NORM:g}')
-    z = z / norm
+    z = (z / scale) / (norm / scale)
     candidates = [np.array([1.0, 0.0, 0.0]) if x_hint is None else np.asarray(x_hint, float),
                   np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])]
     for hint in candidates:

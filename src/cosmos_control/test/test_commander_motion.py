@@ -199,16 +199,21 @@ def test_a_refused_first_segment_refuses_the_command_and_stops(home):
 def test_busy_and_stop(home):
     planner, (p, R) = home
     core = CommanderMotion()
-    core.check_idle(None)                       # idle: no refusal
+    core.check_idle()                           # idle: no refusal
     assert core.stop('why') is None and core.last_result == ''
     m = started(core, 'target_pose', planner.pose((p, R), (p + [0.02, 0.0, 0.0], R)))
     with pytest.raises(ValueError, match=r'a pose is in progress \(0 % done'):
-        core.check_idle(None)
-    core.update(0, NO_FORCE, p, SETTINGS)
-    half = int(round(0.5e9 * m.interpolant.duration))
-    with pytest.raises(ValueError, match=r'a pose is in progress \(50 % done; commands are '
-                       'taken one at a time\\)'):
-        core.check_idle(half)
+        core.check_idle()
+    # half the duration in updates: the progress is the motion's, half its length (the
+    # profile is symmetric)
+    updates = int(round(0.5e9 * m.interpolant.duration / PERIOD_NS))
+    run(core, 0, updates + 1, NO_FORCE, p)
+    done = m.interpolant.sample(updates * PERIOD_NS * 1e-9).progress
+    # within one update at the speed (0.05 m/s) of the middle
+    assert abs(done - 0.5) <= 0.05 * PERIOD_NS * 1e-9 / m.interpolant.length
+    with pytest.raises(ValueError, match=rf'a pose is in progress \({100 * done:.0f} % done; '
+                       'commands are taken one at a time\\)'):
+        core.check_idle()
     values = core.stop('ended by the safe hold (x)')
     assert values['state'] == 'idle' and values['command'] == 'pose'
     assert core.last_result == 'pose: ended by the safe hold (x)' and core.motion is None
@@ -268,9 +273,124 @@ def test_where_a_motion_starts():
 
 def test_settings_from_the_parameters():
     params = {'approach_speed_mps': 0.03, 'approach_travel_m': 0.2, 'contact_threshold_n': 2.0,
-              'extrapolate_s': 0.04, 'speed_mps': 0.05}
+              'extrapolate_s': 0.04, 'speed_mps': 0.05, 'max_speed_mps': 0.2,
+              'max_accel_mps2': 0.5, 'max_tracking_error_m': 0.03}
     s = MotionSettings.of(params, 0.01)
     assert (s.approach_speed_mps, s.approach_travel_m, s.contact_threshold_n,
-            s.extrapolate_s, s.update_period_s) == (0.03, 0.2, 2.0, 0.04, 0.01)
+            s.extrapolate_s, s.update_period_s, s.max_speed_mps, s.max_accel_mps2,
+            s.max_tracking_error_m) == (0.03, 0.2, 2.0, 0.04, 0.01, 0.2, 0.5, 0.03)
     with pytest.raises(KeyError):
         MotionSettings.of({'approach_speed_mps': 0.03}, 0.01)
+
+
+def test_after_a_stall_the_reference_resumes_where_the_servos_held_it(home, osm):
+    """A gap of 5 s between updates: no jump ahead, within the limits, then done."""
+    planner, (p, R) = home
+    limits = PathLimits()
+    fast = MotionPlanner(osm, planner.q, limits, limits.max_speed_mps, 0.005)
+    m = fast.path([p + [0.12, 0.0, 0.0], p + [0.12, 0.05, 0.0]], [R, R], [0, 0], (p, R), None)
+    settings = MotionSettings.of({'approach_speed_mps': 0.02, 'approach_travel_m': 0.1,
+                                  'contact_threshold_n': 1.0, 'extrapolate_s': 0.05,
+                                  'max_speed_mps': limits.max_speed_mps,
+                                  'max_accel_mps2': limits.max_accel_mps2,
+                                  'max_tracking_error_m': 0.05}, 0.01)
+    core = CommanderMotion()
+    started(core, 'path', m)
+    T, stall_ns = settings.update_period_s, 5 * 10**9
+    tip, before = p, []             # the tip follows the reference one update behind
+    for k in range(45):
+        before.append(core.update(k * PERIOD_NS, NO_FORCE, tip, settings))
+        tip = before[-1].segment.position
+    last = before[-1].segment
+    assert np.linalg.norm(last.twist[:3]) == pytest.approx(limits.max_speed_mps)  # cruising
+    progress = m.last_sample.progress
+    t0 = 44 * PERIOD_NS + stall_ns
+    # the servos held the last segment where it was after extrapolate_s at its twist
+    held = tip = last.position + last.twist[:3] * settings.extrapolate_s
+    after = []
+    for k in range(2000):
+        step = core.update(t0 + k * PERIOD_NS, NO_FORCE, tip, settings)
+        after.append(step)
+        tip = step.segment.position
+        if step.ended is not None:
+            break
+    assert after[-1].ended == 'path: done'
+    # resumed there, to the second order of the acceleration, from rest
+    first = after[0].segment
+    assert np.linalg.norm(first.position - held) <= \
+        0.5 * limits.max_accel_mps2 * settings.extrapolate_s ** 2
+    np.testing.assert_array_equal(first.twist, np.zeros(6))
+    assert float(after[0].status['progress']) - progress <= \
+        limits.max_speed_mps * settings.extrapolate_s / m.interpolant.length
+    assert after[0].status['interruptions'] == '1'
+    # then, update by update, within the speed, the acceleration and the angular speed
+    segments = [s.segment for s in after[:-1]]
+    positions = np.array([s.position for s in segments])
+    steps = np.linalg.norm(np.diff(positions, axis=0), axis=1)
+    assert steps.max() <= limits.max_speed_mps * T * (1 + 1e-9), steps.max()
+    speeds = np.linalg.norm([s.twist[:3] for s in segments], axis=1)
+    accels = np.linalg.norm([s.accel[:3] for s in segments], axis=1)
+    assert speeds.max() <= limits.max_speed_mps * (1 + 1e-9)
+    assert accels.max() <= limits.max_accel_mps2 * (1 + 1e-9), accels.max()
+    second = np.linalg.norm(np.diff(positions, 2, axis=0), axis=1) / T ** 2
+    assert second.max() <= limits.max_accel_mps2 * (1 + 1e-9), second.max()
+    # the rest of the path at the interpolant's pace, the ramp's lag aside: not skipped
+    rest = m.interpolant.duration - 0.44 - settings.extrapolate_s
+    assert len(after) * T >= rest
+
+
+def test_a_command_being_planned_makes_the_commander_busy(home):
+    planner, (p, R) = home
+    core = CommanderMotion()
+    core.planning = 'path'
+    with pytest.raises(ValueError, match=r'a path is being planned \(commands are taken one '
+                       r'at a time\)'):
+        core.check_idle()
+
+
+def test_a_wrench_near_the_float_range_has_a_direction(home):
+    """The direction and the frame of a finite wrench never overflow (commands.safe_norm)."""
+    planner, (p, R) = home
+    huge = np.array([1e308, 1e308, 0.0])       # |f| = 1.4e308: its square overflows
+    m = planner.wrench(huge, np.zeros(3), (p, R), NO_FORCE, 1.0)
+    u = np.array([1.0, 1.0, 0.0]) / math.sqrt(2.0)
+    np.testing.assert_allclose(m.force.direction, u, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(m.force.R_f[:, 2], u, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(m.force.R_f.T @ m.force.R_f, np.eye(3), atol=1e-15)
+
+
+def test_a_motion_the_tip_does_not_follow_stops_where_the_tip_is(home):
+    planner, (p, R) = home
+    core = CommanderMotion()
+    m = started(core, 'target_pose', planner.pose((p, R), (p + [0.1, 0.0, 0.0], R)))
+    limit = 0.01                    # the tip held at the start: 1 cm behind after ~0.3 s
+    settings = MotionSettings(**{**SETTINGS.__dict__, 'max_tracking_error_m': limit})
+    steps = []
+    for k in range(1000):
+        steps.append(core.update(k * PERIOD_NS, NO_FORCE, p, settings))
+        if steps[-1].ended is not None:
+            break
+    error = np.linalg.norm(m.last_sample.position - p)
+    assert limit < error <= limit + 0.05 * PERIOD_NS * 1e-9     # one update at 5 cm/s
+    assert steps[-1].ended == ('pose: stopped, the motion could not be followed: tracking '
+                               f'error {error:.4g} m beyond max_tracking_error_m = 0.01 m')
+    assert steps[-1].status['state'] == 'idle' and core.motion is None
+    # the last segment holds where the tip is, at rest
+    np.testing.assert_array_equal(steps[-1].segment.position, p)
+    np.testing.assert_array_equal(steps[-1].segment.twist, np.zeros(6))
+    assert float(steps[-2].status['progress']) < 1.0
+
+
+def test_the_same_update_again_does_not_move_the_reference(home):
+    """Coefficients sent twice (a re-sent tick): the second gives the same reference."""
+    planner, (p, R) = home
+    core = CommanderMotion()
+    started(core, 'target_wrench', planner.wrench(5.0 * DOWN, np.zeros(3), (p, R), NO_FORCE,
+                                                  1.0))
+    first = core.update(PERIOD_NS, NO_FORCE, p, SETTINGS).segment
+    again = core.update(PERIOD_NS, NO_FORCE, p, SETTINGS).segment
+    np.testing.assert_array_equal(again.position, first.position)
+    later = core.update(2 * PERIOD_NS, NO_FORCE, p, SETTINGS).segment     # approaching
+    np.testing.assert_allclose(later.position - first.position,
+                               SETTINGS.approach_speed_mps * SETTINGS.update_period_s * DOWN,
+                               rtol=0, atol=1e-15)

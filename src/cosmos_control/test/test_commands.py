@@ -4,9 +4,11 @@ import dataclasses
 
 from conftest import contact_task
 from cosmos_control import continues_task, load_model, OperationalSpaceModel
-from cosmos_control.commands import (BASE_FRAME, check_reachable, finite_vector, frame_names,
-                                     frame_pose, project_out, streamed_reference, to_base,
+from cosmos_control.commands import (BASE_FRAME, check_reachable, check_wrench_limits,
+                                     finite_vector, frame_names, frame_pose, path_rotations,
+                                     project_out, safe_norm, streamed_reference, to_base,
                                      wrench_selection)
+from cosmos_control.task_specification import rotation_from_quaternion
 from cosmos_description import load_robot
 import numpy as np
 import pytest
@@ -131,3 +133,49 @@ def test_own_gains_must_match_too():
     assert not continues_task(first, with_gains)
     assert continues_task(with_gains, dataclasses.replace(with_gains,
                                                           position_d=np.zeros(3)))
+
+
+def test_a_wrench_beyond_the_limits_is_refused_naming_the_component():
+    with pytest.raises(ValueError, match=r'^wrench.force.z = 1e\+308 N exceeds max_force_n '
+                       r'50 N$'):
+        check_wrench_limits([0.0, 0.0, 1e308], np.zeros(3), 50.0, 5.0)
+    with pytest.raises(ValueError, match=r'^wrench.torque.x = -6 N m exceeds max_moment_nm '
+                       r'5 N m$'):
+        check_wrench_limits(np.zeros(3), [-6.0, 0.0, 0.0], 50.0, 5.0)
+    # each component within, the magnitude beyond: 40 sqrt(2) N
+    with pytest.raises(ValueError, match=r'^wrench.force: magnitude 56.5685 N exceeds '
+                       r'max_force_n 50 N$'):
+        check_wrench_limits([40.0, 40.0, 0.0], np.zeros(3), 50.0, 5.0)
+    check_wrench_limits([0.0, 0.0, -50.0], [0.0, 5.0, 0.0], 50.0, 5.0)    # at the limits
+
+
+def test_norms_and_frames_near_the_float_range_do_not_overflow():
+    assert safe_norm([1e308, 1e308, 0.0]) == pytest.approx(np.sqrt(2.0) * 1e308, rel=1e-15)
+    with np.errstate(over='ignore'):
+        assert np.linalg.norm([1e308, 1e308, 0.0]) == np.inf   # what it guards against
+    assert safe_norm(np.zeros(3)) == 0.0
+    R_f, sigma_f, _, _ = wrench_selection(np.array([1e308, 1e308, 0.0]), np.zeros(3))
+    np.testing.assert_allclose(R_f[:, 2], np.array([1.0, 1.0, 0.0]) / np.sqrt(2.0), atol=1e-15)
+    np.testing.assert_allclose(R_f.T @ R_f, np.eye(3), atol=1e-15)
+
+
+def test_a_path_is_checked_all_at_once():
+    rng = np.random.default_rng(3)
+    quaternions = rng.normal(size=(50, 4))
+    quaternions /= np.linalg.norm(quaternions, axis=1)[:, None]
+    rotations = path_rotations(rng.normal(size=(50, 3)), quaternions)
+    for q, R in zip(quaternions, rotations):
+        np.testing.assert_allclose(R, rotation_from_quaternion(q), rtol=0, atol=1e-15)
+    positions = np.zeros((5, 3))
+    positions[3, 1] = np.nan
+    with pytest.raises(ValueError, match=r'^path.poses\[3\].pose.position = \[0.0, nan, 0.0\]'):
+        path_rotations(positions, quaternions[:5])
+    bad = quaternions[:5].copy()
+    bad[2] = [0.0, 0.0, 0.0, 0.5]
+    with pytest.raises(ValueError, match=r'^path.poses\[2\].pose.orientation: quaternion norm '
+                       r'0.5 differs from 1 by more than the limit 0.001'):
+        path_rotations(np.zeros((5, 3)), bad)
+    bad[2] = [0.0, 0.0, 1e308, 1e308]               # finite, its norm's square is not
+    with pytest.raises(ValueError, match=r'poses\[2\].pose.orientation: quaternion norm '
+                       r'1.41421e\+308'):
+        path_rotations(np.zeros((5, 3)), bad)

@@ -4,8 +4,9 @@ from conftest import contact_task
 from cosmos_control import (commanded_force, DEFAULT_FORCE_DESIGN, DEFAULT_GAINS,
                             resolve_gains, TaskLimits)
 from cosmos_control.high_level import (Decisions, describe_gains, reference_age_problem,
-                                       SingularityWatch, TASK_LIMIT_PARAMETERS, task_limits,
-                                       TaskInForce, update_due)
+                                       reference_jump_problem, SingularityWatch,
+                                       TASK_LIMIT_PARAMETERS, task_limits, TaskInForce,
+                                       update_due)
 import numpy as np
 import pytest
 
@@ -130,3 +131,30 @@ def test_the_singularity_watch_says_each_crossing_once():
     again = SingularityWatch().look(np.diag([1.0] * 5 + [0.01]), 0.02, False, 50.0)
     assert again == (True, 'near a singularity: smallest singular value of J0 = 0.0100 '
                            '(warning below 0.02)')
+
+
+def test_a_streamed_reference_that_jumps_is_refused():
+    """The implied speed of consecutive segments against max_speed_mps (1 m/s here)."""
+    limits = TaskLimits()
+    previous = contact_task()                           # at [0.55, -0.15, 0.25]
+    t0, dt = 10**9, 10_000_000                          # 10 ms apart
+    at_the_limit = contact_task(position_d=[0.55 + limits.max_speed_mps * 0.01, -0.15, 0.25])
+    assert reference_jump_problem(previous, t0, at_the_limit, t0 + dt, limits) is None
+    # 6 cm in 10 ms (the issue's): 6 m/s
+    jump = contact_task(position_d=[0.61, -0.15, 0.25])
+    assert reference_jump_problem(previous, t0, jump, t0 + dt, limits) == (
+        'task_spec.pose_d.position: the streamed reference moves 0.06 m in 0.01 s from the '
+        'previous segment (reference_stamp 1.000000 s), 6 m/s, beyond max_speed_mps = 1 m/s')
+    assert 'without time' in reference_jump_problem(previous, t0, jump, t0, limits)
+    # a turn of 0.1 rad in 10 ms: 10 rad/s, beyond 3 rad/s
+    half = 0.05
+    turned = contact_task(orientation_d=[np.cos(half), 0.0, 0.0, np.sin(half)])
+    assert 'task_spec.pose_d.orientation' in reference_jump_problem(previous, t0, turned,
+                                                                    t0 + dt, limits)
+    assert 'beyond max_angular_speed_rps = 3 rad/s' in reference_jump_problem(
+        previous, t0, turned, t0 + dt, limits)
+    # not streamed, nothing streamed before, or a new task (another wrench): not checked
+    assert reference_jump_problem(previous, t0, jump, 0, limits) is None
+    assert reference_jump_problem(previous, None, jump, t0 + dt, limits) is None
+    other = contact_task(position_d=[0.61, -0.15, 0.25], wrench_d=[0, 0, -6.0, 0, 0, 0])
+    assert reference_jump_problem(previous, t0, other, t0 + dt, limits) is None

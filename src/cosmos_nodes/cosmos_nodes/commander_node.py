@@ -21,10 +21,13 @@ node writes them from what ROS users send (docs/commander.md):
 
 Every message's frame_id is base_link or a frame of the robot's model (converted with the
 model's kinematics at the current configuration: commands.frame_pose); an unknown frame, a
-value that is not finite, a pose out of reach within the joint limits, a path beyond the
-speed or acceleration limits, or a command while a motion is in progress is refused on
-``~/command_status`` with the field, the value and the limit, and the motion in progress goes
-on. A command is accepted once the dynamics node has accepted its first specification.
+value that is not finite, a wrench beyond max_force_n or max_moment_nm, a pose out of reach
+within the joint limits, a path beyond the speed or acceleration limits, or a command while
+one is planned or in progress is refused on ``~/command_status`` with the field, the value
+and the limit, and the motion in progress goes on. The message's checks (a path's poses
+all at once) and the busy check come first; only then is the motion planned, in a thread of
+its own (cosmos_nodes.background: the updates stream on meanwhile). A command is accepted
+once the dynamics node has accepted its first specification.
 
 Streaming: at every /dynamics/coefficients update (100 Hz; the graph's clock) the node
 publishes on /task_spec the interpolant's pose, twist and acceleration at that update's
@@ -32,9 +35,10 @@ time, stamped with it (TaskSpec.reference_stamp), for extrapolate_s at most: the
 move the reference on between updates, and consecutive segments of one motion change only
 the motion reference, so they continue the task in force (cosmos_control.continues_task:
 the contact phase and the integrals go on). When the motion ends a last segment holds its
-end. The rest of the graph is unchanged. The motion state machine (approach, contact,
-settle, finish, stop) is cosmos_control.commander_motion's; this node decodes and checks
-the messages, feeds it plain values and publishes what it decides.
+end; after a gap between updates the motion resumes where the servos held it, from rest.
+The motion state machine (approach, contact, settle, finish, stop, progress) is
+cosmos_control.commander_motion's; this node decodes and checks the messages, feeds it
+plain values and publishes what it decides.
 
 Publishes ``~/status`` (diagnostic_msgs/DiagnosticStatus at every update while a motion is
 in progress, every tenth otherwise): state, progress, tracking error (m, in the motion
@@ -53,12 +57,15 @@ from typing import Optional
 
 from cosmos_control import OperationalSpaceModel
 from cosmos_control.commander_motion import (CommanderMotion, MotionPlanner, MotionSettings,
-                                             Segment, start_pose)
-from cosmos_control.commands import finite_vector, frame_pose, to_base
+                                             Segment, start_pose, TIMED_START_M)
+from cosmos_control.commands import (check_wrench_limits, finite_vector, frame_pose,
+                                     path_rotations, to_base)
 from cosmos_control.path import PathLimits
 from cosmos_control.task_specification import rotation_from_quaternion
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
-from cosmos_nodes.conversions import rotation_to_quaternion_msg, SerializedCoefficients
+from cosmos_nodes.background import Background
+from cosmos_nodes.conversions import (path_arrays, rotation_to_quaternion_msg,
+                                      SerializedCoefficients)
 from cosmos_nodes.diagnostics import Status
 from cosmos_nodes.lockstep import decimation, stamp_to_ns
 from cosmos_nodes.node import CosmosNode
@@ -83,6 +90,11 @@ class TaskCommanderNode(CosmosNode):
         super().__init__(NAME, own_specs(NAME), **node_options)
         self.kin = OperationalSpaceModel(self.load_model(self.params['urdf_path']),
                                          frame=self.params['contact_frame'])
+        # the planning thread's own model (a model's data is not shared between threads)
+        self.plan_kin = OperationalSpaceModel(self.load_model(self.params['urdf_path']),
+                                              frame=self.params['contact_frame'])
+        # planning off the executor's thread: job key (command, stamp, start pose)
+        self.planning = Background(self, self.guard(self.on_planned))
         self.core = CommanderMotion()   # the motion, the wrench in force, the reference
         self.coeffs = None              # the latest SerializedCoefficients
         self.wrench = np.zeros(6)       # the latest sensed wrench F_s, N, N m
@@ -109,6 +121,8 @@ class TaskCommanderNode(CosmosNode):
         """End the motion on an exception in a callback (the graph holds its last segment)."""
         self.get_logger().error(f'exception in a callback: {err!r}')
         self.stop(f'stopped by an exception in a callback: {err!r}')
+        self.planning.forget()
+        self.core.planning = None
 
     # ------------------------------------------------------------------ inputs
     def on_sensed_wrench(self, msg) -> None:
@@ -144,22 +158,45 @@ class TaskCommanderNode(CosmosNode):
             raise ValueError('the safe hold is latched; call /safety/reset first')
 
     def command(self, name: str, msg, build) -> None:
-        """Check and start a command; a refusal names the field and leaves all as it was."""
+        """
+        Check a command, then plan it in a thread of its own (on_planned starts it).
+
+        Refused at once, all left as it was: unready, a bad message (``build``'s checks:
+        frames, finiteness, ranges; it returns the planning to do), busy (check_idle).
+        """
         stamp = stamp_to_ns(msg.header.stamp)
-        busy = self.core.motion is not None
+        busy = self.core.motion is not None or self.core.planning is not None
         try:
-            # the message is checked first: a bad one is refused for what is wrong with it
             self.refuse_if_unready()
-            if not busy and stamp_to_ns(self.coeffs.reference_stamp) == 0:
-                # a specification from elsewhere is in force (task_spec, the safe hold's):
-                # the wrench this node had in force no longer is, nor its reference
-                self.core.forget_task()
-            motion = build(msg)
-            self.core.check_idle(stamp_to_ns(self.coeffs.header.stamp))
+            work = build(msg)
+            self.core.check_idle()
         except ValueError as err:
             return self.decide(name, stamp, False, f'refused: {err}; the motion in progress '
                                'goes on' if busy else f'refused: {err}')
-        self.core.accept(name, motion, stamp, stamp_to_ns(self.get_clock().now().to_msg()))
+        if stamp_to_ns(self.coeffs.reference_stamp) == 0:
+            self.core.forget_task()     # a specification from elsewhere is in force
+        start = self.start()
+        self.core.planning = name
+        self.planning.start((name, stamp, start), work, self.planner(), start, self.core.force)
+
+    def on_planned(self) -> None:
+        """Start the command just planned, or refuse it (the executor's thread)."""
+        job = self.planning.take()
+        if job is None:
+            return
+        self.core.planning = None
+        (name, stamp, start), result = job.key, job.result
+        try:
+            if isinstance(result, Exception):
+                raise result            # not a ValueError: on_callback_error
+            self.refuse_if_unready()
+            moved = float(np.linalg.norm(self.start()[0] - start[0]))
+            if moved > TIMED_START_M:
+                raise ValueError(f'the start moved {moved:.4g} m while the command was '
+                                 f'planned (limit {TIMED_START_M:g} m): send it again')
+        except ValueError as err:
+            return self.decide(name, stamp, False, f'refused: {err}')
+        self.core.accept(name, result, stamp, stamp_to_ns(self.get_clock().now().to_msg()))
 
     def on_pose(self, msg: PoseStamped) -> None:
         self.command('target_pose', msg, self.build_pose)
@@ -185,7 +222,8 @@ class TaskCommanderNode(CosmosNode):
         """Return the planner of the parameters' limits at the current configuration."""
         p = self.params
         limits = PathLimits(p['max_speed_mps'], p['max_accel_mps2'], p['max_angular_speed_rps'])
-        return MotionPlanner(self.kin, self.q(), limits, p['speed_mps'], p['blend_radius_m'])
+        return MotionPlanner(self.plan_kin, self.q().copy(), limits, p['speed_mps'],
+                             p['blend_radius_m'])
 
     def pose_in_base(self, field: str, frame: str, pose, frame_field: str):
         """Return (p, R) in R0 of a geometry_msgs/Pose given in ``frame`` (``frame_field``)."""
@@ -197,33 +235,31 @@ class TaskCommanderNode(CosmosNode):
 
     def build_pose(self, msg: PoseStamped):
         target = self.pose_in_base('pose', msg.header.frame_id, msg.pose, 'header.frame_id')
-        return self.planner().pose(self.start(), target)
+        return lambda planner, start, force: planner.pose(start, target)
 
     def build_wrench(self, msg: WrenchStamped):
-        f = finite_vector('wrench.force', (msg.wrench.force.x, msg.wrench.force.y,
-                                           msg.wrench.force.z), 3)
-        m = finite_vector('wrench.torque', (msg.wrench.torque.x, msg.wrench.torque.y,
-                                            msg.wrench.torque.z), 3)
+        w = msg.wrench
+        f = finite_vector('wrench.force', (w.force.x, w.force.y, w.force.z), 3)
+        m = finite_vector('wrench.torque', (w.torque.x, w.torque.y, w.torque.z), 3)
+        check_wrench_limits(f, m, self.params['max_force_n'], self.params['max_moment_nm'])
         _, R_F = frame_pose(self.kin, self.q(), msg.header.frame_id, 'header.frame_id')
-        return self.planner().wrench(R_F @ f, R_F @ m, self.start(), self.wrench,
-                                     self.params['contact_threshold_n'])
+        sensed, threshold = self.wrench.copy(), self.params['contact_threshold_n']
+        return lambda planner, start, force: planner.wrench(R_F @ f, R_F @ m, start, sensed,
+                                                            threshold)
 
     def build_path(self, msg: Path):
+        """Check every pose at once (commands.path_rotations); return the planning."""
         if not msg.poses:
             raise ValueError('path.poses: empty (at least one pose)')
-        positions, rotations, stamps = [], [], []
-        for i, stamped in enumerate(msg.poses):
-            frame = stamped.header.frame_id or msg.header.frame_id
-            if stamped.header.frame_id and stamped.header.frame_id != msg.header.frame_id:
-                raise ValueError(f"path.poses[{i}].header.frame_id = '{frame}': differs from "
-                                 f"path.header.frame_id = '{msg.header.frame_id}'")
-            p, R = self.pose_in_base(f'path.poses[{i}].pose', frame, stamped.pose,
-                                     f'path.poses[{i}].header.frame_id'
-                                     if stamped.header.frame_id else 'path.header.frame_id')
-            positions.append(p)
-            rotations.append(R)
-            stamps.append(stamp_to_ns(stamped.header.stamp))
-        return self.planner().path(positions, rotations, stamps, self.start(), self.core.force)
+        positions, quaternions, stamps = path_arrays(msg)
+        rotations = path_rotations(positions, quaternions)
+        p_F, R_F = frame_pose(self.kin, self.q(), msg.header.frame_id, 'path.header.frame_id')
+
+        def plan(planner, start, force):
+            # into R0 (commands.to_base for every pose), then planned
+            return planner.path(list(p_F + positions @ R_F.T), list(R_F @ rotations), stamps,
+                                start, force)
+        return plan
 
     # ------------------------------------------------------------------ streaming
     def on_coefficients(self, data) -> None:

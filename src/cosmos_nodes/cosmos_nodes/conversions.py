@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import array
 from dataclasses import dataclass
-from typing import Optional, Tuple
+from typing import List, Optional, Tuple
 
 # DecodedTask and the gain names live in the library; re-exported for existing users.
 from cosmos_control import (  # noqa: F401
@@ -55,6 +55,28 @@ def wrench_to_array(msg) -> np.ndarray:
 def array_to_wrench(values, msg) -> None:
     msg.force.x, msg.force.y, msg.force.z = (float(v) for v in values[:3])
     msg.torque.x, msg.torque.y, msg.torque.z = (float(v) for v in values[3:6])
+
+
+def path_arrays(msg) -> Tuple[np.ndarray, np.ndarray, List[int]]:
+    """
+    Return a nav_msgs/Path's positions (N, 3), quaternions (N, 4, x y z w), stamps (ns).
+
+    Every pose is in the path's frame: a pose's header.frame_id other than empty or the
+    path's is refused (ValueError naming it). The values are not checked here
+    (cosmos_control.commands.path_rotations does, all at once).
+    """
+    frame = msg.header.frame_id
+    for i, stamped in enumerate(msg.poses):
+        if stamped.header.frame_id and stamped.header.frame_id != frame:
+            raise ValueError(f"path.poses[{i}].header.frame_id = '{stamped.header.frame_id}'"
+                             f": differs from path.header.frame_id = '{frame}'")
+    poses = [stamped.pose for stamped in msg.poses]
+    positions = np.array([(p.position.x, p.position.y, p.position.z) for p in poses],
+                         dtype=float).reshape(-1, 3)
+    quaternions = np.array([(p.orientation.x, p.orientation.y, p.orientation.z,
+                             p.orientation.w) for p in poses], dtype=float).reshape(-1, 4)
+    stamps = [stamp_to_ns(stamped.header.stamp) for stamped in msg.poses]
+    return positions, quaternions, stamps
 
 
 def _finite(field: str, values) -> np.ndarray:

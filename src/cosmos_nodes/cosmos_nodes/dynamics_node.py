@@ -22,7 +22,9 @@ field, value and limit) and a rejected one leaves the previous specification in 
 A streamed specification (TaskSpec.reference_stamp: a commander's moving reference) must be
 stamped within max_reference_age_s of the latest joint state; one that changes only the
 motion reference of the task in force continues it (cosmos_control.continues_task): the
-coefficients keep its phase_revision, so the servos go on with their contact phase.
+coefficients keep its phase_revision, so the servos go on with their contact phase; its
+reference must not move from the one in force faster than max_speed_mps and
+max_angular_speed_rps (high_level.reference_jump_problem: a commander that jumped ahead).
 
 The gains travel with the coefficients (cosmos_control.resolve_gains), the integral rates of
 contact (ki_position, ki_orientation, k_if, k_im; not in the paper, docs/beyond_paper.md)
@@ -55,8 +57,8 @@ from __future__ import annotations
 
 from cosmos_control import check_sampled_gains, design_omega_n, OperationalSpaceModel
 from cosmos_control.high_level import (Decisions, describe_gains, reference_age_problem,
-                                       SingularityWatch, task_limits, TaskInForce,
-                                       update_due)
+                                       reference_jump_problem, SingularityWatch, task_limits,
+                                       TaskInForce, update_due)
 from cosmos_control.nullspace import projector_of
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 from cosmos_nodes.conversions import coefficients_to_msg, decode_task, hold_task_msg
@@ -171,16 +173,19 @@ class DynamicsNode(CosmosNode):
             task = decode_task(msg, limits, self.osm if q is not None else None, q)
         except ValueError as err:
             return self.reject(msg, str(err))
-        problem = self.reference_problem(msg)
+        problem = self.reference_problem(msg, task, limits)
         if problem is not None:
             return self.reject(msg, problem)
         self.accept(msg, task)
 
-    def reference_problem(self, msg: TaskSpec):
-        """Return why a streamed reference's stamp is unusable (too far from now), or None."""
+    def reference_problem(self, msg: TaskSpec, task, limits):
+        """Return why a streamed reference is unusable (too far from now, a jump), or None."""
         now = None if self.joint_msg is None else stamp_to_ns(self.joint_msg.header.stamp)
-        return reference_age_problem(stamp_to_ns(msg.reference_stamp), now,
-                                     self.params['max_reference_age_s'])
+        reference = stamp_to_ns(msg.reference_stamp)
+        previous = None if self.reference_stamp is None else stamp_to_ns(self.reference_stamp)
+        return (reference_age_problem(reference, now, self.params['max_reference_age_s'])
+                or reference_jump_problem(self.in_force.task, previous, task, reference,
+                                          limits))
 
     def reject(self, msg: TaskSpec, problem: str) -> None:
         reason = f'task specification rejected: {problem}; the previous one stays in force'

@@ -17,10 +17,12 @@ import dataclasses
 from typing import List, Optional
 
 from cosmos_control import load_model, SENSOR_SOURCES
+from cosmos_control.commander_motion import MAX_TRACKING_ERROR_M
 from cosmos_control.gains import DEFAULT_FORCE_DESIGN, FORCE_GAIN_MODES, GAINS
 from cosmos_control.nullspace import DEFAULT_POSTURE_GAINS, joint_position_limits, PostureGains
 from cosmos_control.oscillation import ACTIONS as OSCILLATION_ACTIONS, MAX_LOWERINGS
 from cosmos_control.path import PathLimits
+from cosmos_control.task_validation import TaskLimits
 from cosmos_description import Robot
 from cosmos_nodes.parameters import (BOOL, finite_list, in_range, input_safety_spec,
                                      model_specs, NodeTable, non_negative, one_of, ParamSpec,
@@ -170,13 +172,18 @@ def gain_specs(robot: Robot) -> list:
     return specs
 
 
+#: The defaults of the wrench limits (the dynamics node's and the commander's).
+_TASK_LIMITS = TaskLimits()
+
+
 def dynamics_specs(robot: Robot) -> list:
     """Return the dynamics node's own parameters: model, task limits, gains, design."""
     return model_specs(robot) + [
         input_safety_spec(),
-        ParamSpec('max_force_n', 50.0, 'Largest |force| of a task wrench_d, N.', positive),
-        ParamSpec('max_moment_nm', 5.0, 'Largest |moment| of a task wrench_d, N m.',
-                  positive),
+        ParamSpec('max_force_n', _TASK_LIMITS.max_force_n,
+                  'Largest |force| of a task wrench_d, N.', positive),
+        ParamSpec('max_moment_nm', _TASK_LIMITS.max_moment_nm,
+                  'Largest |moment| of a task wrench_d, N m.', positive),
         ParamSpec('max_speed_mps', 1.0, 'Largest |twist_d| linear and predicted peak speed '
                   'of the servo (eq. 9) towards the first target, m/s.', positive),
         ParamSpec('max_angular_speed_rps', 3.0, 'The same for rotation, rad/s.', positive),
@@ -288,6 +295,11 @@ def commander_specs(robot: Robot) -> list:
                   positive),
         ParamSpec('max_angular_speed_rps', _LIMITS.max_angular_speed_rps,
                   'Fastest rotation of a motion, rad/s.', positive),
+        ParamSpec('max_force_n', _TASK_LIMITS.max_force_n, 'Largest |force| of a '
+                  'target_wrench, and of each of its components, N (refused before any '
+                  'frame is computed from it).', positive),
+        ParamSpec('max_moment_nm', _TASK_LIMITS.max_moment_nm, 'Largest |moment| of a '
+                  'target_wrench, and of each of its components, N m.', positive),
         ParamSpec('speed_mps', SPEED_MPS, 'Speed of a target pose and of a path without '
                   'stamps, m/s (at most max_speed_mps).', positive),
         ParamSpec('blend_radius_m', BLEND_RADIUS_M, "Largest radius of a path's corner "
@@ -299,6 +311,9 @@ def commander_specs(robot: Robot) -> list:
         ParamSpec('contact_threshold_n', CONTACT_THRESHOLD_N, 'Sensed force along the force '
                   'direction that counts as contact, N (the servos have a parameter of that '
                   'name).', positive),
+        ParamSpec('max_tracking_error_m', MAX_TRACKING_ERROR_M, 'Largest distance of the '
+                  'tip from the reference in the motion directions, m; beyond it the motion '
+                  'could not be followed and ends "stopped" where the tip is.', positive),
         ParamSpec('extrapolate_s', 0.05, 'A segment moves the reference on at most this long '
                   'after its update, s (a late next segment then finds it still).',
                   in_range(1e-3, 1.0)),

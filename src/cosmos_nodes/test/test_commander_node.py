@@ -10,6 +10,8 @@ plan of the same command (cosmos_control.commander_motion.MotionPlanner) and wit
 approach worked out by hand.
 """
 
+import time
+
 from conftest import controller_model
 from cosmos_control.commander_motion import MotionPlanner, WRENCH_SETTLE_S
 from cosmos_control.path import PathLimits
@@ -283,3 +285,74 @@ def test_a_refused_segment_and_the_safe_hold_stop_the_motion(graph):
     assert graph.update(2) == []
     held = graph.send('target_pose', pose_msg(graph.p_tip, graph.R_tip), 23)
     assert 'the safe hold is latched' in held.message
+
+
+def circle_path(centre, rotation, poses: int, laps: float = 3.0) -> Path:
+    """Return a Path of ``poses`` poses on laps of a 2 cm circle in the plane (base_link)."""
+    path = Path()
+    path.header.frame_id = 'base_link'
+    for angle in np.linspace(0.0, 2.0 * np.pi * laps, poses):
+        point = centre + 0.02 * np.array([np.cos(angle) - 1.0, np.sin(angle), 0.0])
+        path.poses.append(pose_msg(point, rotation))
+    return path
+
+
+def test_a_huge_wrench_is_refused_by_the_commander_naming_the_limit(graph):
+    graph.update(2)
+    refused = graph.send('target_wrench', wrench_msg(-1e308), 30)
+    assert refused.level == DiagnosticStatus.WARN
+    assert refused.message == 'refused: wrench.force.z = 1e+308 N exceeds max_force_n 50 N'
+    assert graph.node.core.motion is None and graph.node.core.planning is None
+    assert graph.update(2) == []                # nothing streamed: no approach started
+
+
+def test_a_path_during_a_path_is_refused_at_once_without_planning(graph, monkeypatch):
+    graph.update(2)
+    graph.send('path', circle_path(graph.p_tip, graph.R_tip, 20, 0.25), 40, False)
+    graph.update(3)
+    assert graph.decision(40).level == DiagnosticStatus.OK
+    planned = []
+    original = MotionPlanner.path
+    monkeypatch.setattr(MotionPlanner, 'path',
+                        lambda *args, **kw: planned.append(1) or original(*args, **kw))
+    busy = graph.send('path', circle_path(graph.p_tip, graph.R_tip, 10000), 41)
+    assert busy.level == DiagnosticStatus.WARN
+    assert busy.message.startswith('refused: a path is in progress'), busy.message
+    assert planned == [] and graph.node.core.planning is None
+    assert graph.latest_status()['state'] == 'moving'
+    assert len(graph.update(2)) == 2            # the path goes on
+
+
+def test_the_reference_streams_on_while_a_big_path_is_planned(graph):
+    """
+    Planning 10000 poses (about a second) in its own thread: the updates are taken meanwhile.
+
+    Each within extrapolate_s (0.05 s: the servos hold the last segment after that) but for
+    a rare one (the machine is shared), none near the planning's duration (the whole of it
+    when planning ran on the executor's thread).
+    """
+    graph.update(2)
+    msg = circle_path(graph.p_tip, graph.R_tip, 10000)
+    ns_to_stamp(50, msg.header.stamp)
+    graph.pubs['path'].publish(msg)
+    graph.harness.spin_until(lambda: graph.node.core.planning is not None, timeout=30.0,
+                             what='the path being planned')
+    began, times = time.monotonic(), []
+    while graph.node.core.planning is not None:
+        start = time.monotonic()
+        graph.update()
+        times.append(time.monotonic() - start)
+    planning_s = time.monotonic() - began
+    assert len(times) > 20, (len(times), planning_s)
+    assert sorted(times)[int(0.99 * len(times))] <= 0.05, sorted(times)[-10:]
+    assert max(times) < 0.25 * planning_s, (max(times), planning_s)
+    graph.update()
+    pending = graph.node.core.pending
+    if pending is not None:
+        # its first segment went out in the loop's last update, which did not wait for it
+        first = TaskSpec()
+        ns_to_stamp(pending[2], first.header.stamp)
+        graph.decide(first, True)
+    accepted = graph.decision(50)
+    assert accepted.level == DiagnosticStatus.OK, accepted.message
+    assert graph.latest_status()['state'] == 'moving'
