@@ -15,7 +15,8 @@ k_p = 400 1/s^2 on the light effective mass across the table, docs/commander.md)
   agrees with the true force.
 - While a path is followed, every malformed message kind is refused on
   ~/command_status naming its field, the value and the limit, and the path goes on to its
-  end and keeps the same 1 mm.
+  end and keeps the same 1 mm; a Path of 200000 poses (14 MB) and a pose with a 300-byte
+  frame_id are refused by their size, naming it and the limit.
 - `task_spec pose` lifts the tip off in free motion to its target.
 - The command line refuses a path file with a bad value and an unknown frame, naming them.
 """
@@ -35,6 +36,7 @@ from cosmos_nodes.conversions import wrench_to_array
 from cosmos_nodes.lockstep import stamp_to_ns
 import numpy as np
 import pytest
+from rclpy.serialization import serialize_message
 
 FAST = os.path.join(REPO, 'config', 'cosmos_1khz.yaml')
 ZIGZAG = os.path.join(REPO, 'config', 'paths', 'zigzag.yaml')    # the README's
@@ -151,6 +153,10 @@ def test_malformed_messages_are_refused_and_the_path_goes_on(commander_graph):
     mixed.poses[2].header.frame_id = 'link1'
     # 2 cm in 10 ms: 2 m/s, beyond max_speed_mps
     fast = path_msg(points[:2], [R_tip] * 2, times=[0.0, 0.01])
+    # beyond the commander's size limits (max_path_poses, max_string_bytes): unread
+    huge = path_msg([], [])
+    huge.poses = [path_msg(points[:1], [R_tip]).poses[0]] * 200000
+    long_frame = pose_msg(p_tip, R_tip, frame='f' * 300)
     cases = [
         ('target_pose', pose_msg(p_tip + np.array([0.0, 0.0, 0.02]), R_tip), 'in progress'),
         ('target_pose', pose_msg(p_tip, R_tip, frame='nowhere'), 'header.frame_id'),
@@ -163,6 +169,10 @@ def test_malformed_messages_are_refused_and_the_path_goes_on(commander_graph):
         ('path', nan_path, 'path.poses[1].pose.position'),
         ('path', mixed, 'path.poses[2].header.frame_id'),
         ('path', fast, 'header.stamp'),
+        ('target_pose', long_frame, f'/task_commander/target_pose: '
+         f'{len(serialize_message(long_frame))} bytes, beyond the limit of'),
+        ('path', huge, f'/task_commander/path: {len(serialize_message(huge))} bytes, beyond '
+         'the limit of'),
     ]
     for command, msg, field in cases:
         text = refused(client, command, msg)

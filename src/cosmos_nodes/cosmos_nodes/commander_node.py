@@ -58,6 +58,7 @@ from cosmos_control.commands import finite_vector, frame_pose, to_base
 from cosmos_control.path import PathLimits
 from cosmos_control.task_specification import rotation_from_quaternion
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
+from cosmos_nodes.bounds import header_stamp_ns
 from cosmos_nodes.conversions import rotation_to_quaternion_msg, SerializedCoefficients
 from cosmos_nodes.diagnostics import Status
 from cosmos_nodes.lockstep import decimation, stamp_to_ns
@@ -74,6 +75,10 @@ from nav_msgs.msg import Path
 import numpy as np
 
 NAME = 'task_commander'
+#: The inputs and their types (their size limits: cosmos_nodes.bounds).
+INPUTS = {'~/target_pose': PoseStamped, '~/target_wrench': WrenchStamped, '~/path': Path,
+          '/dynamics/coefficients': DynamicCoefficients,
+          '/dynamics/task_status': DiagnosticStatus, '/force_sensor/wrench': WrenchStamped}
 
 
 class TaskCommanderNode(CosmosNode):
@@ -92,15 +97,18 @@ class TaskCommanderNode(CosmosNode):
         self.pub_decision = self.create_publisher(DiagnosticStatus, '~/command_status',
                                                   STATUS_QOS)
         self.watch_safety()
+        # Raw, every input: its size is judged before it is read (CosmosNode.read_bounded).
+        for topic, msg_type in INPUTS.items():
+            self.bound_input(topic, msg_type)
         self.create_subscription(PoseStamped, '~/target_pose', self.guard(self.on_pose),
-                                 STATUS_QOS)
+                                 STATUS_QOS, raw=True)
         self.create_subscription(WrenchStamped, '~/target_wrench', self.guard(self.on_wrench),
-                                 STATUS_QOS)
-        self.create_subscription(Path, '~/path', self.guard(self.on_path), STATUS_QOS)
+                                 STATUS_QOS, raw=True)
+        self.create_subscription(Path, '~/path', self.guard(self.on_path), STATUS_QOS, raw=True)
         self.create_subscription(DynamicCoefficients, '/dynamics/coefficients',
                                  self.guard(self.on_coefficients), CONTROL_QOS, raw=True)
         self.create_subscription(DiagnosticStatus, '/dynamics/task_status',
-                                 self.guard(self.on_task_status), STATUS_QOS)
+                                 self.guard(self.on_task_status), STATUS_QOS, raw=True)
         self.create_subscription(WrenchStamped, '/force_sensor/wrench',
                                  self.guard(self.on_sensed_wrench), CONTROL_QOS, raw=True)
         self.status.report(Status.OK, 'waiting for coefficients')
@@ -112,6 +120,8 @@ class TaskCommanderNode(CosmosNode):
 
     # ------------------------------------------------------------------ inputs
     def on_sensed_wrench(self, msg) -> None:
+        if self.refused_by_size('/force_sensor/wrench', msg):
+            return
         try:
             self.wrench = np.array(read_wrench(msg).values, dtype=float)
         except ValueError:
@@ -161,14 +171,25 @@ class TaskCommanderNode(CosmosNode):
                                'goes on' if busy else f'refused: {err}')
         self.core.accept(name, motion, stamp, stamp_to_ns(self.get_clock().now().to_msg()))
 
-    def on_pose(self, msg: PoseStamped) -> None:
-        self.command('target_pose', msg, self.build_pose)
+    def read_command(self, name: str, data, msg_type):
+        """Return the command message of ``data``; None: refused by its size, unread."""
+        return self.read_bounded(f'~/{name}', data, msg_type, lambda problem, raw: self.decide(
+            name, header_stamp_ns(raw), False, f'refused: {problem}'))
 
-    def on_wrench(self, msg: WrenchStamped) -> None:
-        self.command('target_wrench', msg, self.build_wrench)
+    def on_pose(self, data) -> None:
+        msg = self.read_command('target_pose', data, PoseStamped)
+        if msg is not None:
+            self.command('target_pose', msg, self.build_pose)
 
-    def on_path(self, msg: Path) -> None:
-        self.command('path', msg, self.build_path)
+    def on_wrench(self, data) -> None:
+        msg = self.read_command('target_wrench', data, WrenchStamped)
+        if msg is not None:
+            self.command('target_wrench', msg, self.build_wrench)
+
+    def on_path(self, data) -> None:
+        msg = self.read_command('path', data, Path)
+        if msg is not None:
+            self.command('path', msg, self.build_path)
 
     # ------------------------------------------------------------------ commands
     def q(self) -> np.ndarray:
@@ -227,6 +248,8 @@ class TaskCommanderNode(CosmosNode):
 
     # ------------------------------------------------------------------ streaming
     def on_coefficients(self, data) -> None:
+        if self.refused_by_size('/dynamics/coefficients', data):
+            return
         msg = SerializedCoefficients(data) if isinstance(data, (bytes, bytearray)) else data
         if np.asarray(msg.q).size != self.kin.n:
             return                      # another arm's dynamics node: nothing to command
@@ -287,8 +310,11 @@ class TaskCommanderNode(CosmosNode):
             self.get_logger().error(self.core.last_result)
             self.publish_status(values)
 
-    def on_task_status(self, msg: DiagnosticStatus) -> None:
+    def on_task_status(self, data) -> None:
         """Take the dynamics node's decisions: the first segment's decides the command."""
+        msg = self.read_bounded('/dynamics/task_status', data, DiagnosticStatus)
+        if msg is None:
+            return
         stamp = next((int(kv.value) for kv in msg.values if kv.key == 'stamp'), None)
         decision, stopped = self.core.on_task_status(stamp, msg.level == DiagnosticStatus.OK,
                                                      msg.message)

@@ -260,12 +260,15 @@ class ServoTask:
     reference_ns: int = 0        # ns: x_d, twist_d are the reference then (0: not streamed)
 
 
+#: The task's arrays a DynamicCoefficients carries, by shape (task_from_msg).
+TASK_SHAPES = {'position_d': (3,), 'rotation_d': (3, 3), 'twist_d': (6,), 'accel_d': (6,),
+               'wrench_d': (6,)}
+
+
 def task_from_msg(msg) -> ServoTask:
     """Return the decoded task a DynamicCoefficients carries; ValueError names the field."""
-    shapes = {'position_d': (3,), 'rotation_d': (3, 3), 'twist_d': (6,), 'accel_d': (6,),
-              'wrench_d': (6,)}
     arrays = {}
-    for field, shape in shapes.items():
+    for field, shape in TASK_SHAPES.items():
         values = _finite(f'coefficients.{field}', getattr(msg, field))
         if values.size != int(np.prod(shape)):
             raise ValueError(f'coefficients.{field} has {values.size} values: expected '
@@ -294,6 +297,18 @@ def _coefficient_shapes(n: int) -> dict:
     return {'q': (n,), 'j0': (6, n), 'lambda0': (6, 6), 'b_tilde': (n, pairs),
             'c_tilde': (n, n), 'g': (n,), 'omega': (6, 6), 'omega_tilde': (6, 6),
             **{field: (3, 3) for field in MATRIX_GAINS}}
+
+
+def coefficient_sizes(n: int) -> dict:
+    """
+    Return field -> the most values of each float64[] of a DynamicCoefficients, n joints.
+
+    As coefficients_to_msg fills them (null_space_t and mass_matrix: n x n for a redundant
+    arm, empty otherwise); cosmos_nodes.bounds bounds the message with them.
+    """
+    shapes = {**_coefficient_shapes(n), **TASK_SHAPES, 'm_effective': (3,),
+              'null_space_t': (n, n), 'mass_matrix': (n, n)}
+    return {field: int(np.prod(shape)) for field, shape in shapes.items()}
 
 
 def _entry_bounds(bounds, n: int) -> np.ndarray:

@@ -53,12 +53,15 @@ Publishes:  /dynamics/coefficients (cosmos_interfaces/DynamicCoefficients: the c
 
 from __future__ import annotations
 
+from typing import Optional
+
 from cosmos_control import check_sampled_gains, design_omega_n, OperationalSpaceModel
 from cosmos_control.high_level import (Decisions, describe_gains, reference_age_problem,
                                        SingularityWatch, task_limits, TaskInForce,
                                        update_due)
 from cosmos_control.nullspace import projector_of
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
+from cosmos_nodes.bounds import clip_text, header_stamp_ns
 from cosmos_nodes.conversions import coefficients_to_msg, decode_task, hold_task_msg
 from cosmos_nodes.diagnostics import Status
 from cosmos_nodes.lockstep import decimation, stamp_to_ns, tick_of, TickAnswers
@@ -111,7 +114,8 @@ class DynamicsNode(CosmosNode):
         self.monitor = self.monitor_of('/joint_states')
         # Off the tick's critical path, this node may be a high-level period behind the
         # simulator (lockstep.coefficients_due): the joint states may be that far ahead.
-        self.declare_input('/joint_states', lead=self.decimation + 1)
+        self.declare_input('/joint_states', JointState, lead=self.decimation + 1)
+        self.bound_input('/task_spec', TaskSpec)
         self.pub = self.create_publisher(DynamicCoefficients, '/dynamics/coefficients',
                                          CONTROL_QOS)
         self.pub_task = self.create_publisher(TaskSpec, '/dynamics/task', TASK_QOS)
@@ -121,7 +125,7 @@ class DynamicsNode(CosmosNode):
         self.create_subscription(JointState, '/joint_states', self.guard(self.on_joint_state),
                                  DYNAMICS_JOINT_QOS, raw=True)
         self.create_subscription(TaskSpec, '/task_spec', self.guard(self.on_task_spec),
-                                 TASK_READER_QOS)
+                                 TASK_READER_QOS, raw=True)
         self.status.report(Status.OK, 'waiting for joint states')
         self.get_logger().info(
             f'dynamics: coefficients every {self.decimation} control ticks '
@@ -145,17 +149,30 @@ class DynamicsNode(CosmosNode):
             # since it began (they predate it), so the latest update is sent again at once
             self.update(self.update_msg, tick_of(self.update_msg.header.stamp, self.period_ns))
 
-    def task_decision(self, msg: TaskSpec, accepted: bool, text: str) -> None:
+    def task_decision(self, msg: TaskSpec, accepted: bool, text: str, keep: bool = True,
+                      stamp: Optional[int] = None) -> None:
+        """Publish a decision on /dynamics/task_status; ``keep``: for its repeats."""
         status = DiagnosticStatus(
             level=DiagnosticStatus.OK if accepted else DiagnosticStatus.WARN,
-            name=self.get_name(), message=text, hardware_id=self.robot.name)
-        stamp = stamp_to_ns(msg.header.stamp)
+            name=self.get_name(), message=clip_text(text, self.params['max_text_bytes']),
+            hardware_id=self.robot.name)
+        stamp = stamp_to_ns(msg.header.stamp) if stamp is None else stamp
         status.values = [KeyValue(key='revision', value=str(self.in_force.revision)),
                          KeyValue(key='stamp', value=str(stamp))]
         self.pub_task_status.publish(status)
-        self.decided.keep(stamp, status)
+        if keep:
+            self.decided.keep(stamp, status)
 
-    def on_task_spec(self, msg: TaskSpec) -> None:
+    def refuse_unread(self, problem: str, data) -> None:
+        """Refuse a specification unread (its size, or unreadable): decided, not kept."""
+        self.report_limited(lambda: f'task specification rejected: {problem}')
+        self.task_decision(None, False, f'task specification rejected: {problem}; the '
+                           'previous one stays in force', False, header_stamp_ns(data))
+
+    def on_task_spec(self, data) -> None:
+        msg = self.read_bounded('/task_spec', data, TaskSpec, self.refuse_unread)
+        if msg is None:
+            return
         # A publisher that saw no decision sends the same specification again (same stamp):
         # it is decided once; a repeat gets the same decision again, nothing is re-applied.
         repeat = self.decided.get(stamp_to_ns(msg.header.stamp))
@@ -213,6 +230,9 @@ class DynamicsNode(CosmosNode):
         topic = '/joint_states'
         if self.flooded(topic):
             return
+        problem = self.oversize(topic, msg)
+        if problem is not None:
+            return self.drop(self.monitor, problem, topic)
         try:
             msg = read_joint_state(msg)
         except ValueError as err:

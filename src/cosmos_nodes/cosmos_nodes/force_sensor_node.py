@@ -95,8 +95,10 @@ class ForceSensorNode(CosmosNode):
         self.readings = {'finger': None, 'wrist': None}    # checked raw[source] as arrays
         self.joint_msg = None
         self.monitor = self.monitor_of('force_sensor inputs')
-        for topic in ('/joint_states', '/finger_sensor/raw', '/wrist_sensor/raw'):
-            self.declare_input(topic)     # a tick's raw reading comes with its joint state
+        for topic, msg_type in (('/joint_states', JointState),
+                                ('/finger_sensor/raw', WrenchStamped),
+                                ('/wrist_sensor/raw', WrenchStamped)):
+            self.declare_input(topic, msg_type)  # a raw reading comes with its joint state
         self.bad_tick = None
         self.ticks = TickAnswers()    # the wrench (and rate) of the tick answered
         # The wrench and its rate are written as bytes (cosmos_nodes.wire); the answer kept
@@ -169,6 +171,9 @@ class ForceSensorNode(CosmosNode):
         topic = f'/{source}_sensor/raw'
         if self.flooded(topic):
             return
+        problem = self.oversize(topic, msg)
+        if problem is not None:
+            return self.bad_sample(None, problem)
         try:
             msg = read_wrench(msg)
         except ValueError as err:
@@ -197,6 +202,9 @@ class ForceSensorNode(CosmosNode):
         topic = '/joint_states'
         if self.flooded(topic):
             return
+        problem = self.oversize(topic, msg)
+        if problem is not None:
+            return self.bad_sample(None, problem)
         try:
             msg = read_joint_state(msg)
         except ValueError as err:

@@ -7,7 +7,8 @@ requests, callbacks that log an exception and request the hold instead of raisin
 count of bad samples per input, the stamp and flood rules of every input with the
 node's own clock (cosmos_nodes.inputs), re-armed when the safe hold starts and ends
 (/safety/state), the robot model from cosmos_description, and the benchmark's tick
-recorder.
+recorder; the size limit of every input (cosmos_nodes.bounds), judged before a sample is
+read.
 """
 
 from __future__ import annotations
@@ -18,17 +19,22 @@ from typing import Any, Callable, Dict, Iterable, Optional, Sequence, Union
 from cosmos_control import load_model, SampleMonitor
 from cosmos_control.operational_space import attach_payload
 from cosmos_description import Robot
+from cosmos_nodes.bounds import input_limit, SizeLimit, type_name
 from cosmos_nodes.diagnostics import guarded, HoldRequester, ReadyLine, Status
 from cosmos_nodes.inputs import FloodGuard, ReceiverClock, SafetyFollower, StampRule
 from cosmos_nodes.lockstep import period_ns, tick_of
-from cosmos_nodes.parameters import (declare_parameters, declare_robot, ParamSpec,
-                                     shared_rate_specs)
+from cosmos_nodes.parameters import (declare_parameters, declare_robot, input_size_specs,
+                                     ParamSpec, shared_rate_specs)
 from cosmos_nodes.samples import JointStateCheck
 from cosmos_nodes.timing import TickRecorder
 from cosmos_nodes.topics import SAFETY_STATE_QOS, SAFETY_STATE_TOPIC
 from cosmos_nodes.wire import read_joint_state
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+
+#: What a raw subscription delivers: the serialized message.
+SERIALIZED = (bytes, bytearray, memoryview)
 
 
 class Input:
@@ -78,15 +84,18 @@ class CosmosNode(Node):
         self.timing = TickRecorder.from_environment(name)   # benchmark only
         self._on_change = on_change
         self.inputs: Dict[str, Input] = {}
+        self.size_limits: Dict[str, SizeLimit] = {}
+        self.unread_count: Dict[str, int] = {}     # samples dropped unread, by topic
         self.clock: Optional[ReceiverClock] = None
-        self.params = declare_parameters(self, list(shared_rate_specs()) + list(specs),
+        self.params = declare_parameters(self, shared_rate_specs() + input_size_specs()
+                                         + list(specs),
                                          on_change=self._changed, cross_check=cross_check)
         self.params['robot'] = self.robot.name
         self.period_ns = period_ns(self.params)
         self.clock = ReceiverClock(self.period_ns * 1e-9)
         self.holding = False
         self.safety = SafetyFollower()
-        self._flood_reported = 0.0
+        self._limited_reported = 0.0
         self._last_joint = None     # (tick, positions) of the last joint state taken
 
     def _changed(self, changed: Dict[str, Any]) -> None:
@@ -124,12 +133,15 @@ class CosmosNode(Node):
         return self.model
 
     # ------------------------------------------------------------------ inputs
-    def declare_input(self, topic: str, lead: int = 1) -> Input:
+    def declare_input(self, topic: str, msg_type, lead: int = 1) -> Input:
         """
-        Declare an input: its stamp rule (``lead`` ticks ahead at most) and flood budget.
+        Declare an input of ``msg_type``: its stamp rule, flood budget and size limit.
+
+        ``lead``: ticks ahead at most (inputs.StampRule); the size limit: ``bound_input``.
 
         /joint_states is every node's trigger: it sets the node's clock (``take_stamp``).
         """
+        self.bound_input(topic, msg_type)
         self.inputs[topic] = Input(topic, lead, self.period_ns * 1e-9,
                                    self.params['servo_rate_hz'], topic == '/joint_states')
         return self.inputs[topic]
@@ -146,12 +158,73 @@ class CosmosNode(Node):
         gate = self.inputs[topic]
         if gate.flood.admit(self.clock.now(wall) if clock is None else clock, wall):
             return False
-        if wall - self._flood_reported > 1.0:
-            self._flood_reported = wall
-            line = gate.flood.report()
-            self.get_logger().warning(line)
-            self.status.report(Status.WARN, line)
+        self.report_limited(gate.flood.report)
         return True
+
+    def report_limited(self, line: Callable[[], Optional[str]]) -> None:
+        """Log and report ``line()`` on /diagnostics, at most once a second (else nothing)."""
+        wall = time.monotonic()
+        if wall - self._limited_reported > 1.0:
+            text = line()
+            if text:
+                self._limited_reported = wall
+                self.get_logger().warning(text)
+                self.status.report(Status.WARN, text)
+
+    def bound_input(self, topic: str, msg_type) -> SizeLimit:
+        """
+        Declare the largest serialized message of ``topic`` (bounds.input_limit).
+
+        From its type, the robot's joint count and the parameters input_size_specs
+        (max_path_poses for a Path); ``oversize`` and ``read_bounded`` judge by it.
+        """
+        joints = len(getattr(self, 'joint_names', self.robot.arm_joints))
+        limit = input_limit(self.resolve_topic_name(topic), msg_type, joints, self.params)
+        self.size_limits[topic] = limit
+        return limit
+
+    def oversize(self, topic: str, data) -> Optional[str]:
+        """Return why serialized ``data`` of ``topic`` is refused by its size, or None."""
+        if not isinstance(data, SERIALIZED):
+            return None     # a message object (a test calling the callback)
+        return self.size_limits[topic].problem(len(data))
+
+    def refused_by_size(self, topic: str, data) -> bool:
+        """Return True when ``data`` of ``topic`` is too large (``report_unread``)."""
+        problem = self.oversize(topic, data)
+        if problem is not None:
+            self.report_unread(topic, problem)
+        return problem is not None
+
+    def report_unread(self, topic: str, problem: str) -> None:
+        """Count a sample dropped unread; report it at most once a second."""
+        count = self.unread_count[topic] = self.unread_count.get(topic, 0) + 1
+        self.report_limited(lambda: f'sample dropped ({count} so far): {problem}')
+
+    def read_bounded(self, topic: str, data, msg_type,
+                     refuse: Optional[Callable[[str, Any], None]] = None):
+        """
+        Return the message of ``data`` (serialized bytes of ``topic``) once within its limit.
+
+        A larger sample is not deserialized, and bytes that are not a ``msg_type`` cannot
+        be: None is returned, and ``refuse(problem, data)`` reports it (by default
+        ``report_unread``). A message object is returned as it is (a test calling the
+        callback).
+        """
+        problem = self.oversize(topic, data)
+        if problem is None and isinstance(data, SERIALIZED):
+            try:
+                return deserialize_message(bytes(data), msg_type)
+            except (RuntimeError, ValueError) as err:   # rclpy's RMWError: a RuntimeError
+                problem = (f'{self.size_limits[topic].topic}: {len(data)} bytes that are not '
+                           f'a {type_name(msg_type)} ({err})')
+        if problem is None:
+            return data
+        if refuse is None:
+            self.report_unread(topic, problem)
+        else:
+            refuse(problem, data)
+        return None
 
     def take_stamp(self, topic: str, stamp, trigger: bool = False) -> Optional[str]:
         """
@@ -201,6 +274,9 @@ class CosmosNode(Node):
         otherwise ``monitor`` counts it good.
         """
         topic = '/joint_states'
+        problem = self.oversize(topic, msg)
+        if problem is not None:
+            return self.drop(monitor, problem, topic)
         try:
             msg = read_joint_state(msg)
         except ValueError as err:
@@ -220,10 +296,14 @@ class CosmosNode(Node):
 
     def watch_safety(self) -> None:
         """Follow /safety/state: ``holding``; re-arm the inputs when the hold starts or ends."""
+        self.bound_input(SAFETY_STATE_TOPIC, DiagnosticStatus)
         self.create_subscription(DiagnosticStatus, SAFETY_STATE_TOPIC,
-                                 self.guard(self._on_safety_state), SAFETY_STATE_QOS)
+                                 self.guard(self._on_safety_state), SAFETY_STATE_QOS, raw=True)
 
-    def _on_safety_state(self, msg: DiagnosticStatus) -> None:
+    def _on_safety_state(self, data) -> None:
+        msg = self.read_bounded(SAFETY_STATE_TOPIC, data, DiagnosticStatus)
+        if msg is None:
+            return
         values = {kv.key: kv.value for kv in msg.values}
         try:
             count = int(values['holds'])

@@ -299,6 +299,9 @@ def commander_specs(robot: Robot) -> list:
         ParamSpec('contact_threshold_n', CONTACT_THRESHOLD_N, 'Sensed force along the force '
                   'direction that counts as contact, N (the servos have a parameter of that '
                   'name).', positive),
+        ParamSpec('max_path_poses', 10000, 'Most poses of a ~/path; a larger Path is '
+                  'refused from its serialized size (with max_string_bytes for its frame_ids) '
+                  'before it is read.', in_range(1, 1000000), read_only=True),
         ParamSpec('extrapolate_s', 0.05, 'A segment moves the reference on at most this long '
                   'after its update, s (a late next segment then finds it still).',
                   in_range(1e-3, 1.0)),

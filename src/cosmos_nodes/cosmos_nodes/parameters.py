@@ -188,7 +188,8 @@ class NodeTable:
 
     ``own(robot)`` returns the node's own parameters for a cosmos_description Robot (the
     defaults that are the robot's facts from it); ``specs(robot)`` every parameter: the
-    robot, the shared rates (which CosmosNode declares first), then the node's own.
+    robot, the shared rates and input sizes (which CosmosNode declares first), then the
+    node's own.
     ``robot``: the robot the reference's defaults are given for.
     """
 
@@ -198,7 +199,7 @@ class NodeTable:
 
     def specs(self, robot: Robot) -> List[ParamSpec]:
         """Return every parameter of the node for ``robot``, in declaration order."""
-        return [robot_spec()] + shared_rate_specs() + list(self.own(robot))
+        return [robot_spec()] + shared_rate_specs() + input_size_specs() + list(self.own(robot))
 
 
 def check_value(spec: ParamSpec, value) -> None:
@@ -275,6 +276,29 @@ def shared_rate_specs() -> list:
                   'the middleware included (0: the normal scheduler). Needs CAP_SYS_NICE or '
                   'an RLIMIT_RTPRIO at least this high; without them the node says so and '
                   'runs on the normal scheduler.', in_range(0, 98), read_only=True),
+    ]
+
+
+def input_size_specs() -> list:
+    """
+    Return the bounds on the strings and status messages every node's inputs may carry.
+
+    With the message types and the robot's joint count they give the largest message of
+    each input (cosmos_nodes.bounds); a larger one is refused from its serialized size,
+    before it is read. Read at start-up.
+    """
+    return [
+        ParamSpec('max_string_bytes', 256, 'Longest string of an input where a name goes (a '
+                  'frame_id, a joint name, a key, a node name), bytes of UTF-8; with the '
+                  "message type and the robot's joint count it gives the largest message of "
+                  'each input, and a larger one is refused from its serialized size before '
+                  'it is read (docs/safety.md).', in_range(1, 65536), read_only=True),
+        ParamSpec('max_text_bytes', 4096, 'Longest text of a status input (the message and '
+                  'the values of a diagnostic_msgs/DiagnosticStatus: /safety/state, '
+                  '/safety/hold_request, /dynamics/task_status), bytes of UTF-8.',
+                  in_range(64, 1 << 20), read_only=True),
+        ParamSpec('max_status_values', 32, 'Most key-value pairs of a status input '
+                  '(DiagnosticStatus.values).', in_range(0, 4096), read_only=True),
     ]
 
 

@@ -81,8 +81,9 @@ class PostureServoNode(TickServo):
         self.joint_msg = None
         self.monitors = {k: self.monitor_of(k) for k in ('/joint_states',
                                                          '/dynamics/coefficients')}
-        for topic in self.monitors:
-            self.declare_input(topic)
+        for topic, msg_type in (('/joint_states', JointState),
+                                ('/dynamics/coefficients', DynamicCoefficients)):
+            self.declare_input(topic, msg_type)
         self.create_subscription(JointState, '/joint_states', self.guard(self.on_joint_state),
                                  CONTROL_QOS, raw=True)
         self.create_subscription(DynamicCoefficients, '/dynamics/coefficients',

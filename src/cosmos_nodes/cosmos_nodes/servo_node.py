@@ -30,13 +30,14 @@ paper (docs/beyond_paper.md) contact loss (contact_loss_*), integral action in c
 the task in force (the coefficients' phase_revision unchanged) changes the reference only.
 This node decodes and checks the inputs, calls ServoTick.step once a tick, and publishes.
 
-Safety (docs/safety.md): every input is checked on arrival (names, sizes, finite values
-within what the arm, the sensor and the model can give: JointStateCheck,
-applied_wrench_bound, CoefficientBounds; stamps neither going backwards nor ahead of this
-node's clock, and floods cut to the budget: cosmos_nodes.inputs); a bad sample is dropped and
-counted, and the inputs are re-armed when the safe hold starts and ends. The contribution is
-saturated at the peak torques (the URDF's effort limits): no torque message of the graph asks
-for more than the drive can apply (the drive drops one that does). In lockstep the servo waits for
+Safety (docs/safety.md): every input is checked on arrival (its serialized size before it
+is read, cosmos_nodes.bounds; names, sizes, finite values within what the arm, the sensor
+and the model can give: JointStateCheck, applied_wrench_bound, CoefficientBounds; stamps
+neither going backwards nor ahead of this node's clock, and floods cut to the budget:
+cosmos_nodes.inputs); a bad sample is dropped and counted, and the inputs are re-armed when
+the safe hold starts and ends. The contribution is saturated at the peak torques (the
+URDF's effort limits): no torque message of the graph asks for more than the drive can
+apply (the drive drops one that does). In lockstep the servo waits for
 the exact inputs of a tick: the wrench of that tick, and the coefficients of the last update
 tick before it (lockstep.coefficients_due: the dynamics node is off the tick's critical
 path, as COSMOS's high-level processor was; lockstep.choose_inputs); when the simulator has
@@ -81,6 +82,9 @@ from sensor_msgs.msg import JointState
 #: block -> node name. The gains come with the coefficients (the dynamics node's parameters,
 #: the task's own, or designed from eq. 19-21: cosmos_control.resolve_gains).
 BLOCKS = {'translation': 'position_servo', 'rotation': 'orientation_servo'}
+#: The inputs and their types (their size limits: cosmos_nodes.bounds).
+INPUTS = {'/joint_states': JointState, '/dynamics/coefficients': DynamicCoefficients,
+          '/force_sensor/wrench': WrenchStamped, '/force_sensor/wrench_rate': WrenchStamped}
 
 
 def servo_settings(values, block: str) -> ServoSettings:
@@ -113,11 +117,9 @@ class ServoNode(TickServo):
         self.joint_msg = None
         self.wrench_msg = None
         self.wrench_values = None     # wrench_msg as a (6,) array
-        self.monitors = {k: self.monitor_of(k) for k in (
-            '/joint_states', '/dynamics/coefficients', '/force_sensor/wrench',
-            '/force_sensor/wrench_rate')}
-        for topic in self.monitors:
-            self.declare_input(topic)     # all computed from the joint state of the same tick
+        self.monitors = {k: self.monitor_of(k) for k in INPUTS}
+        for topic, msg_type in INPUTS.items():
+            self.declare_input(topic, msg_type)   # all from the joint state of the same tick
         self.injected = -1            # fault_injection_exception_tick already raised for
         self.wrench_rate = np.zeros(6)
 
@@ -186,6 +188,9 @@ class ServoNode(TickServo):
         topic = '/force_sensor/wrench'
         if self.flooded(topic):
             return
+        problem = self.oversize(topic, msg)
+        if problem is not None:
+            return self.bad_sample(topic, problem)
         try:
             msg = read_wrench(msg)
         except ValueError as err:
@@ -203,6 +208,9 @@ class ServoNode(TickServo):
         topic = '/force_sensor/wrench_rate'
         if self.flooded(topic):
             return
+        problem = self.oversize(topic, msg)
+        if problem is not None:
+            return self.bad_sample(topic, problem)
         try:
             msg = read_wrench(msg)
         except ValueError as err:

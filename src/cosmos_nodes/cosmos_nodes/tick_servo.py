@@ -85,6 +85,10 @@ class TickServo(CosmosNode):
         """
         if self.flooded(COEFFICIENTS):
             return None
+        problem = self.oversize(COEFFICIENTS, msg)
+        if problem is not None:
+            self.bad_sample(COEFFICIENTS, problem)
+            return None
         try:
             if isinstance(msg, (bytes, bytearray, memoryview)):
                 msg = SerializedCoefficients(msg)

@@ -12,6 +12,7 @@ import time
 from typing import Callable, List, Optional
 
 from cosmos_description import load_robot
+import cosmos_nodes.node as node_module
 from cosmos_nodes.runtime import lint_tests_first
 import pytest
 import rclpy
@@ -99,6 +100,19 @@ def harness(ros):
     h = Harness()
     yield h
     h.close()
+
+
+@pytest.fixture
+def deserialized(monkeypatch) -> list:
+    """Return the list of the types CosmosNode.read_bounded deserializes from now on."""
+    types: list = []
+    deserialize = node_module.deserialize_message
+
+    def recorded(data, msg_type):
+        types.append(msg_type)
+        return deserialize(data, msg_type)
+    monkeypatch.setattr(node_module, 'deserialize_message', recorded)
+    return types
 
 
 def pytest_collection_modifyitems(config, items):

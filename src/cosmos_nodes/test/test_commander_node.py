@@ -25,6 +25,7 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Path
 import numpy as np
 import pytest
+from rclpy.serialization import serialize_message
 
 Q0 = load_robot().home_q
 UPDATE_NS = 10_000_000           # the dynamics node's period at the default rates
@@ -283,3 +284,44 @@ def test_a_refused_segment_and_the_safe_hold_stop_the_motion(graph):
     assert graph.update(2) == []
     held = graph.send('target_pose', pose_msg(graph.p_tip, graph.R_tip), 23)
     assert 'the safe hold is latched' in held.message
+
+
+def test_a_command_too_large_is_refused_by_its_size_unread(graph, deserialized):
+    """A 200000-pose Path (14 MB) is refused from its length: never deserialized."""
+    read = deserialized     # the types deserialized from here on
+    graph.update(2)
+    graph.send('target_pose', pose_msg(graph.p_tip + [0.02, 0.0, 0.0], graph.R_tip), 30, False)
+    graph.update(2)
+    motion, pending = graph.node.core.motion, graph.node.core.pending
+    assert motion is not None and read.count(PoseStamped) == 1
+    huge = Path(poses=[PoseStamped()] * 200000)
+    huge.header.frame_id = 'base_link'
+    ns_to_stamp(31, huge.header.stamp)
+    data = serialize_message(huge)
+    limit = graph.node.size_limits['~/path']
+    assert limit.limit < len(data)
+    graph.node.on_path(data)
+    graph.harness.spin_until(lambda: graph.decision(31) is not None, what='the refusal')
+    refused = graph.decision(31)
+    assert refused.level == DiagnosticStatus.WARN
+    assert refused.message == f'refused: {limit.problem(len(data))}'
+    assert refused.message.startswith(f'refused: /task_commander/path: {len(data)} bytes, '
+                                      f'beyond the limit of {limit.limit} bytes (nav_msgs/Path'
+                                      ', 10000 poses (max_path_poses)')
+    assert Path not in read     # refused unread
+    # the motion in progress is the same and goes on
+    assert graph.node.core.motion is motion and graph.node.core.pending is pending
+    assert len(graph.update(2)) == 2
+    # the other two commands likewise: a frame_id beyond max_string_bytes
+    long_frame = 'f' * 300
+    for name, msg in (('target_pose', pose_msg(graph.p_tip, graph.R_tip, long_frame)),
+                      ('target_wrench', wrench_msg(5.0))):
+        msg.header.frame_id = long_frame
+        ns_to_stamp(32, msg.header.stamp)
+        getattr(graph.node, 'on_pose' if name == 'target_pose' else 'on_wrench')(
+            serialize_message(msg))
+        graph.harness.spin_until(lambda: len([d for d in graph.decisions
+                                              if f'/task_commander/{name}:' in d.message]) == 1,
+                                 what=f'the refusal of {name}')
+    assert read.count(PoseStamped) == 1 and WrenchStamped not in read
+    assert graph.node.core.motion is motion

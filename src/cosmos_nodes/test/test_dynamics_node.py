@@ -21,6 +21,7 @@ from geometry_msgs.msg import Quaternion
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
 JOINT_NAMES = load_robot().arm_joints
@@ -421,3 +422,39 @@ def test_a_hold_not_seen_ends_the_task_it_stopped(harness, urdf_path):
     # the next updates keep that hold (no new revision for every update)
     tick = next(ticks)
     assert next_update().task_revision == 3
+
+
+def test_a_specification_too_large_is_refused_by_its_size_unread(harness, deserialized):
+    read = deserialized     # the types deserialized from here on
+    coefficients, joints = started_with_first_coefficients(harness)
+    node = harness._nodes[-1]
+    statuses = harness.record(DiagnosticStatus, '/dynamics/task_status', STATUS_QOS)
+    revision, task_msg = node.in_force.revision, node.task_msg
+    spec = contact_spec(coefficients[-1].tip_pose, 7_000_000_001)
+    spec.header.frame_id = 'b' * (node.params['max_string_bytes'] + 8)
+    data = serialize_message(spec)
+    limit = node.size_limits['/task_spec']
+    node.on_task_spec(data)
+    harness.spin_until(lambda: statuses, what='the refusal')
+    refused = statuses[-1]
+    assert refused.level == DiagnosticStatus.WARN
+    assert refused.message == (f'task specification rejected: {limit.problem(len(data))}; '
+                               'the previous one stays in force')
+    assert f'/task_spec: {len(data)} bytes, beyond the limit of {limit.limit} bytes' in \
+        refused.message
+    assert {kv.key: kv.value for kv in refused.values}['stamp'] == '7000000001'
+    assert TaskSpec not in read
+    assert node.in_force.revision == revision and node.task_msg is task_msg
+    # not kept as the decision on that stamp: the same stamp within the limit is decided
+    spec.header.frame_id = 'base_link'
+    node.on_task_spec(serialize_message(spec))
+    harness.spin_until(lambda: len(statuses) == 2, what='the decision')
+    assert statuses[-1].level == DiagnosticStatus.OK, statuses[-1].message
+    assert read.count(TaskSpec) == 1 and node.in_force.revision == revision + 1
+    # bytes that are not a TaskSpec: rejected likewise, no exception, no hold
+    node.on_task_spec(b'\x00\x01\x00\x00' + b'\xff' * 20)
+    harness.spin_until(lambda: len(statuses) == 3, what='the decision on garbage')
+    assert statuses[-1].level == DiagnosticStatus.WARN
+    assert statuses[-1].message.startswith('task specification rejected: /task_spec: 24 bytes '
+                                           'that are not a cosmos_interfaces/TaskSpec (')
+    assert node.holds.count == 0 and node.in_force.revision == revision + 1

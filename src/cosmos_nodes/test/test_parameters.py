@@ -11,9 +11,9 @@ node's variant. The checks are data: each states the limit the reference prints.
 from cosmos_description import load_robot
 from cosmos_nodes.lockstep import decimation, period_ns
 from cosmos_nodes.parameters import (Check, check_rates, check_value, declare_parameters,
-                                     finite_list, FiniteList, in_range, NodeTable, non_negative,
-                                     one_of, ParameterError, ParamSpec, positive, Rule,
-                                     shared_rate_specs)
+                                     finite_list, FiniteList, in_range, input_size_specs,
+                                     NodeTable, non_negative, one_of, ParameterError, ParamSpec,
+                                     positive, Rule, shared_rate_specs)
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -271,5 +271,6 @@ def test_a_nodes_table_declares_the_robot_and_the_shared_rates_first():
     table = NodeTable('a_node', lambda robot: [ParamSpec('own', robot.name, 'its own', Rule(
         lambda v: None, 'any'))])
     names = [s.name for s in table.specs(load_robot('panda'))]
-    assert names == ['robot'] + [s.name for s in shared_rate_specs()] + ['own']
+    assert names == (['robot'] + [s.name for s in shared_rate_specs() + input_size_specs()]
+                     + ['own'])
     assert table.specs(load_robot('panda'))[-1].default == 'panda'

@@ -22,13 +22,17 @@ from cosmos_nodes.conversions import (array_to_wrench, coefficients_to_msg, deco
                                       rotation_to_quaternion_msg)
 from cosmos_nodes.diagnostics import Status
 from cosmos_nodes.lockstep import ns_to_stamp, stamp_to_ns
+import cosmos_nodes.node as node_module
+import cosmos_nodes.servo_node as servo_module
 from cosmos_nodes.servo_node import INTEGRAL_UNITS, ServoNode
+import cosmos_nodes.tick_servo as tick_servo_module
 from cosmos_nodes.topics import CONTROL_QOS
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Quaternion, WrenchStamped
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
 JOINT_NAMES = load_robot().arm_joints
@@ -277,3 +281,44 @@ def test_what_the_tick_decides_is_reported_held_and_subscribed(harness, urdf_pat
     assert reports[0][:2] == (Status.OK, 'contact') and reports[0][2]['task_revision'] == 1
     assert servo.holds.count == 1 and servo.holds.last_reason.startswith(
         'force error oscillates'), servo.holds.last_reason
+
+
+def test_inputs_too_large_are_bad_samples_refused_unread(harness, urdf_path, monkeypatch):
+    osm = controller_model(urdf_path)
+    c0 = osm.compute(Q0)
+    task = decode_task(contact_task(c0.position, c0.rotation))
+    servo = harness.add(ServoNode('translation'))
+    answers = []
+    servo.pub.publish = answers.append
+    servo.on_coefficients(coefficients_to_msg(c0, task, task.spec.Omega, task.spec.Omega_tilde,
+                                              1, joint_state(0).header.stamp,
+                                              gains_at(c0, task)))
+    servo.on_wrench(wrench(0))
+    servo.on_joint_state(joint_state(0))
+    assert len(answers) == 1
+    kept = (servo.joint_msg, servo.wrench_msg, list(servo.coeff_history))
+    read = []       # what was read from here on
+    for module, name in ((node_module, 'read_joint_state'), (servo_module, 'read_wrench'),
+                         (tick_servo_module, 'SerializedCoefficients')):
+        monkeypatch.setattr(module, name, lambda *args, name=name: read.append(name))
+    too_long = 'x' * (servo.params['max_string_bytes'] + 8)
+    big_joints = joint_state(TICK_NS)
+    big_joints.position = [0.0] * 1000
+    big_coefficients = DynamicCoefficients(q=[0.0] * 10000)
+    big_wrench = stamped(TICK_NS, WrenchStamped())
+    big_wrench.header.frame_id = too_long
+    for topic, callback, msg in (
+            ('/joint_states', servo.on_joint_state, big_joints),
+            ('/dynamics/coefficients', servo.on_coefficients, big_coefficients),
+            ('/force_sensor/wrench', servo.on_wrench, big_wrench),
+            ('/force_sensor/wrench_rate', servo.on_wrench_rate, big_wrench)):
+        data = serialize_message(msg)
+        monitor = servo.monitors[topic]
+        total = monitor.total
+        callback(data)
+        assert monitor.total == total + 1, topic
+        assert monitor.last_reason == servo.size_limits[topic].problem(len(data))
+        assert monitor.last_reason.startswith(f'{topic}: {len(data)} bytes, beyond the limit')
+    assert read == []
+    assert len(answers) == 1 and servo.holds.count == 0
+    assert (servo.joint_msg, servo.wrench_msg, list(servo.coeff_history)) == kept

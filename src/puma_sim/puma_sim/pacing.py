@@ -12,7 +12,8 @@ hold. What is left is decided here, pure (no ROS), from the drive's state and wa
 - ``Pacer.counts_due`` and ``realtime_counts``: the real-time counts, once a simulated
   second;
 - ``latch_hold``: a hold asked for from outside the drive's rules, and the recovery it ends;
-- ``missing_mask``: the contributions a stepped tick lacked (the timing record's).
+- ``missing_mask``: the contributions a stepped tick lacked (the timing record's);
+- ``read_contribution``: what the drive judges of one contribution sample.
 """
 
 from __future__ import annotations
@@ -20,6 +21,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import List, Optional, Tuple
 
+from cosmos_nodes.lockstep import stamp_to_ns
+from cosmos_nodes.wire import read_joint_state
+import numpy as np
 from puma_sim.drive import Drive
 
 #: s of wall time between two reports of tick 0 still waiting for its contributions
@@ -129,3 +133,22 @@ def missing_mask(drive: Drive) -> int:
     """Return the contributions the current tick lacks as bits (bit i: the i-th source)."""
     return sum(1 << i for i, v in enumerate(drive.latest.values())
                if v is None or v[0] != drive.tick)
+
+
+def read_contribution(msg, period_ns: int, tick: int, problem: Optional[str] = None
+                      ) -> Tuple[Tuple[str, ...], np.ndarray, int]:
+    """
+    Return (names, effort N m, tick) of a contribution: serialized bytes or a JointState.
+
+    Bytes no JointState publisher writes, or a sample refused by its size (``problem``,
+    cosmos_nodes.bounds: not read), are a bad sample like a wrong one: a name saying why,
+    no effort, the current ``tick`` (the drive drops and counts it).
+    """
+    try:
+        if problem is not None:
+            raise ValueError(problem)
+        msg = read_joint_state(msg)
+        return (msg.name, np.asarray(msg.effort, dtype=float),
+                int(round(stamp_to_ns(msg.header.stamp) / period_ns)))
+    except ValueError as err:
+        return (f'(unreadable: {err})',), np.zeros(0), tick

@@ -41,9 +41,10 @@ from __future__ import annotations
 
 import time
 
+from cosmos_nodes.bounds import clip_text
 from cosmos_nodes.conversions import vector3
 from cosmos_nodes.diagnostics import Status
-from cosmos_nodes.lockstep import ns_to_stamp, stamp_to_ns
+from cosmos_nodes.lockstep import ns_to_stamp
 from cosmos_nodes.node import CosmosNode
 from cosmos_nodes.parameters import check_rates, ParameterError
 from cosmos_nodes.runtime import run_node
@@ -51,13 +52,14 @@ from cosmos_nodes.timing import TickRecorder
 from cosmos_nodes.topics import (CONTROL_QOS, HOLD_REQUEST_TOPIC, SAFETY_RECOVER_SERVICE,
                                  SAFETY_RESET_SERVICE, SAFETY_STATE_QOS, SAFETY_STATE_TOPIC,
                                  STATUS_QOS)
-from cosmos_nodes.wire import JointStateWriter, read_joint_state, WrenchWriter
+from cosmos_nodes.wire import JointStateWriter, WrenchWriter
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 from puma_sim.assembly import assemble, AssemblyError
 from puma_sim.config import ENV_OBJECTS
-from puma_sim.pacing import latch_hold, missing_mask, Pacer, realtime_counts
+from puma_sim.pacing import (latch_hold, missing_mask, Pacer, read_contribution,
+                             realtime_counts)
 # the parameters: their table (default_contributions, parameter_specs: for their users)
 from puma_sim.parameters import (default_contributions, node_specs,  # noqa: F401
                                  parameter_specs)
@@ -96,17 +98,19 @@ class PumaSimNode(CosmosNode):
                 ('/puma_sim/contact', 'base_link', sim.contact_wrench_true))]
         self.pub_clock = self.create_publisher(Clock, '/clock', CONTROL_QOS)
         for topic in self.sources:
-            self.declare_input(topic)     # its flood budget (the drive judges the stamps)
+            self.declare_input(topic, JointState)   # flood, size (the drive: the stamps)
             self.create_subscription(
                 JointState, topic,
                 self.guard(lambda msg, t=topic: self.on_contribution(t, msg)),
                 CONTROL_QOS, raw=True)
+        self.bound_input('/puma_sim/external_force', WrenchStamped)  # raw: size judged first
+        self.bound_input(HOLD_REQUEST_TOPIC, DiagnosticStatus)
         self.create_subscription(WrenchStamped, '/puma_sim/external_force',
-                                 self.guard(self.on_external_force), 10)
+                                 self.guard(self.on_external_force), 10, raw=True)
         self.pub_safety = self.create_publisher(DiagnosticStatus, SAFETY_STATE_TOPIC,
                                                 SAFETY_STATE_QOS)
         self.create_subscription(DiagnosticStatus, HOLD_REQUEST_TOPIC,
-                                 self.guard(self.on_hold_request), STATUS_QOS)
+                                 self.guard(self.on_hold_request), STATUS_QOS, raw=True)
         self.create_service(Trigger, SAFETY_RESET_SERVICE, self.on_reset)
         self.create_service(Trigger, SAFETY_RECOVER_SERVICE, self.on_recover)
         self.publish_safety()
@@ -156,13 +160,8 @@ class PumaSimNode(CosmosNode):
         """Take a servo's contribution: serialized bytes (the subscription) or a JointState."""
         if self.flooded(topic, clock=float(self.tick)):
             return      # beyond the topic's budget (cosmos_nodes.inputs): dropped, reported
-        try:
-            msg = read_joint_state(msg)
-            names, effort = msg.name, np.asarray(msg.effort, dtype=float)
-            tick = int(round(stamp_to_ns(msg.header.stamp) / self.period_ns))
-        except ValueError as err:
-            # Bytes no JointState publisher writes: a bad sample like a wrong one.
-            names, effort, tick = (f'(unreadable: {err})',), np.zeros(0), self.tick
+        names, effort, tick = read_contribution(msg, self.period_ns, self.tick,
+                                                self.oversize(topic, msg))
         was_holding = self.drive.holding
         decision = self.drive.contribution(topic, tick, names, effort)
         if decision.dropped is not None:
@@ -211,8 +210,13 @@ class PumaSimNode(CosmosNode):
         if self.drive.holding:
             self.advance()
 
-    def on_hold_request(self, msg: DiagnosticStatus) -> None:
-        self.on_latched(*latch_hold(self.drive, f'{msg.name}: {msg.message}', request=True))
+    def on_hold_request(self, data) -> None:
+        """Latch the hold on a request; one too large or unreadable holds all the same."""
+        unread = []
+        msg = self.read_bounded(HOLD_REQUEST_TOPIC, data, DiagnosticStatus,
+                                lambda problem, _: unread.append(f'{problem}; held all the same'))
+        reason = unread[0] if unread else f'{msg.name}: {msg.message}'
+        self.on_latched(*latch_hold(self.drive, reason, request=True))
 
     def on_recover(self, request, response):
         q, qd = self.sim.joint_state()
@@ -263,7 +267,8 @@ class PumaSimNode(CosmosNode):
         values = self.drive.safety_values()
         self.pub_safety.publish(DiagnosticStatus(
             level=DiagnosticStatus.ERROR if holding else DiagnosticStatus.OK,
-            name=self.get_name(), message=self.drive.reason if holding else 'running',
+            name=self.get_name(), message=clip_text(self.drive.reason, self.params[
+                'max_text_bytes']) if holding else 'running',
             hardware_id=self.robot.name,
             values=[KeyValue(key=k, value=str(v)) for k, v in values.items()]))
 
@@ -272,7 +277,10 @@ class PumaSimNode(CosmosNode):
         self.hold('shutting down')
         time.sleep(0.1)     # let the reliable state message leave before the process ends
 
-    def on_external_force(self, msg: WrenchStamped) -> None:
+    def on_external_force(self, data) -> None:
+        msg = self.read_bounded('/puma_sim/external_force', data, WrenchStamped)
+        if msg is None:
+            return
         force = vector3(msg.wrench.force)
         if not np.all(np.isfinite(force)):
             self.get_logger().error(f'external_force = {force.tolist()}: not finite, ignored')

@@ -6,10 +6,11 @@ A frozen arm (q, qd fixed) as in test_drive; the wall time is a number the test 
 
 from conftest import ROBOT
 from cosmos_control.safety import HoldController
+from cosmos_nodes.wire import JointStateWriter
 import numpy as np
 from puma_sim.drive import ArmDynamics, Drive
-from puma_sim.pacing import latch_hold, missing_mask, Pacer, realtime_counts, \
-    WAITING_REPORT_S
+from puma_sim.pacing import latch_hold, missing_mask, Pacer, read_contribution, \
+    realtime_counts, WAITING_REPORT_S
 from puma_sim.plant import urdf_effort_limits
 import pytest
 
@@ -137,3 +138,19 @@ def test_missing_mask_has_a_bit_per_missing_source(make_drive):
     drive.command(Q, REST)
     drive.stepped(Q, REST)
     assert missing_mask(drive) == 0b11        # the next tick lacks both again
+
+
+def test_a_contribution_unreadable_or_refused_by_its_size_is_a_bad_sample(make_drive):
+    period_ns = 5_000_000
+    data = JointStateWriter(NAMES).write(7 * period_ns, effort=[1.0] * 6)
+    names, effort, tick = read_contribution(data, period_ns, 3)
+    assert (names, effort.tolist(), tick) == (tuple(NAMES), [1.0] * 6, 7)
+    problem = f'{POS}: {len(data)} bytes, beyond the limit of 100 bytes'
+    names, effort, tick = read_contribution(data, period_ns, 3, problem)
+    assert (names, effort.size, tick) == ((f'(unreadable: {problem})',), 0, 3)
+    assert read_contribution(b'\x00\x01\x00\x00\x07', period_ns, 3)[0][0].startswith(
+        '(unreadable: 5 bytes that are not a sensor_msgs/JointState')
+    # the drive drops it as a bad contribution, naming why
+    drive = make_drive()
+    decision = drive.contribution(POS, 0, *read_contribution(data, period_ns, 0, problem)[:2])
+    assert decision.dropped is not None and problem in decision.dropped
