@@ -12,6 +12,7 @@ from conftest import controller_model
 from cosmos_control.force_processor import ForceSensorProcessor, sensor_geometry
 from cosmos_description import load_robot
 from cosmos_nodes.conversions import array_to_wrench, wrench_to_array
+import cosmos_nodes.force_sensor_node as force_sensor_module
 from cosmos_nodes.force_sensor_node import ForceSensorNode
 from cosmos_nodes.lockstep import ns_to_stamp, stamp_to_ns
 from cosmos_nodes.topics import CONTROL_QOS, STATUS_QOS
@@ -20,6 +21,7 @@ from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
@@ -153,3 +155,22 @@ def test_tare_and_the_wrist(sensor, library):
         want, _ = expected.update(reading * (1.0 if k < 20 else 2.0), sensor.q)
         np.testing.assert_allclose(F_s, want, rtol=0, atol=1e-12)
     assert np.linalg.norm(F_s[3:]) > 0.1            # the wrist measures moments
+
+
+def test_inputs_too_large_are_bad_samples_refused_unread(sensor, monkeypatch):
+    node = sensor.node
+    read = []       # what was read from here on
+    for name in ('read_wrench', 'read_joint_state'):
+        monkeypatch.setattr(force_sensor_module, name, lambda *args, name=name: read.append(name))
+    raw = WrenchStamped()
+    raw.header.frame_id = 'x' * (node.params['max_string_bytes'] + 8)
+    joints = JointState(name=list(ROBOT.arm_joints), position=[0.0] * 1000)
+    for topic, callback, msg in (('/finger_sensor/raw', node.on_finger, raw),
+                                 ('/joint_states', node.on_joint_state, joints)):
+        data = serialize_message(msg)
+        total = node.monitor.total
+        callback(data)
+        assert node.monitor.total == total + 1, topic
+        assert node.monitor.last_reason == node.size_limits[topic].problem(len(data))
+        assert node.monitor.last_reason.startswith(f'{topic}: {len(data)} bytes, beyond')
+    assert read == [] and node.raw['finger'] is None and node.joint_msg is None
