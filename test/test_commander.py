@@ -14,10 +14,11 @@ k_p = 400 1/s^2 on the light effective mass across the table, docs/commander.md)
   0.3 N RMS of 5 N (the README's surface-scan targets); the commander's own force figure
   agrees with the true force.
 - While a path is followed, every malformed message kind is refused on
-  ~/command_status naming its field, the value and the limit (a pose out of reach and a
-  path too fast for the limits as busy: planning comes after the busy check; idle after
-  the path, for what is wrong with them), and the path goes on to its end and keeps the
-  same 1 mm.
+  ~/command_status naming its field, the value and the limit (a pose out of reach, and
+  every Path, as busy: planning comes after the busy check, and a Path is not read while
+  busy; idle after the path, for what is wrong with them), and the path goes on to its
+  end and keeps the same 1 mm; a Path of 200000 poses (14 MB) and a pose with a 300-byte
+  frame_id are refused by their size, naming it and the limit.
 - `task_spec pose` lifts the tip off in free motion to its target.
 - A Path of 10000 poses sent while a path is followed is refused at once as busy (never
   planned), and the path goes on to its end, 'done', within the 1 mm, the tip never faster
@@ -41,6 +42,7 @@ from cosmos_nodes.conversions import wrench_to_array
 from cosmos_nodes.lockstep import stamp_to_ns
 import numpy as np
 import pytest
+from rclpy.serialization import serialize_message
 
 FAST = os.path.join(REPO, 'config', 'cosmos_1khz.yaml')
 ZIGZAG = os.path.join(REPO, 'config', 'paths', 'zigzag.yaml')    # the README's
@@ -157,6 +159,10 @@ def test_malformed_messages_are_refused_and_the_path_goes_on(commander_graph):
     mixed.poses[2].header.frame_id = 'link1'
     # 2 cm in 10 ms: 2 m/s, beyond max_speed_mps
     fast = path_msg(points[:2], [R_tip] * 2, times=[0.0, 0.01])
+    # beyond the commander's size limits (max_path_poses, max_string_bytes): unread
+    huge = path_msg([], [])
+    huge.poses = [path_msg(points[:1], [R_tip]).poses[0]] * 200000
+    long_frame = pose_msg(p_tip, R_tip, frame='f' * 300)
     cases = [
         ('target_pose', pose_msg(p_tip + np.array([0.0, 0.0, 0.02]), R_tip), 'in progress'),
         ('target_pose', pose_msg(p_tip, R_tip, frame='nowhere'), 'header.frame_id'),
@@ -167,10 +173,16 @@ def test_malformed_messages_are_refused_and_the_path_goes_on(commander_graph):
         ('target_pose', pose_msg([1.5, 0.0, 0.3], R_tip), 'in progress'),
         ('target_wrench', wrench_msg([0.0, float('inf'), -5.0]), 'wrench.force'),
         ('target_wrench', wrench_msg([0.0, 0.0, -5.0], frame='nowhere'), 'header.frame_id'),
-        ('path', path_msg([], []), 'path.poses'),
-        ('path', nan_path, 'path.poses[1].pose.position'),
-        ('path', mixed, 'path.poses[2].header.frame_id'),
+        # a Path while busy is refused unread (reading 10000 poses takes 0.2-1 s), then
+        # (below) for what is wrong with it
+        ('path', path_msg([], []), 'in progress'),
+        ('path', nan_path, 'in progress'),
+        ('path', mixed, 'in progress'),
         ('path', fast, 'in progress'),
+        ('target_pose', long_frame, f'/task_commander/target_pose: '
+         f'{len(serialize_message(long_frame))} bytes, beyond the limit of'),
+        ('path', huge, f'/task_commander/path: {len(serialize_message(huge))} bytes, beyond '
+         'the limit of'),
     ]
     for command, msg, field in cases:
         text = refused(client, command, msg)
@@ -181,8 +193,14 @@ def test_malformed_messages_are_refused_and_the_path_goes_on(commander_graph):
     error, force, _ = path_errors(obs, start, points, R_tip, ended)
     assert rms(error) <= 1e-3, (rms(error), error.max())
     assert rms(force - FORCE_N) <= 0.3, rms(force - FORCE_N)
-    assert 'out of reach' in refused(client, 'target_pose', pose_msg([1.5, 0.0, 0.3], R_tip))
-    assert 'header.stamp' in refused(client, 'path', fast)
+    for command, msg, field in [
+            ('target_pose', pose_msg([1.5, 0.0, 0.3], R_tip), 'out of reach'),
+            ('path', fast, 'header.stamp'),
+            ('path', path_msg([], []), 'path.poses'),
+            ('path', nan_path, 'path.poses[1].pose.position'),
+            ('path', mixed, 'path.poses[2].header.frame_id')]:
+        text = refused(client, command, msg)
+        assert field in text, (command, field, text)
 
 
 def test_pose_lifts_off_in_free_motion_and_bad_commands_are_refused(
@@ -241,8 +259,7 @@ def test_a_big_path_during_a_path_is_refused_at_once_and_the_path_goes_on(comman
     assert speed.max() <= PathLimits().max_speed_mps, speed.max()   # the commander's default
     assert not obs.holding, obs.hold_reason
     assert len([s for s in obs.safety_states if s.message]) == holds
-    # the Path's deserialization and checks on the executor's thread may delay an update
-    # past extrapolate_s: the motion then resumes from rest (interruptions), never ahead
+    # a delayed update (beyond extrapolate_s) resumes the motion from rest (interruptions)
     print(f'big path refused in {wall_s:.3f} s of wall time; tip speed max {speed.max():.4f}'
           f' m/s; in-plane RMS {rms(error) * 1e3:.3f} mm, max {error.max() * 1e3:.3f} mm; '
           f"interruptions {ended['interruptions']}")

@@ -4,46 +4,33 @@ task_commander: COSMOS's user-level program, from standard ROS messages to task 
 The paper's user writes task specifications (section 2: Omega, Omega_tilde, eq. 1-4); this
 node writes them from what ROS users send (docs/commander.md):
 
-- ``~/target_pose`` (geometry_msgs/PoseStamped): move the contact frame to the pose, in free
+- ``~/target_pose`` (geometry_msgs/PoseStamped): move the contact frame to the pose in free
   motion (Omega = I), on a straight line within the speed and acceleration limits.
-- ``~/target_wrench`` (geometry_msgs/WrenchStamped): the desired contact wrench F_d (eq. 22),
-  the finger pushing on the environment; the selection is derived from it
-  (cosmos_control.commands.wrench_selection: force control along the force, free motion
-  across it, the same for the moment). Away from contact the tip approaches along the force
-  at approach_speed_mps (eq. 18's impact transition) for approach_travel_m at most; in
-  contact (the sensed force along it above contact_threshold_n) the wrench applies at once
-  (eq. 17, 22). A zero wrench goes back to free motion where the tip is.
-- ``~/path`` (nav_msgs/Path): follow the poses (corner blends, time scaling:
-  cosmos_control.path) keeping the wrench in force along its directions; the path's
-  coordinate along a force direction is left to the force loop (commands.project_out). Pose
-  stamps all zero: the path goes at speed_mps; otherwise they give each pose's time from the
-  first, which the limits must allow.
+- ``~/target_wrench`` (geometry_msgs/WrenchStamped): the desired contact wrench F_d (eq.
+  22); force control along the force, free motion across it (commands.wrench_selection).
+  Away from contact the tip approaches along the force (eq. 18) for approach_travel_m at
+  most; in contact the wrench applies at once (eq. 17, 22). A zero wrench: free motion.
+- ``~/path`` (nav_msgs/Path): follow the poses (cosmos_control.path) keeping the wrench in
+  force; pose stamps all zero: at speed_mps, else each pose's time from the first.
 
-Every message's frame_id is base_link or a frame of the robot's model (converted with the
-model's kinematics at the current configuration: commands.frame_pose); an unknown frame, a
-value that is not finite, a wrench beyond max_force_n or max_moment_nm, a pose out of reach
-within the joint limits, a path beyond the speed or acceleration limits, or a command while
-one is planned or in progress is refused on ``~/command_status`` with the field, the value
-and the limit, and the motion in progress goes on. The message's checks (a path's poses
-all at once) and the busy check come first; only then is the motion planned, in a thread of
-its own (cosmos_nodes.background: the updates stream on meanwhile). A command is accepted
-once the dynamics node has accepted its first specification.
+Frames: base_link or a frame of the robot's model (commands.frame_pose). Refused on
+``~/command_status`` with the field, the value and the limit, the motion in progress going
+on: an unknown frame, a value not finite, a wrench beyond max_force_n or max_moment_nm, a
+pose out of reach, a path beyond the speed or acceleration limits, a command while one is
+planned or in progress. A message larger than its limit is refused unread
+(cosmos_nodes.bounds), a Path while busy unread too; then the message's checks and the
+busy check; only then is the motion planned, in a thread of its own
+(cosmos_nodes.background: the updates stream on meanwhile). A command is accepted once
+the dynamics node has accepted its first specification.
 
 Streaming: at every /dynamics/coefficients update (100 Hz; the graph's clock) the node
 publishes on /task_spec the interpolant's pose, twist and acceleration at that update's
-time, stamped with it (TaskSpec.reference_stamp), for extrapolate_s at most: the servos
-move the reference on between updates, and consecutive segments of one motion change only
-the motion reference, so they continue the task in force (cosmos_control.continues_task:
-the contact phase and the integrals go on). When the motion ends a last segment holds its
-end; after a gap between updates the motion resumes where the servos held it, from rest.
-The motion state machine (approach, contact, settle, finish, stop, progress) is
-cosmos_control.commander_motion's; this node decodes and checks the messages, feeds it
-plain values and publishes what it decides.
-
-Publishes ``~/status`` (diagnostic_msgs/DiagnosticStatus at every update while a motion is
-in progress, every tenth otherwise): state, progress, tracking error (m, in the motion
-directions), force error along the force (N), and the RMS and largest tracking and force
-errors of the motion so far.
+time (TaskSpec.reference_stamp), which the servos move on for extrapolate_s at most;
+consecutive segments continue the task in force (cosmos_control.continues_task). After a
+gap between updates the motion resumes where the servos held it, from rest. The motion
+state machine is cosmos_control.commander_motion's (docs/commander.md); this node decodes
+and checks the messages, feeds it plain values and publishes what it decides, and
+``~/status`` (state, progress, tracking and force errors, their RMS and largest so far).
 
 Subscribes: ~/target_pose, ~/target_wrench, ~/path, /dynamics/coefficients,
             /dynamics/task_status, /force_sensor/wrench, /safety/state.
@@ -64,11 +51,12 @@ from cosmos_control.path import PathLimits
 from cosmos_control.task_specification import rotation_from_quaternion
 from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 from cosmos_nodes.background import Background
-from cosmos_nodes.conversions import (path_arrays, rotation_to_quaternion_msg,
+from cosmos_nodes.bounds import header_stamp_ns
+from cosmos_nodes.conversions import (path_arrays, segment_to_task_spec,
                                       SerializedCoefficients)
 from cosmos_nodes.diagnostics import Status
 from cosmos_nodes.lockstep import decimation, stamp_to_ns
-from cosmos_nodes.node import CosmosNode
+from cosmos_nodes.node import CosmosNode, SERIALIZED
 # the defaults of speed_mps and blend_radius_m, for the commander's users
 from cosmos_nodes.parameter_tables import (BLEND_RADIUS_M, own_specs,  # noqa: F401
                                            SPEED_MPS)
@@ -82,6 +70,10 @@ import numpy as np
 
 NAME = 'task_commander'
 COEFFICIENTS = '/dynamics/coefficients'
+#: The inputs and their types (their size limits: cosmos_nodes.bounds).
+INPUTS = {'~/target_pose': PoseStamped, '~/target_wrench': WrenchStamped, '~/path': Path,
+          COEFFICIENTS: DynamicCoefficients,
+          '/dynamics/task_status': DiagnosticStatus, '/force_sensor/wrench': WrenchStamped}
 
 
 class TaskCommanderNode(CosmosNode):
@@ -101,21 +93,24 @@ class TaskCommanderNode(CosmosNode):
         self.wrench = np.zeros(6)       # the latest sensed wrench F_s, N, N m
         self.updates = 0
         # the commander's clock: the coefficients, one update every decimation ticks
-        self.declare_input(COEFFICIENTS, lead=decimation(self.params) + 1, trigger=True)
+        self.declare_input(COEFFICIENTS, DynamicCoefficients, lead=decimation(self.params) + 1,
+                           trigger=True)
         self.pub_spec = self.create_publisher(TaskSpec, '/task_spec', TASK_QOS)
         self.pub_status = self.create_publisher(DiagnosticStatus, '~/status', STATUS_QOS)
         self.pub_decision = self.create_publisher(DiagnosticStatus, '~/command_status',
                                                   STATUS_QOS)
         self.watch_safety()
+        for topic, msg_type in INPUTS.items():      # raw, every one: read_bounded
+            self.bound_input(topic, msg_type)
         self.create_subscription(PoseStamped, '~/target_pose', self.guard(self.on_pose),
-                                 STATUS_QOS)
+                                 STATUS_QOS, raw=True)
         self.create_subscription(WrenchStamped, '~/target_wrench', self.guard(self.on_wrench),
-                                 STATUS_QOS)
-        self.create_subscription(Path, '~/path', self.guard(self.on_path), STATUS_QOS)
+                                 STATUS_QOS, raw=True)
+        self.create_subscription(Path, '~/path', self.guard(self.on_path), STATUS_QOS, raw=True)
         self.create_subscription(DynamicCoefficients, COEFFICIENTS,
                                  self.guard(self.on_coefficients), CONTROL_QOS, raw=True)
         self.create_subscription(DiagnosticStatus, '/dynamics/task_status',
-                                 self.guard(self.on_task_status), STATUS_QOS)
+                                 self.guard(self.on_task_status), STATUS_QOS, raw=True)
         self.create_subscription(WrenchStamped, '/force_sensor/wrench',
                                  self.guard(self.on_sensed_wrench), CONTROL_QOS, raw=True)
         self.status.report(Status.OK, 'waiting for coefficients')
@@ -129,6 +124,8 @@ class TaskCommanderNode(CosmosNode):
 
     # ------------------------------------------------------------------ inputs
     def on_sensed_wrench(self, msg) -> None:
+        if self.refused_by_size('/force_sensor/wrench', msg):
+            return
         try:
             self.wrench = np.array(read_wrench(msg).values, dtype=float)
         except ValueError:
@@ -201,14 +198,32 @@ class TaskCommanderNode(CosmosNode):
             return self.decide(name, stamp, False, f'refused: {err}')
         self.core.accept(name, result, stamp, stamp_to_ns(self.get_clock().now().to_msg()))
 
-    def on_pose(self, msg: PoseStamped) -> None:
-        self.command('target_pose', msg, self.build_pose)
+    def read_command(self, name: str, data, msg_type):
+        """Return the command message of ``data``; None: refused by its size, unread."""
+        return self.read_bounded(f'~/{name}', data, msg_type, lambda problem, raw: self.decide(
+            name, header_stamp_ns(raw), False, f'refused: {problem}'))
 
-    def on_wrench(self, msg: WrenchStamped) -> None:
-        self.command('target_wrench', msg, self.build_wrench)
+    def on_pose(self, data) -> None:
+        msg = self.read_command('target_pose', data, PoseStamped)
+        if msg is not None:
+            self.command('target_pose', msg, self.build_pose)
 
-    def on_path(self, msg: Path) -> None:
-        self.command('path', msg, self.build_path)
+    def on_wrench(self, data) -> None:
+        msg = self.read_command('target_wrench', data, WrenchStamped)
+        if msg is not None:
+            self.command('target_wrench', msg, self.build_wrench)
+
+    def on_path(self, data) -> None:
+        """Take a Path: its size, then busy unread (10000 poses read: 0.2-1 s), then the rest."""
+        if isinstance(data, SERIALIZED) and self.oversize('~/path', data) is None:
+            try:
+                self.core.check_idle()
+            except ValueError as err:
+                return self.decide('path', header_stamp_ns(data), False,
+                                   f'refused: {err}; the motion in progress goes on')
+        msg = self.read_command('path', data, Path)
+        if msg is not None:
+            self.command('path', msg, self.build_path)
 
     # ------------------------------------------------------------------ commands
     def q(self) -> np.ndarray:
@@ -266,6 +281,8 @@ class TaskCommanderNode(CosmosNode):
 
     # ------------------------------------------------------------------ streaming
     def on_coefficients(self, data) -> None:
+        if self.refused_by_size(COEFFICIENTS, data):
+            return
         msg = SerializedCoefficients(data) if isinstance(data, (bytes, bytearray)) else data
         if np.asarray(msg.q).size != self.kin.n or self.flooded(COEFFICIENTS):
             return                      # another arm's dynamics node, or beyond the budget
@@ -288,34 +305,9 @@ class TaskCommanderNode(CosmosNode):
         self.publish_status(step.status)
 
     def send(self, segment: Segment) -> None:
-        """Publish one segment as a TaskSpec stamped with the update's time (R0, SI)."""
-        force = segment.force
-        spec = TaskSpec()
-        spec.header.stamp = self.get_clock().now().to_msg()
-        spec.header.frame_id = 'base_link'
-        if force is None:
-            spec.mode = TaskSpec.MODE_FREE_MOTION
-            spec.force_frame.w = spec.moment_frame.w = 1.0
-            spec.sigma_f = spec.sigma_r = [1, 1, 1]
-        else:
-            spec.mode = int(force.mode)     # Mode's values are TaskSpec's MODE_* constants
-            rotation_to_quaternion_msg(force.R_f, spec.force_frame)
-            rotation_to_quaternion_msg(force.R_r, spec.moment_frame)
-            spec.sigma_f = [int(v) for v in force.sigma_f]
-            spec.sigma_r = [int(v) for v in force.sigma_r]
-            f, t = spec.wrench_d.force, spec.wrench_d.torque
-            f.x, f.y, f.z, t.x, t.y, t.z = (float(v) for v in force.wrench)
-        p = spec.pose_d.position
-        p.x, p.y, p.z = (float(v) for v in segment.position)
-        rotation_to_quaternion_msg(segment.rotation, spec.pose_d.orientation)
-        for vec, values in ((spec.twist_d.linear, segment.twist[:3]),
-                            (spec.twist_d.angular, segment.twist[3:]),
-                            (spec.accel_d.linear, segment.accel[:3]),
-                            (spec.accel_d.angular, segment.accel[3:])):
-            vec.x, vec.y, vec.z = (float(v) for v in values)
-        spec.twist_duration_s = float(segment.duration_s)
-        stamp = self.coeffs.header.stamp
-        spec.reference_stamp.sec, spec.reference_stamp.nanosec = stamp.sec, stamp.nanosec
+        """Publish one segment, stamped now, for the update it moves on from (R0, SI)."""
+        spec = segment_to_task_spec(segment, self.get_clock().now().to_msg(),
+                                    self.coeffs.header.stamp)
         self.core.sent(stamp_to_ns(spec.header.stamp))
         self.pub_spec.publish(spec)
 
@@ -329,8 +321,11 @@ class TaskCommanderNode(CosmosNode):
             self.get_logger().error(self.core.last_result)
             self.publish_status(values)
 
-    def on_task_status(self, msg: DiagnosticStatus) -> None:
+    def on_task_status(self, data) -> None:
         """Take the dynamics node's decisions: the first segment's decides the command."""
+        msg = self.read_bounded('/dynamics/task_status', data, DiagnosticStatus)
+        if msg is None:
+            return
         stamp = next((int(kv.value) for kv in msg.values if kv.key == 'stamp'), None)
         decision, stopped = self.core.on_task_status(stamp, msg.level == DiagnosticStatus.OK,
                                                      msg.message)

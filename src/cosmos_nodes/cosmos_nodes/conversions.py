@@ -79,6 +79,42 @@ def path_arrays(msg) -> Tuple[np.ndarray, np.ndarray, List[int]]:
     return positions, quaternions, stamps
 
 
+def segment_to_task_spec(segment, stamp, reference_stamp) -> TaskSpec:
+    """
+    Return the TaskSpec of a streamed segment (cosmos_control.commander_motion.Segment).
+
+    In R0 (frame_id base_link), SI units; ``stamp`` (builtin_interfaces/Time) when it is
+    issued, ``reference_stamp`` the update whose time the reference moves on from.
+    """
+    force = segment.force
+    spec = TaskSpec()
+    spec.header.stamp = stamp
+    spec.header.frame_id = 'base_link'
+    if force is None:
+        spec.mode = TaskSpec.MODE_FREE_MOTION
+        spec.force_frame.w = spec.moment_frame.w = 1.0
+        spec.sigma_f = spec.sigma_r = [1, 1, 1]
+    else:
+        spec.mode = int(force.mode)     # Mode's values are TaskSpec's MODE_* constants
+        rotation_to_quaternion_msg(force.R_f, spec.force_frame)
+        rotation_to_quaternion_msg(force.R_r, spec.moment_frame)
+        spec.sigma_f = [int(v) for v in force.sigma_f]
+        spec.sigma_r = [int(v) for v in force.sigma_r]
+        array_to_wrench(force.wrench, spec.wrench_d)
+    p = spec.pose_d.position
+    p.x, p.y, p.z = (float(v) for v in segment.position)
+    rotation_to_quaternion_msg(segment.rotation, spec.pose_d.orientation)
+    for vec, values in ((spec.twist_d.linear, segment.twist[:3]),
+                        (spec.twist_d.angular, segment.twist[3:]),
+                        (spec.accel_d.linear, segment.accel[:3]),
+                        (spec.accel_d.angular, segment.accel[3:])):
+        vec.x, vec.y, vec.z = (float(v) for v in values)
+    spec.twist_duration_s = float(segment.duration_s)
+    spec.reference_stamp.sec = reference_stamp.sec
+    spec.reference_stamp.nanosec = reference_stamp.nanosec
+    return spec
+
+
 def _finite(field: str, values) -> np.ndarray:
     array = np.asarray(values, dtype=float)
     if not np.isfinite(array).all():    # the method: np.all() adds a Python-level wrapper
@@ -282,12 +318,15 @@ class ServoTask:
     reference_ns: int = 0        # ns: x_d, twist_d are the reference then (0: not streamed)
 
 
+#: The task's arrays a DynamicCoefficients carries, by shape (task_from_msg).
+TASK_SHAPES = {'position_d': (3,), 'rotation_d': (3, 3), 'twist_d': (6,), 'accel_d': (6,),
+               'wrench_d': (6,)}
+
+
 def task_from_msg(msg) -> ServoTask:
     """Return the decoded task a DynamicCoefficients carries; ValueError names the field."""
-    shapes = {'position_d': (3,), 'rotation_d': (3, 3), 'twist_d': (6,), 'accel_d': (6,),
-              'wrench_d': (6,)}
     arrays = {}
-    for field, shape in shapes.items():
+    for field, shape in TASK_SHAPES.items():
         values = _finite(f'coefficients.{field}', getattr(msg, field))
         if values.size != int(np.prod(shape)):
             raise ValueError(f'coefficients.{field} has {values.size} values: expected '
@@ -316,6 +355,18 @@ def _coefficient_shapes(n: int) -> dict:
     return {'q': (n,), 'j0': (6, n), 'lambda0': (6, 6), 'b_tilde': (n, pairs),
             'c_tilde': (n, n), 'g': (n,), 'omega': (6, 6), 'omega_tilde': (6, 6),
             **{field: (3, 3) for field in MATRIX_GAINS}}
+
+
+def coefficient_sizes(n: int) -> dict:
+    """
+    Return field -> the most values of each float64[] of a DynamicCoefficients, n joints.
+
+    As coefficients_to_msg fills them (null_space_t and mass_matrix: n x n for a redundant
+    arm, empty otherwise); cosmos_nodes.bounds bounds the message with them.
+    """
+    shapes = {**_coefficient_shapes(n), **TASK_SHAPES, 'm_effective': (3,),
+              'null_space_t': (n, n), 'mass_matrix': (n, n)}
+    return {field: int(np.prod(shape)) for field, shape in shapes.items()}
 
 
 def _entry_bounds(bounds, n: int) -> np.ndarray:

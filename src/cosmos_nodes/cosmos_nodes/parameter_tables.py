@@ -289,6 +289,8 @@ _LIMITS = PathLimits()
 #: The defaults of speed_mps (m/s) and blend_radius_m (m).
 SPEED_MPS = 0.05
 BLEND_RADIUS_M = 0.005
+#: The most poses of a Path the commander reads (its parameter max_path_poses' default).
+MAX_PATH_POSES = 10000
 
 
 def commander_specs(robot: Robot) -> list:
@@ -320,6 +322,9 @@ def commander_specs(robot: Robot) -> list:
         ParamSpec('max_tracking_error_m', MAX_TRACKING_ERROR_M, 'Largest distance of the '
                   'tip from the reference in the motion directions, m; beyond it the motion '
                   'could not be followed and ends "stopped" where the tip is.', positive),
+        ParamSpec('max_path_poses', MAX_PATH_POSES, 'Most poses of a ~/path; a larger Path is '
+                  'refused from its serialized size (with max_string_bytes for its frame_ids) '
+                  'before it is read.', in_range(1, 1000000), read_only=True),
         ParamSpec('extrapolate_s', 0.05, 'A segment moves the reference on at most this long '
                   'after its update, s (a late next segment then finds it still).',
                   in_range(1e-3, 1.0)),
@@ -346,6 +351,6 @@ def own_specs(executable: str):
 __all__: List[str] = [
     'beyond_paper_specs', 'BLEND_RADIUS_M', 'commander_specs', 'CONTACT_THRESHOLD_N',
     'dynamics_specs', 'force_sensor_specs', 'gain_specs', 'input_safety_specs',
-    'INTEGRAL_UNITS', 'own_specs', 'posture_problem', 'POSTURE_GAINS', 'posture_servo_specs',
-    'servo_specs', 'SPEED_MPS', 'TABLES',
+    'INTEGRAL_UNITS', 'MAX_PATH_POSES', 'own_specs', 'posture_problem', 'POSTURE_GAINS',
+    'posture_servo_specs', 'servo_specs', 'SPEED_MPS', 'TABLES',
 ]

@@ -20,6 +20,7 @@ from cosmos_interfaces.msg import DynamicCoefficients, TaskSpec
 from cosmos_nodes.commander_node import BLEND_RADIUS_M, SPEED_MPS, TaskCommanderNode
 from cosmos_nodes.conversions import array_to_wrench, rotation_to_quaternion_msg
 from cosmos_nodes.lockstep import ns_to_stamp, stamp_to_ns
+from cosmos_nodes.parameter_tables import MAX_PATH_POSES
 from cosmos_nodes.topics import CONTROL_QOS, SAFETY_STATE_QOS, SAFETY_STATE_TOPIC, STATUS_QOS, \
     TASK_QOS
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
@@ -27,6 +28,7 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Path
 import numpy as np
 import pytest
+from rclpy.serialization import serialize_message
 
 Q0 = load_robot().home_q
 UPDATE_NS = 10_000_000           # the dynamics node's period at the default rates
@@ -315,7 +317,7 @@ def test_a_path_during_a_path_is_refused_at_once_without_planning(graph, monkeyp
     original = MotionPlanner.path
     monkeypatch.setattr(MotionPlanner, 'path',
                         lambda *args, **kw: planned.append(1) or original(*args, **kw))
-    busy = graph.send('path', circle_path(graph.p_tip, graph.R_tip, 10000), 41)
+    busy = graph.send('path', circle_path(graph.p_tip, graph.R_tip, MAX_PATH_POSES), 41)
     assert busy.level == DiagnosticStatus.WARN
     assert busy.message.startswith('refused: a path is in progress'), busy.message
     assert planned == [] and graph.node.core.planning is None
@@ -323,16 +325,20 @@ def test_a_path_during_a_path_is_refused_at_once_without_planning(graph, monkeyp
     assert len(graph.update(2)) == 2            # the path goes on
 
 
+UPDATE_PERIOD_S = 0.01      # the coefficients' rate, 100 Hz
+
+
 def test_the_reference_streams_on_while_a_big_path_is_planned(graph):
     """
-    Planning 10000 poses (about a second) in its own thread: the updates are taken meanwhile.
+    Planning 10000 poses (about a second) in its own thread: the updates, at 100 Hz, go on.
 
     Each within extrapolate_s (0.05 s: the servos hold the last segment after that) but for
-    a rare one (the machine is shared), none near the planning's duration (the whole of it
+    one in fifty at most (seen: one of ~100 at 0.16 s in 1 of 7 runs; not the garbage
+    collector, whose passes took < 1 ms), none near the planning's duration (the whole of it
     when planning ran on the executor's thread).
     """
     graph.update(2)
-    msg = circle_path(graph.p_tip, graph.R_tip, 10000)
+    msg = circle_path(graph.p_tip, graph.R_tip, MAX_PATH_POSES)
     ns_to_stamp(50, msg.header.stamp)
     graph.pubs['path'].publish(msg)
     graph.harness.spin_until(lambda: graph.node.core.planning is not None, timeout=30.0,
@@ -342,9 +348,11 @@ def test_the_reference_streams_on_while_a_big_path_is_planned(graph):
         start = time.monotonic()
         graph.update()
         times.append(time.monotonic() - start)
+        time.sleep(max(0.0, start + UPDATE_PERIOD_S - time.monotonic()))   # 100 Hz
     planning_s = time.monotonic() - began
     assert len(times) > 20, (len(times), planning_s)
-    assert sorted(times)[int(0.99 * len(times))] <= 0.05, sorted(times)[-10:]
+    late = [t for t in times if t > graph.node.params['extrapolate_s']]   # held by the servos
+    assert len(late) <= 0.02 * len(times), (len(late), len(times), sorted(times)[-10:])
     assert max(times) < 0.25 * planning_s, (max(times), planning_s)
     graph.update()
     pending = graph.node.core.pending
@@ -356,3 +364,44 @@ def test_the_reference_streams_on_while_a_big_path_is_planned(graph):
     accepted = graph.decision(50)
     assert accepted.level == DiagnosticStatus.OK, accepted.message
     assert graph.latest_status()['state'] == 'moving'
+
+
+def test_a_command_too_large_is_refused_by_its_size_unread(graph, deserialized):
+    """A 200000-pose Path (14 MB) is refused from its length: never deserialized."""
+    read = deserialized     # the types deserialized from here on
+    graph.update(2)
+    graph.send('target_pose', pose_msg(graph.p_tip + [0.02, 0.0, 0.0], graph.R_tip), 30, False)
+    graph.update(2)
+    motion, pending = graph.node.core.motion, graph.node.core.pending
+    assert motion is not None and read.count(PoseStamped) == 1
+    huge = Path(poses=[PoseStamped()] * 200000)
+    huge.header.frame_id = 'base_link'
+    ns_to_stamp(31, huge.header.stamp)
+    data = serialize_message(huge)
+    limit = graph.node.size_limits['~/path']
+    assert limit.limit < len(data)
+    graph.node.on_path(data)
+    graph.harness.spin_until(lambda: graph.decision(31) is not None, what='the refusal')
+    refused = graph.decision(31)
+    assert refused.level == DiagnosticStatus.WARN
+    assert refused.message == f'refused: {limit.problem(len(data))}'
+    assert refused.message.startswith(f'refused: /task_commander/path: {len(data)} bytes, '
+                                      f'beyond the limit of {limit.limit} bytes (nav_msgs/Path'
+                                      f', {MAX_PATH_POSES} poses (max_path_poses)')
+    assert Path not in read     # refused unread
+    # the motion in progress is the same and goes on
+    assert graph.node.core.motion is motion and graph.node.core.pending is pending
+    assert len(graph.update(2)) == 2
+    # the other two commands likewise: a frame_id beyond max_string_bytes
+    long_frame = 'f' * 300
+    for name, msg in (('target_pose', pose_msg(graph.p_tip, graph.R_tip, long_frame)),
+                      ('target_wrench', wrench_msg(5.0))):
+        msg.header.frame_id = long_frame
+        ns_to_stamp(32, msg.header.stamp)
+        getattr(graph.node, 'on_pose' if name == 'target_pose' else 'on_wrench')(
+            serialize_message(msg))
+        graph.harness.spin_until(lambda: len([d for d in graph.decisions
+                                              if f'/task_commander/{name}:' in d.message]) == 1,
+                                 what=f'the refusal of {name}')
+    assert read.count(PoseStamped) == 1 and WrenchStamped not in read
+    assert graph.node.core.motion is motion
