@@ -81,7 +81,9 @@ a broken graph fails a test in < 60 s instead of hanging it; the graph is always
 
 The torque rounds huge and random on both servo topics are repeated on the PUMA with its
 rotor inertias (config/cosmos_mujoco.yaml, MUJOCO_ROUNDS): the line also gives joint 6's
-largest speed against its limit there.
+largest speed against its limit there. The floods of /task_spec and /joint_states are
+repeated on the graph composed into one process (`--compose all`, COMPOSED_ROUNDS), with
+the same checks: a flood must not starve the servos in the one executor.
 
 The faults that do not apply are skipped: wrong_length on WrenchStamped and TaskSpec (no
 variable-length arrays; garbage covers malformed bytes), wrong_names on anything but a
@@ -155,6 +157,14 @@ MUJOCO_ROUNDS = [(topic, kind) for topic in ('/position_servo/torque',
                  for kind in ('huge', 'random')]
 
 
+#: The floods repeated with every composable node in one process (`--compose all`: the
+#: simulator, the sensor, the dynamics node and the servos on one executor's thread): a
+#: flood of specifications at the dynamics node and of joint states at every node must
+#: not starve the servos' callbacks in the same executor (issue 32: no stall reaches the
+#: loop). The task commander is not composable: it always runs in a process of its own.
+COMPOSED_ROUNDS = [('/task_spec', 'flood'), ('/joint_states', 'flood')]
+
+
 def _rounds():
     for topic, (msg_type, _) in TOPICS.items():
         for kind in HOSTILE_KINDS:
@@ -164,9 +174,10 @@ def _rounds():
                                          f'{msg_type.__name__}')
             yield pytest.param(topic, kind, 'pybullet', marks=marks,
                                id=f'{topic.strip("/").replace("/", ".")}-{kind}')
-    for topic, kind in MUJOCO_ROUNDS:
-        yield pytest.param(topic, kind, 'mujoco',
-                           id=f'mujoco-{topic.strip("/").replace("/", ".")}-{kind}')
+    for layout, rounds in (('mujoco', MUJOCO_ROUNDS), ('composed', COMPOSED_ROUNDS)):
+        for topic, kind in rounds:
+            yield pytest.param(topic, kind, layout,
+                               id=f'{layout}-{topic.strip("/").replace("/", ".")}-{kind}')
 
 
 ROUNDS = list(_rounds())
@@ -553,7 +564,8 @@ class Rounds:
         name = f'{backend}-{topic.strip("/").replace("/", ".")}'
         self.graph, self.obs = start_graph(
             str(self.tmp_path_factory.mktemp(f'hostile-{name}')), name=f'hostile{self.started}',
-            params_files=MUJOCO_FILES if backend == 'mujoco' else ())
+            params_files=MUJOCO_FILES if backend == 'mujoco' else (),
+            compose=['all'] if backend == 'composed' else ())
         self.started += 1
         self.on_graph = 0
         self.key = (backend, topic)
