@@ -198,7 +198,7 @@ def test_bad_joint_states_are_refused_by_the_nodes_check():
     template = joint_state(0, position=[0.1 * i for i in range(6)])
     robot = load_robot()
     check = JointStateCheck.of(load_model(robot.urdf_path, robot.load_cell_joints))
-    rule = StampRule('/joint_states', lead=1, period_s=PERIOD_NS * 1e-9, confirm_jumps=True)
+    rule = StampRule('/joint_states', lead=1, period_s=PERIOD_NS * 1e-9, trigger=True)
     rule.accept(100)
     good = BadSample.stale(template, 101, 1)
     assert check.problem(good) is None
