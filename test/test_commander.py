@@ -21,8 +21,11 @@ k_p = 400 1/s^2 on the light effective mass across the table, docs/commander.md)
   frame_id are refused by their size, naming it and the limit.
 - `task_spec pose` lifts the tip off in free motion to its target.
 - A Path of 10000 poses sent while a path is followed is refused at once as busy (never
-  planned), and the path goes on to its end, 'done', within the 1 mm, the tip never faster
-  than max_speed_mps, without a safe hold.
+  read), then a flood of ten more back to back, and the path goes on to its end, 'done',
+  within the 1 mm RMS and 3 mm at most (issue 32), the tip never faster than
+  max_speed_mps, without a safe hold.
+- The zig-zag's tip is also checked against the planned time law (x_d(t) of the nominal
+  profile, not only the polyline): a reference that skipped ahead or stood still fails it.
 - The command line refuses a path file with a bad value and an unknown frame, naming them.
 """
 
@@ -30,16 +33,19 @@ from __future__ import annotations
 
 import math
 import os
+import struct
 import time
 
 from conftest import REPO, run_task_spec, start_graph
 from cosmos_commander.commander_client import (CommanderClient, load_path_file, path_msg,
                                                pose_msg, wrench_msg)
 from cosmos_commander.metrics import rms
+from cosmos_commander.specs import find_decision
 from cosmos_control.path import PathLimits, plan_path
 from cosmos_nodes.commander_node import BLEND_RADIUS_M, SPEED_MPS    # its defaults
 from cosmos_nodes.conversions import wrench_to_array
 from cosmos_nodes.lockstep import stamp_to_ns
+from cosmos_nodes.topics import STATUS_QOS
 import numpy as np
 import pytest
 from rclpy.serialization import serialize_message
@@ -103,6 +109,24 @@ def path_errors(obs, start, points, rotation, figures):
     return error, contact_force(obs, t0, t1), reference
 
 
+def profile_errors(obs, reference, figures) -> np.ndarray:
+    """
+    In-plane distance (m) of the tip at each time t to the nominal profile's x_d(t - t0).
+
+    The timing as well as the path: a reference that skipped ahead or stood still would be
+    on the polyline and far from where the planned time law puts it (issue 32).
+    """
+    t0 = float(figures['start_time_s'])
+    t1 = t0 + float(figures['duration_s'])
+    out = []
+    for js in obs.joint_states:
+        t = stamp_to_ns(js.header.stamp) * 1e-9
+        if t0 <= t <= t1:
+            d = obs.tip_pose(js)[0] - reference.sample(t - t0).position
+            out.append(np.linalg.norm(d - (d @ DOWN) * DOWN))
+    return np.array(out)
+
+
 def test_path_with_force_from_the_command_line(commander_graph):
     graph, obs = commander_graph
     obs.run_for(0.2, graph)
@@ -118,6 +142,20 @@ def test_path_with_force_from_the_command_line(commander_graph):
     assert math.isclose(float(figures['length_m']), reference.length, rel_tol=1e-3), figures
     assert error.size > 0.9 * float(figures['duration_s']) * 1000, error.size
     assert rms(error) <= 1e-3, (rms(error), error.max())
+    # and on time: against the planned time law x_d(t - t0), the tip is off by the servo's
+    # tracking error of the moving reference (largest where it accelerates), which is what
+    # the commander reports against the reference it streams (measured: 1.261 mm RMS and
+    # 4.576 mm at most here, its own 1.260 and 4.574 mm): the two agree when the streamed
+    # reference is the nominal one. A reference that skipped ahead (issue 32: from 40 % to
+    # 91-99 % of the path) or stood still leaves the commander's figure small and this one
+    # centimetres; 3 mm RMS is 60 ms of the path's 0.05 m/s.
+    late = profile_errors(obs, reference, figures)
+    print(f'zig-zag against its nominal profile: RMS {rms(late) * 1e3:.3f} mm, max '
+          f'{late.max() * 1e3:.3f} mm; the commander\'s own {figures["tracking_rms_m"]} m, '
+          f'{figures["tracking_max_m"]} m')
+    assert rms(late) <= 3e-3, (rms(late), late.max())
+    assert math.isclose(rms(late), float(figures['tracking_rms_m']), rel_tol=0.1), figures
+    assert math.isclose(late.max(), float(figures['tracking_max_m']), rel_tol=0.1), figures
     assert rms(force - FORCE_N) <= 0.3, (rms(force - FORCE_N), force.min(), force.max())
     # one specification per update, each continuing the wrench's task (continues_task): the
     # servos' contact phase and integrals go on through the whole path
@@ -244,11 +282,24 @@ def test_a_big_path_during_a_path_is_refused_at_once_and_the_path_goes_on(comman
     text = refused(client, 'path', big)
     wall_s = time.monotonic() - began
     assert 'a path is in progress' in text, text
+    # then a flood of them: as many as the command topics' queue holds (STATUS_QOS depth),
+    # published back to back, each stamped anew in its bytes (header.stamp: bytes 4-12)
+    data = bytearray(serialize_message(big))
+    first = time.time_ns()
+    for i in range(STATUS_QOS.depth):
+        struct.pack_into('<iI', data, 4, *divmod(first + i, 10**9))
+        client.publishers['path'].publish(bytes(data))
+    stamps = [first + i for i in range(STATUS_QOS.depth)]
+    assert client.spin_until(lambda: all(find_decision(client.decisions, s) is not None
+                                         for s in stamps), 60.0), 'the flood not all decided'
+    for stamp in stamps:
+        decision = find_decision(client.decisions, stamp)
+        assert 'a path is in progress' in decision.message, decision.message
     assert client.latest_status().get('state') == 'moving', client.latest_status()
     ended = client.wait_idle(300.0)
     assert ended is not None and ended['last_result'] == 'path: done', ended
     error, _, _ = path_errors(obs, p_tip, points, R_tip, ended)
-    assert rms(error) <= 1e-3, (rms(error), error.max())
+    assert rms(error) <= 1e-3 and error.max() <= 3e-3, (rms(error), error.max())
     # the tip's speed, from the joint states of the path (1 kHz)
     t0 = float(ended['start_time_s'])
     t1 = t0 + float(ended['duration_s'])
