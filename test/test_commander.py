@@ -17,8 +17,9 @@ k_p = 400 1/s^2 on the light effective mass across the table, docs/commander.md)
   ~/command_status naming its field, the value and the limit (a pose out of reach, and
   every Path, as busy: planning comes after the busy check, and a Path is not read while
   busy; idle after the path, for what is wrong with them), and the path goes on to its
-  end and keeps the same 1 mm; a Path of 200000 poses (14 MB) and a pose with a 300-byte
-  frame_id are refused by their size, naming it and the limit.
+  end and keeps the same 1 mm RMS, 3 mm at most, the force within 5 +- 0.5 N, the tip
+  within max_speed_mps, no safe hold (issue 32's targets); a Path of 200000 poses (14 MB)
+  and a pose with a 300-byte frame_id are refused by their size, naming it and the limit.
 - `task_spec pose` lifts the tip off in free motion to its target.
 - A Path of 10000 poses sent while a path is followed is refused at once as busy (never
   read), then a flood of ten more back to back, and the path goes on to its end, 'done',
@@ -107,6 +108,16 @@ def path_errors(obs, start, points, rotation, figures):
                           BLEND_RADIUS_M)
     error = reference.distance_to_path(tip_series(obs, t0, t1), normal=DOWN)
     return error, contact_force(obs, t0, t1), reference
+
+
+def tip_speeds(obs, figures) -> np.ndarray:
+    """Return the tip's speed (m/s) between the joint states of a motion (1 kHz)."""
+    t0 = float(figures['start_time_s'])
+    t1 = t0 + float(figures['duration_s'])
+    states = [js for js in obs.joint_states if t0 <= stamp_to_ns(js.header.stamp) * 1e-9 <= t1]
+    tips = np.array([obs.tip_pose(js)[0] for js in states])
+    times = np.array([stamp_to_ns(js.header.stamp) * 1e-9 for js in states])
+    return np.linalg.norm(np.diff(tips, axis=0), axis=1) / np.diff(times)
 
 
 def profile_errors(obs, reference, figures) -> np.ndarray:
@@ -231,6 +242,12 @@ def test_malformed_messages_are_refused_and_the_path_goes_on(commander_graph):
     error, force, _ = path_errors(obs, start, points, R_tip, ended)
     assert rms(error) <= 1e-3, (rms(error), error.max())
     assert rms(force - FORCE_N) <= 0.3, rms(force - FORCE_N)
+    # issue 32's targets for the path under hostile commands: 3 mm at most, the force
+    # within 5 +- 0.5 N all along, the tip never faster than max_speed_mps, no safe hold
+    assert error.max() <= 3e-3, error.max()
+    assert np.all(np.abs(force - FORCE_N) <= 0.5), (force.min(), force.max())
+    assert tip_speeds(obs, ended).max() <= PathLimits().max_speed_mps
+    assert not obs.holding, obs.hold_reason
     for command, msg, field in [
             ('target_pose', pose_msg([1.5, 0.0, 0.3], R_tip), 'out of reach'),
             ('path', fast, 'header.stamp'),
@@ -300,13 +317,7 @@ def test_a_big_path_during_a_path_is_refused_at_once_and_the_path_goes_on(comman
     assert ended is not None and ended['last_result'] == 'path: done', ended
     error, _, _ = path_errors(obs, p_tip, points, R_tip, ended)
     assert rms(error) <= 1e-3 and error.max() <= 3e-3, (rms(error), error.max())
-    # the tip's speed, from the joint states of the path (1 kHz)
-    t0 = float(ended['start_time_s'])
-    t1 = t0 + float(ended['duration_s'])
-    states = [js for js in obs.joint_states if t0 <= stamp_to_ns(js.header.stamp) * 1e-9 <= t1]
-    tips = np.array([obs.tip_pose(js)[0] for js in states])
-    times = np.array([stamp_to_ns(js.header.stamp) * 1e-9 for js in states])
-    speed = np.linalg.norm(np.diff(tips, axis=0), axis=1) / np.diff(times)
+    speed = tip_speeds(obs, ended)
     assert speed.max() <= PathLimits().max_speed_mps, speed.max()   # the commander's default
     assert not obs.holding, obs.hold_reason
     assert len([s for s in obs.safety_states if s.message]) == holds
