@@ -6,6 +6,8 @@ and /diagnostics; one executor spins both. The coefficients are compared with th
 OperationalSpaceModel evaluated directly at the same q.
 """
 
+import time
+
 from conftest import controller_model
 from cosmos_control import DEFAULT_FORCE_DESIGN, DEFAULT_GAINS, Mode, resolve_gains
 from cosmos_description import load_robot
@@ -28,6 +30,25 @@ JOINT_NAMES = load_robot().arm_joints
 
 Q0 = load_robot().home_q
 TICK_NS = 5_000_000          # servo_rate_hz 200 (default); dynamics every 2 ticks
+
+
+def paced(joints, ticks, every_s: float = 2 * TICK_NS * 1e-9):
+    """
+    Return an action publishing the joint state of the next of ``ticks`` every ``every_s``.
+
+    Not faster than the wall clock (``ticks`` two apart, 2 TICK_NS): a node judges a joint
+    state stamped more than its lead ahead of its clock, which runs with the wall time, as
+    ahead and drops it (cosmos_nodes.inputs); a stream published as fast as the harness
+    spins ran ahead of it now and then, and held the node.
+    """
+    last = [-float('inf')]
+
+    def action() -> None:
+        now = time.monotonic()
+        if now - last[0] >= every_s:
+            last[0] = now
+            joints.publish(joint_state(next(ticks) * TICK_NS, Q0))
+    return action
 
 
 def joint_state(t_ns: int, q, qd=None) -> JointState:
@@ -280,7 +301,7 @@ def test_a_specification_published_before_the_node_started_is_not_taken(harness,
     harness.add(DynamicsNode())
     harness.spin_until(lambda: tasks.get_subscription_count() > 0, what='the node matched')
     ticks = iter(range(0, 10**6, 2))
-    harness.spin_for(1.0, action=lambda: joints.publish(joint_state(next(ticks) * TICK_NS, Q0)))
+    harness.spin_for(1.0, action=paced(joints, ticks))
     assert coefficients, 'no coefficients'
     assert {m.task_revision for m in coefficients} == {1}      # its own hold of the pose
     assert [s.message for s in statuses] == ['task specification 1 accepted: free_motion']
@@ -291,7 +312,7 @@ def test_a_specification_published_before_the_node_started_is_not_taken(harness,
     ns_to_stamp(1_234_567_890, new.header.stamp)
     tasks.publish(new)
     harness.spin_until(lambda: any(m.task_revision == 2 for m in coefficients),
-                       action=lambda: joints.publish(joint_state(next(ticks) * TICK_NS, Q0)),
+                       action=paced(joints, ticks),
                        what='revision 2')
     # The same specification again (same stamp: a publisher that saw no decision): the same
     # decision is published again, and nothing is re-applied (the revision stays 2).
@@ -301,7 +322,7 @@ def test_a_specification_published_before_the_node_started_is_not_taken(harness,
     assert statuses[2].message == statuses[1].message == 'task specification 2 accepted: ' \
         'free_motion'
     assert [kv.value for kv in statuses[2].values] == [kv.value for kv in statuses[1].values]
-    harness.spin_for(0.3, action=lambda: joints.publish(joint_state(next(ticks) * TICK_NS, Q0)))
+    harness.spin_for(0.3, action=paced(joints, ticks))
     assert coefficients[-1].task_revision == 2
 
 
@@ -416,7 +437,7 @@ def test_a_hold_not_seen_ends_the_task_it_stopped(harness, urdf_path):
     ns_to_stamp(1_234_567_890, moved.header.stamp)
     tasks.publish(moved)
     harness.spin_until(lambda: any(m.task_revision == 2 for m in coefficients),
-                       action=lambda: joints.publish(joint_state(next(ticks) * TICK_NS, Q0)),
+                       action=paced(joints, ticks),
                        what='revision 2')
     harness.spin_for(0.3)                            # every update so far recorded
     n = len(coefficients)
