@@ -38,6 +38,7 @@ Gains designed with eq. 20 then give a much faster, under-damped force loop; des
 """
 
 from dataclasses import dataclass
+from functools import lru_cache
 import math
 from typing import Tuple
 
@@ -202,11 +203,23 @@ def _first_crossing(level: float, zeta: float) -> float:
     return 0.5 * (lo + hi)
 
 
+@lru_cache(maxsize=64)
+def _unit_rise_time(zeta: float) -> float:
+    """
+    Return the 10-90 % rise time in tau = omega_n t: a function of zeta alone.
+
+    Cached: a task in force designs its loop at every update of the dynamics node (100 Hz),
+    with the zeta of its parameters, and the bisections cost more than the update's
+    dynamics (scripts/benchmark's dynamics row).
+    """
+    return _first_crossing(0.9, zeta) - _first_crossing(0.1, zeta)
+
+
 def rise_time_10_90(omega_n: float, zeta: float) -> float:
     """Return the 10 %-90 % rise time (s) of the closed-loop force step response."""
     omega_n = _positive(omega_n, 'omega_n')
     zeta = _positive(zeta, 'zeta')
-    return (_first_crossing(0.9, zeta) - _first_crossing(0.1, zeta)) / omega_n
+    return _unit_rise_time(float(zeta)) / omega_n
 
 
 def omega_n_for_rise_time(t_rise: float, zeta: float) -> float:

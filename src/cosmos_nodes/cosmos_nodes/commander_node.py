@@ -288,7 +288,7 @@ class TaskCommanderNode(CosmosNode):
             return                      # another arm's dynamics node, or beyond the budget
         problem = self.take_stamp(COEFFICIENTS, msg.header.stamp)
         if problem is not None:         # the stamp rules (cosmos_nodes.inputs): not taken
-            return self.get_logger().warning(problem, throttle_duration_sec=1.0)
+            return self.warn_throttled(COEFFICIENTS, problem)
         self.coeffs = msg
         self.updates += 1
         if not self.ready.done:

@@ -7,12 +7,34 @@ for the safe hold (docs/safety.md).
 
 from __future__ import annotations
 
+import time
 import traceback
 from typing import Callable, Optional
 
 from cosmos_nodes.topics import HOLD_REQUEST_TOPIC, STATUS_QOS
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
+
+
+class Throttle:
+    """
+    Say when a throttled log line is due: at most once per ``period_s`` (steady clock).
+
+    rclpy's ``throttle_duration_sec`` finds the caller's file and line (inspect, realpath)
+    before it looks at the time, on every call: under a flood of bad samples that took 8 %
+    of a servo process. ``due()`` is checked first, and the logger is called only then.
+    """
+
+    def __init__(self, period_s: float):
+        self.period_s = float(period_s)
+        self._next = -float('inf')
+
+    def due(self) -> bool:
+        now = time.monotonic()
+        if now < self._next:
+            return False
+        self._next = now + self.period_s
+        return True
 
 
 class Status:
@@ -95,6 +117,7 @@ class HoldRequester:
         self._pub = node.create_publisher(DiagnosticStatus, HOLD_REQUEST_TOPIC, STATUS_QOS)
         self.last_reason: Optional[str] = None
         self.count = 0
+        self._drop_log = Throttle(1.0)
 
     def request(self, reason: str) -> None:
         self.count += 1
@@ -117,8 +140,8 @@ class HoldRequester:
         request the hold.
         """
         prefix = f'{label}: ' if label else ''
-        self._node.get_logger().warning(f'{prefix}sample dropped: {problem}',
-                                        throttle_duration_sec=1.0)
+        if self._drop_log.due():
+            self._node.get_logger().warning(f'{prefix}sample dropped: {problem}')
         too_many = monitor.bad(problem)
         self._status.report(Status.WARN, f'{prefix}bad sample dropped ({monitor.total} so '
                             f'far): {problem}')

@@ -20,7 +20,7 @@ from cosmos_control import load_model, SampleMonitor
 from cosmos_control.operational_space import attach_payload
 from cosmos_description import Robot
 from cosmos_nodes.bounds import input_limit, SizeLimit, type_name
-from cosmos_nodes.diagnostics import guarded, HoldRequester, ReadyLine, Status
+from cosmos_nodes.diagnostics import guarded, HoldRequester, ReadyLine, Status, Throttle
 from cosmos_nodes.inputs import (FloodGuard, ReceiverClock, SafetyFollower, StampRule,
                                  take_sample)
 from cosmos_nodes.lockstep import period_ns, tick_of
@@ -97,6 +97,7 @@ class CosmosNode(Node):
         self.holding = False
         self.safety = SafetyFollower()
         self._limited_reported = 0.0
+        self._throttles: Dict[str, Throttle] = {}      # warn_throttled, by key
         self._last_joint = None     # (tick, positions) of the last joint state taken
 
     def _changed(self, changed: Dict[str, Any]) -> None:
@@ -174,6 +175,12 @@ class CosmosNode(Node):
                 self._limited_reported = wall
                 self.get_logger().warning(text)
                 self.status.report(Status.WARN, text)
+
+    def warn_throttled(self, key: str, text: str, period_s: float = 1.0) -> None:
+        """Log ``text`` at most once per ``period_s`` for ``key`` (diagnostics.Throttle)."""
+        throttle = self._throttles.setdefault(key, Throttle(period_s))
+        if throttle.due():
+            self.get_logger().warning(text)
 
     def bound_input(self, topic: str, msg_type) -> SizeLimit:
         """

@@ -167,7 +167,7 @@ class PumaSimNode(CosmosNode):
         if decision.dropped is not None:
             text = (f'{topic}: bad contribution dropped ({decision.dropped_total} so far): '
                     f'{decision.dropped}')
-            self.get_logger().warning(text, throttle_duration_sec=1.0)
+            self.warn_throttled(topic, text)
             if not was_holding:
                 self.status.report(Status.WARN, text, tick=self.tick)
             if decision.hold is not None:
