@@ -29,8 +29,10 @@ from rclpy.signals import SignalHandlerOptions
 import yaml
 
 #: How long a verb lets discovery run before it answers from the graph it has seen, s
-#: (the node names came after 2.6 s in a measured start; ros2cli's daemon would know them).
-SPIN_TIME_S = 3.0
+#: (the node names came after 2.6 s in a measured start, and in two full test runs a node
+#: was still missing after 3 s: a participant not reached by the first announcements is
+#: found at Fast DDS's next one, 3 s apart; ros2cli's daemon would know them).
+SPIN_TIME_S = 5.0
 
 
 def _interrupt(signum, frame) -> None:

@@ -4,12 +4,6 @@ Observe the running COSMOS graph from a process of one's own.
 An Observer is an rclpy node with its own executor that records what the graph publishes,
 indexed by simulated time, publishes task specifications and waits (in wall time) for
 conditions on simulated time. Used by the experiments and the whole-graph tests.
-
-The 200 Hz topics are taken serialized and decoded when read (records.Recording): decoding
-every sample took much of a core that the lockstep graph it waits on needs. The executor is
-rclpy's SingleThreadedExecutor, one callback per spin_once, which the experiments' paced
-lockstep relies on (cosmos_experiments.runner.Session.run_until); with the EventsExecutor
-the experiments' paced runs changed their outcomes (run in one pytest session).
 """
 
 from __future__ import annotations
@@ -17,7 +11,6 @@ from __future__ import annotations
 import time
 from typing import Callable, Dict, List, Optional, Tuple
 
-from cosmos_commander.records import Recording
 from cosmos_commander.specs import find_decision, Resender
 from cosmos_control import load_model, OperationalSpaceModel
 from cosmos_description import DEFAULT_ROBOT, load_robot
@@ -63,22 +56,24 @@ class Observer:
             load_model(urdf or robot.urdf_path, robot.load_cell_joints,
                        armature=robot.rotor_inertia if rotor_inertia else None),
             frame=robot.contact_frame)
-        self.joint_states = Recording(JointState)
-        self.coefficients = Recording(DynamicCoefficients)
-        self.wrench = Recording(WrenchStamped)
-        self.contact = Recording(WrenchStamped)
-        self.torques: Dict[str, Recording] = {'/position_servo/torque': Recording(JointState),
-                                              '/orientation_servo/torque': Recording(JointState)}
+        self.joint_states: List[JointState] = []
+        self.coefficients: List[DynamicCoefficients] = []
+        self.wrench: List[WrenchStamped] = []
+        self.contact: List[WrenchStamped] = []
+        self.torques: Dict[str, List[JointState]] = {'/position_servo/torque': [],
+                                                     '/orientation_servo/torque': []}
         if len(robot.arm_joints) > 6:        # the redundant arm's posture servo
-            self.torques['/posture_servo/torque'] = Recording(JointState)
+            self.torques['/posture_servo/torque'] = []
         self.diagnostics: List = []
         n = self.node
         qos = OBSERVER_QOS
-        for topic, record in (('/joint_states', self.joint_states),
-                              ('/dynamics/coefficients', self.coefficients),
-                              ('/force_sensor/wrench', self.wrench),
-                              ('/puma_sim/contact', self.contact), *self.torques.items()):
-            n.create_subscription(record.msg_type, topic, record.add, qos, raw=True)
+        n.create_subscription(JointState, '/joint_states', self.joint_states.append, qos)
+        n.create_subscription(DynamicCoefficients, '/dynamics/coefficients',
+                              self.coefficients.append, qos)
+        n.create_subscription(WrenchStamped, '/force_sensor/wrench', self.wrench.append, qos)
+        n.create_subscription(WrenchStamped, '/puma_sim/contact', self.contact.append, qos)
+        for topic, store in self.torques.items():
+            n.create_subscription(JointState, topic, store.append, qos)
         n.create_subscription(DiagnosticArray, '/diagnostics',
                               lambda m: self.diagnostics.extend(m.status), STATUS_QOS)
         self.task_pub = n.create_publisher(TaskSpec, '/task_spec', TASK_QOS)
