@@ -125,6 +125,10 @@ def planning_partition(obs, graph, network, rec, period_ns: int) -> dict:
     n_requests = len(rec.requests)
     wall0 = time.monotonic()
     network.set_link('planning', False)
+    # The graph ran on while set_link ran (tens of ms of wall time): the link went down
+    # between sim_down_s and sim_down_after_s.
+    obs.drain()
+    out['sim_down_after_s'] = obs.sim_time
     out.update(wait_hold(obs, graph, rec, wall0, 60.0))
     first = next((r for r in rec.requests[n_requests:] if r[0] >= wall0), None)
     if first is not None:
@@ -136,6 +140,8 @@ def planning_partition(obs, graph, network, rec, period_ns: int) -> dict:
     # the same stream over the same link; those that arrived late belong to before it).
     out['last_coefficients_tick'] = newest_tick(obs.coefficients, period_ns)
     out['hold_sim_after_down_s'] = out['hold_tick'] * period_ns * 1e-9 - out['sim_down_s']
+    out['hold_sim_after_down_late_s'] = (out['hold_tick'] * period_ns * 1e-9
+                                         - out['sim_down_after_s'])
     n_coefficients = len(obs.coefficients)
     obs.run_for(0.2, graph)     # partitioned and holding: the hold goes on
     out['coefficients_while_down'] = len(obs.coefficients) - n_coefficients

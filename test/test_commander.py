@@ -191,6 +191,12 @@ def refused(client, command: str, msg) -> str:
 def test_malformed_messages_are_refused_and_the_path_goes_on(commander_graph):
     graph, obs = commander_graph
     client = CommanderClient(obs.node, lambda s: obs.executor.spin_once(timeout_sec=s))
+    # Pressing 5 N first, whatever ran before (the path test leaves it pressing; run alone
+    # the tip is at home, 5 cm above the table): a path keeps the wrench in force.
+    answer = client.wrench(FORCE_N * DOWN, timeout=30.0)
+    assert answer is not None and answer[0], answer
+    pressed = client.wait_idle(120.0)
+    assert pressed is not None and pressed['last_result'].endswith('done'), pressed
     p_tip, R_tip = obs.tip_pose()
     start = np.array([p_tip[0], p_tip[1], TABLE_TOP])
     # a 5 cm square, 20 cm: about 4 s of simulated time for the refusals to be sent in

@@ -3,11 +3,12 @@ Issue 14's attacker as tests: hostile samples on the graph's topics while the fi
 
 An attacker on the same ROS domain publishes on one topic of the running graph (five nodes,
 lockstep 200 Hz, the finger pressing 10 N on the table). One test per (topic, attack); the
-rounds on one topic share one graph (config/cosmos.yaml: the table; the shipped defaults
-otherwise), started for the topic's first round and stopped after its last (the Rounds
-fixture). A round that fails leaves its graph behind: the next round starts a fresh one.
+rounds on one plant share one graph (config/cosmos.yaml: the table; the shipped defaults
+otherwise; the MuJoCo rounds and the composed ones a graph each), started for the first
+round and stopped after the last (the Rounds fixture); the attacker moves from topic to
+topic on it. A round that fails leaves its graph behind: the next round starts a fresh one.
 
-0. the round's start: a fresh graph, or the graph of the topic's round before, brought back
+0. the round's start: a fresh graph, or the graph of the round before, brought back
    to the state a fresh graph starts in (conftest.back_to_start): not holding
    (/safety/reset, and /safety/recover if a refusal asks for it), the arm moved back to
    where the graph started (free motion, eq. 9) and at rest there (the tip within 1 mm,
@@ -250,12 +251,22 @@ class Attacker:
         self.pub = obs.node.create_publisher(self.msg_type, topic,
                                              TASK_QOS if topic == '/task_spec' else RELAY_QOS)
         self.raw = None
+        self.subs = []
         if topic == '/finger_sensor/raw':
             # the simulator's own reading, the template (the Observer does not record it)
-            obs.node.create_subscription(WrenchStamped, topic, self._on_raw, RELAY_QOS)
+            self.subs.append(obs.node.create_subscription(WrenchStamped, topic, self._on_raw,
+                                                          RELAY_QOS))
         self.readers = readers
         # samples go out from this callback, stamped with the tick that has just arrived
-        obs.node.create_subscription(JointState, '/joint_states', self._on_state, RELAY_QOS)
+        self.subs.append(obs.node.create_subscription(JointState, '/joint_states',
+                                                      self._on_state, RELAY_QOS))
+
+    def close(self) -> None:
+        """Remove the publisher and subscriptions: the next topic's attacker takes the graph."""
+        for sub in self.subs:
+            self.obs.node.destroy_subscription(sub)
+        self.obs.node.destroy_publisher(self.pub)
+        self.subs = []
 
     def begin(self, kind: str) -> None:
         """Start a round of ``kind``: its own random numbers, nothing sent yet."""
@@ -532,12 +543,13 @@ def hold_problem(topic: str, status, seen_ticks, stamped_ticks=()):
 
 class Rounds:
     """
-    The graph of the rounds on one attacked topic, one graph at a time (module docstring, 0).
+    The graph of the rounds on one plant, one graph at a time (module docstring, 0).
 
-    graph(topic, backend) returns (graph, obs, clock, attacker, problem): a fresh graph for
-    a new topic or after a failed round, else the topic's graph brought back to its start
-    (problem: why that failed, then the graph is a fresh one). failed() marks the round
-    that fails; stop() ends the graph (the fixture's finalizer).
+    round_graph(topic, backend) returns (graph, obs, clock, attacker, problem): a fresh graph
+    for a new backend or after a failed round, else the backend's graph brought back to its
+    start (problem: why that failed, then the graph is a fresh one), with the attacker moved
+    to ``topic`` when it changes. failed() marks the round that fails; stop() ends the graph
+    (the fixture's finalizer).
     """
 
     def __init__(self, tmp_path_factory):
@@ -584,15 +596,19 @@ class Rounds:
 
     def round_graph(self, topic: str, backend: str):
         problem = None
-        if self.ok and self.key == (backend, topic):
+        if self.ok and self.key[0] == backend:
             try:
                 self.back_to_start()
             except (AssertionError, TimeoutError, RuntimeError, ValueError) as err:
                 problem = (f'the graph of the round before could not be brought back to its '
                            f'start: {type(err).__name__}: {str(err)[:1500]}')
                 self.ok = False
-        if not (self.ok and self.key == (backend, topic)):
+        if not (self.ok and self.key[0] == backend):
             self._start(topic, backend)
+        elif self.key[1] != topic:
+            self.attacker.close()
+            self.attacker = Attacker(self.obs, self.graph, self.clock, topic, 'none')
+            self.key = (backend, topic)
         self.ok = True
         self.on_graph += 1
         return self.graph, self.obs, self.clock, self.attacker, problem

@@ -179,7 +179,8 @@ def test_planning_partition_holds_within_coefficient_timeout(run):
     print(f'planning partition: contact {s["contact_force_n"]:.2f} N; hold requested by '
           f'{s.get("request_node")} {s.get("request_wall_s", float("nan")):.3f} s wall after '
           f'the link went down (hold latched {s["hold_wall_s"]:.3f} s), '
-          f'{s["hold_sim_after_down_s"]:.3f} s sim; coefficient age at the hold '
+          f'{s["hold_sim_after_down_s"]:.3f} s sim ({s["hold_sim_after_down_late_s"]:.3f} s '
+          f'from the first state after set_link); coefficient age at the hold '
           f'{(s["hold_tick"] - s["last_coefficients_tick"]) * T:.3f} s (reported '
           f'{s.get("request_age_s")} s, limit {timeout} s); rediscovery '
           f'{s["rediscovery_wall_s"]:.3f} s wall; reset {s["reset_wall_s"]:.3f} s after link '
@@ -201,11 +202,16 @@ def test_planning_partition_holds_within_coefficient_timeout(run):
         f'({timeout}, {timeout + T}] (coefficient_timeout_s, + T)')
     # From the link-down tick (the observer's newest joint state; the simulator is at most
     # one tick on in lockstep): the servos' last coefficients are of an update within D
-    # ticks of it, one more update may have been lost in flight.
+    # ticks of it, one more update may have been lost in flight. The link went down while
+    # set_link ran, between the observer's newest state before it (sim_down_s) and after
+    # it (sim_down_after_s), and the graph runs on meanwhile: the hold is at least `low`
+    # after the first and at most `high` after the second (seen: 3 ticks apart).
     low, high = timeout - 2 * D * T, timeout + T + D * T
-    assert low - EPS <= s['hold_sim_after_down_s'] <= high + EPS, (
-        f'hold {s["hold_sim_after_down_s"]:.4f} s sim after the link went down, expected in '
-        f'[{low:.4f}, {high:.4f}] s')
+    early, late = s['hold_sim_after_down_s'], s['hold_sim_after_down_late_s']
+    assert early >= low - EPS and late <= high + EPS, (
+        f"hold {early:.4f} s sim after the observer's last state before the link went down "
+        f'and {late:.4f} s after its first state after, expected at least {low:.4f} s and '
+        f'at most {high:.4f} s')
     # Each tick past the last coefficients waits missing_input_resends re-sends of the
     # simulator: one at the first watchdog firing more than resend_period_s after the last
     # send. Ticks up to the hold: timeout / T + 1, and D more the observer may not have
