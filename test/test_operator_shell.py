@@ -35,6 +35,29 @@ def ros2(*args, timeout: float = 60.0) -> subprocess.CompletedProcess:
     return subprocess.run(['ros2', *args], capture_output=True, text=True, timeout=timeout)
 
 
+def ros2_together(*commands, timeout: float = 60.0):
+    """
+    Run several verbs at once, each as ``ros2`` alone would; their CompletedProcesses in order.
+
+    Each verb spins discovery for its whole --spin-time (cosmos_cli.verbs.SPIN_TIME_S):
+    six one after another took 37.5 s of a fresh clone's run, side by side they wait once.
+    """
+    procs = [subprocess.Popen(['ros2', *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True) for args in commands]
+    deadline = time.monotonic() + timeout
+    results = []
+    try:
+        for proc in procs:
+            out, err = proc.communicate(timeout=max(0.1, deadline - time.monotonic()))
+            results.append(subprocess.CompletedProcess(proc.args, proc.returncode, out, err))
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.communicate()
+    return results
+
+
 def ros2_while_spinning(obs, graph, *args, timeout: float = 60.0):
     """Run a verb while the observer spins (lockstep goes on without it, but its reads do)."""
     proc = subprocess.Popen(['ros2', *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
@@ -88,7 +111,10 @@ def shell_graph(shell, request):
 
 def test_the_lists_and_infos_show_the_graph(shell_graph):
     graph, obs = shell_graph
-    topics = ros2('topic', 'list', '-t')
+    topics, nodes, info, services, endpoint, missing = ros2_together(
+        ('topic', 'list', '-t'), ('node', 'list'), ('node', 'info', '/puma_sim'),
+        ('service', 'list', '-t'), ('topic', 'info', '/joint_states', '-v'),
+        ('node', 'info', '/no_such_node'))
     assert topics.returncode == 0, topics.stderr
     lines = set(topics.stdout.splitlines())
     for line in ('/joint_states [sensor_msgs/msg/JointState]',
@@ -97,22 +123,17 @@ def test_the_lists_and_infos_show_the_graph(shell_graph):
                  '/safety/state [diagnostic_msgs/msg/DiagnosticStatus]',
                  '/task_spec [cosmos_interfaces/msg/TaskSpec]'):
         assert line in lines, topics.stdout
-    nodes = ros2('node', 'list')
     assert set(NODES) <= set(nodes.stdout.split()), nodes.stdout
-    info = ros2('node', 'info', '/puma_sim')
     assert info.returncode == 0, info.stderr
     servers = info.stdout.split('Service Servers:')[1]
     assert f'{SAFETY_RESET_SERVICE}: std_srvs/srv/Trigger' in servers, info.stdout
     assert '/joint_states: sensor_msgs/msg/JointState' in info.stdout.split('Publishers:')[1]
-    services = ros2('service', 'list', '-t')
     assert '/force_sensor/tare [std_srvs/srv/Trigger]' in services.stdout.splitlines()
-    endpoint = ros2('topic', 'info', '/joint_states', '-v')
     assert 'Type: sensor_msgs/msg/JointState' in endpoint.stdout
     assert 'Publisher count: 1' in endpoint.stdout, endpoint.stdout
     publisher = endpoint.stdout.split('Subscription count:')[0]
     assert 'Node name: puma_sim' in publisher and 'Endpoint type: PUBLISHER' in publisher
     assert f'Reliability: {CONTROL_QOS.reliability.name}' in publisher, endpoint.stdout
-    missing = ros2('node', 'info', '/no_such_node')
     assert missing.returncode == 1 and "Unable to find node '/no_such_node'" in missing.stderr
 
 
