@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -271,6 +272,46 @@ def graph_overrides(rate_hz: float, dynamics_hz: float, lockstep: bool,
     return overrides
 
 
+#: The simulator's log line when the drive latches the safe hold (puma_sim_node.on_hold_started).
+SAFE_HOLD = re.compile(r'safe hold at tick (\d+): (.*)')
+
+
+def safe_holds(log_dir: str) -> List[Tuple[int, str]]:
+    """Return (tick, reason) of every safe hold the graph's logs (<log_dir>/*.log) report."""
+    found = []
+    if not os.path.isdir(log_dir):
+        return found
+    for name in sorted(os.listdir(log_dir)):
+        if name.endswith('.log'):
+            with open(os.path.join(log_dir, name), errors='replace') as log:
+                for line in log:
+                    match = SAFE_HOLD.search(line)
+                    if match:
+                        found.append((int(match.group(1)), match.group(2).strip()))
+    return sorted(found)
+
+
+def holds_in_window(log_dir: str, records: Dict[str, np.ndarray], window: Window,
+                    sim: str = 'puma_sim') -> List[str]:
+    """
+    Return the safe holds latched up to the end of the measuring window ('tick k: reason').
+
+    A held graph steps its arm without the servos: its figures are not a running graph's.
+    The hold every stop latches ('shutting down', and the lockstep's missing contributions
+    of nodes already stopped) comes at the window's last published tick or after it;
+    without the simulator's record every hold counts.
+    """
+    rows = records.get(sim)
+    last = None
+    if rows is not None:
+        published = rows[(rows[:, 0] == TickRecorder.PUBLISH) & (rows[:, 3] <= window.t1_ns)]
+        last = int(published[:, 1].max()) if published.size else -1
+    # latched at tick k: the state of k was out, its torque not yet decided; a graph that
+    # held in the window published later states (the hold steps on)
+    return [f'tick {tick}: {reason}' for tick, reason in safe_holds(log_dir)
+            if last is None or tick < last]
+
+
 def run_graph(rate_hz: float, dynamics_hz: float, lockstep: bool, warmup: float,
               seconds: float, executor: str, log_dir: str,
               priority: Tuple[int, int] = (0, 0), layout: str = 'split',
@@ -299,14 +340,23 @@ def run_graph(rate_hz: float, dynamics_hz: float, lockstep: bool, warmup: float,
             node.destroy_node()
         graph.stop()
     records = load_records(timing_dir)
+    about = dict(mode='lockstep' if lockstep else 'real time', servo_rate_hz=rate_hz,
+                 layout=layout, **({'hosts': dict(hosts)} if hosts else {}),
+                 dynamics_rate_hz=dynamics_hz, executor=executor, records_dir=timing_dir)
+    held = holds_in_window(graph.log_dir, records, window)
+    if held and lockstep:
+        raise RuntimeError(f'{layout}, lockstep at {rate_hz:g} Hz: the graph went into the '
+                           f'safe hold while it was measured ({held[0]}; logs in '
+                           f'{graph.log_dir})')
+    if held:
+        # real time: the run is reported as held, with its first hold, and no figures
+        return dict(about, held=held[0], log_dir=graph.log_dir)
     missing = sorted(set(ROLE_OF) - set(records))
     if missing:
         raise RuntimeError(f'no timing record from {missing} (logs in {graph.log_dir})')
     decimation = int(round(rate_hz / dynamics_hz))
     result = analyse(records, window, rate_hz, decimation, lockstep)
-    result.update(mode='lockstep' if lockstep else 'real time', servo_rate_hz=rate_hz,
-                  layout=layout, **({'hosts': dict(hosts)} if hosts else {}),
-                  dynamics_rate_hz=dynamics_hz, executor=executor, records_dir=timing_dir)
+    result.update(about)
     return result
 
 

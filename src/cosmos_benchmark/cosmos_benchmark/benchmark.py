@@ -174,6 +174,10 @@ def _realtime_rows(rows: List[List[str]], rt: dict, compute_us: Optional[float],
     """Rows of one real-time run: rates, jitter, missed ticks, latency, CPU."""
     rate = rt['servo_rate_hz']
     where = f'real time {rate:g} Hz, {label or LAYOUT_LABEL[rt.get("layout", "split")]}'
+    if rt.get('held'):
+        rows.append([where, 'safe hold while measured (bench_graph.holds_in_window)',
+                     rt['held'], '', '', 'no hold', 'HELD: no figures'])
+        return
     if compute_us:
         period_us = 1e6 / rate
         room = compute_us < period_us
@@ -299,7 +303,7 @@ def _hosts_rows(rows: List[List[str]], hosts: dict, compute_us: Optional[float],
         _realtime_rows(rows, rt, compute_us, label)
         ref = next((r for r in one_host_realtime if r.get('layout', 'split') == 'split'
                     and r['servo_rate_hz'] == rt['servo_rate_hz']), None)
-        if ref is None:
+        if ref is None or rt.get('held') or ref.get('held'):
             continue
         lat, lat_ref = rt['sensor_to_torque_both_ms']['p99'], ref[
             'sensor_to_torque_both_ms']['p99']
