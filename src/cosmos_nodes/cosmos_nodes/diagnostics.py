@@ -29,7 +29,12 @@ class Throttle:
         self.period_s = float(period_s)
         self._next = -float('inf')
 
+    def is_due(self) -> bool:
+        """Return whether a line may go out now (nothing is taken)."""
+        return time.monotonic() >= self._next
+
     def due(self) -> bool:
+        """Return whether a line may go out now, and if so take this period's one."""
         now = time.monotonic()
         if now < self._next:
             return False

@@ -96,7 +96,7 @@ class CosmosNode(Node):
         self.clock = ReceiverClock(self.period_ns * 1e-9)
         self.holding = False
         self.safety = SafetyFollower()
-        self._limited_reported = 0.0
+        self._limited = Throttle(1.0)                    # report_limited
         self._throttles: Dict[str, Throttle] = {}      # warn_throttled, by key
         self._last_joint = None     # (tick, positions) of the last joint state taken
 
@@ -168,11 +168,9 @@ class CosmosNode(Node):
 
     def report_limited(self, line: Callable[[], Optional[str]]) -> None:
         """Log and report ``line()`` on /diagnostics, at most once a second (else nothing)."""
-        wall = time.monotonic()
-        if wall - self._limited_reported > 1.0:
+        if self._limited.is_due():
             text = line()
-            if text:
-                self._limited_reported = wall
+            if text and self._limited.due():
                 self.get_logger().warning(text)
                 self.status.report(Status.WARN, text)
 
